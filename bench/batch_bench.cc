@@ -1,10 +1,12 @@
 // N = 5, double, 10^7 samples, same run: a plain stream that only reads the input and writes the
-// output (the memory bound), the paper's per-sample loop, the streaming compensator, the blocked
-// (time-parallel) path on 1 and 2 threads, and 8 channels at once on 1 and 2 threads.
+// output (the memory bound; on 1 and 2 threads), the paper's per-sample loop, the streaming
+// compensator, the blocked (time-parallel) path on 1 and 2 threads, and channels x threads
+// (1, 4, 8 and 16 interleaved channels sharing the 10^7 samples, on 1 and 2 threads).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <cmath>
+#include <thread>
 #include <vector>
 
 #include "compensator/batch.h"
@@ -39,11 +41,24 @@ void Rate(benchmark::State& state) {
                          benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
+void StreamRange(const double* y, double* out, size_t k0, size_t k1) {
+  for (size_t k = k0; k < k1; ++k) out[k] = y[k] + 1.0;
+}
+
 void BM_StreamOnly(benchmark::State& state) {  // reads y, writes out: the memory bound
   const auto& y = Input();
   std::vector<double> out(kSamples);
+  const auto threads = static_cast<size_t>(state.range(0));
   for (auto _ : state) {
-    for (size_t k = 0; k < kSamples; ++k) out[k] = y[k] + 1.0;
+    if (threads == 1) {
+      StreamRange(y.data(), out.data(), 0, kSamples);
+    } else {
+      std::vector<std::thread> pool;
+      for (size_t t = 0; t < threads; ++t)
+        pool.emplace_back(StreamRange, y.data(), out.data(), kSamples * t / threads,
+                          kSamples * (t + 1) / threads);
+      for (auto& th : pool) th.join();
+    }
     benchmark::DoNotOptimize(out.data());
     benchmark::ClobberMemory();
   }
@@ -87,33 +102,46 @@ void BM_Streaming(benchmark::State& state) {
   Rate(state);
 }
 
-void BM_Blocked(benchmark::State& state) {
+void BM_Blocked(benchmark::State& state) {  // range(1): LaneKernels (0 baseline, 1 AVX2, 2 AVX-512)
   const auto& y = Input();
   std::vector<double> out(kSamples);
+  const auto want = static_cast<LaneKernels>(state.range(1));
+  if (SupportedLaneKernels(want) != want) {
+    state.SkipWithError("this processor lacks that instruction set");
+    return;
+  }
   for (auto _ : state) {
     CompensateLogBlocked(Params(), CompensationMode::kFeedOutput, y, out,
-                         static_cast<int>(state.range(0)));
+                         static_cast<int>(state.range(0)), 0, want);
     benchmark::DoNotOptimize(out.data());
   }
   Rate(state);
 }
 
-void BM_Channels8(benchmark::State& state) {  // 8 channels x 1.25e6 samples
+void BM_Channels(benchmark::State& state) {  // range(0) channels x 10^7 / range(0) samples
   const auto& y = Input();
   std::vector<double> out(kSamples);
   for (auto _ : state) {
-    CompensateChannels(Params(), CompensationMode::kFeedOutput, y, 8, out,
-                       static_cast<int>(state.range(0)));
+    CompensateChannels(Params(), CompensationMode::kFeedOutput, y,
+                       static_cast<size_t>(state.range(0)), out, static_cast<int>(state.range(1)));
     benchmark::DoNotOptimize(out.data());
   }
   Rate(state);
 }
 
-BENCHMARK(BM_StreamOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StreamOnly)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_PaperLoop)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Streaming)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_Blocked)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_Channels8)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Blocked)
+    ->ArgsProduct({{1, 2}, {0, 1, 2}})
+    ->ArgNames({"threads", "kernels"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_Channels)
+    ->ArgsProduct({{1, 4, 8, 16}, {1, 2}})
+    ->ArgNames({"channels", "threads"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 

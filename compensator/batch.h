@@ -16,16 +16,26 @@
 
 namespace xmr::compensator {
 
-// One long log, time-parallel over `threads` (>= 1) with blocks of `block` samples. The
+// The instruction set of the SIMD lane kernels: at most the one asked for, else the widest the
+// processor has below it (AVX-512, then AVX2, then the portable baseline build, SSE2 on x86-64).
+// Every choice gives bit-identical results; the narrower ones exist for comparison and tests.
+enum class LaneKernels { kBaseline, kAvx2, kAvx512 };
+
+// What `want` resolves to on this processor.
+LaneKernels SupportedLaneKernels(LaneKernels want);
+
+// One long log, time-parallel over `threads` (>= 1) with blocks of `block` samples (0: about
+// 32768, their count a multiple of 8 lanes x threads). Blocks run 8 at a time in SIMD lanes. The
 // compensator starts neutral at y[0], as CompensateLog does.
 void CompensateLogBlocked(const LaggingDomainParams& params, CompensationMode mode,
                           std::span<const double> y, std::span<double> y_comp, int threads = 1,
-                          size_t block = 8192);
+                          size_t block = 0, LaneKernels kernels = LaneKernels::kAvx512);
 
 // `channels` independent logs interleaved sample by sample (y[k * channels + c]), each starting
-// neutral at its first sample; channels are split over `threads`.
+// neutral at its first sample. Adjacent channels run in SIMD lanes; `threads` split the time axis
+// (not the channels, which share cache lines), each range starting from states found as above.
 void CompensateChannels(const LaggingDomainParams& params, CompensationMode mode,
                         std::span<const double> y, size_t channels, std::span<double> y_comp,
-                        int threads = 1);
+                        int threads = 1, LaneKernels kernels = LaneKernels::kAvx512);
 
 }  // namespace xmr::compensator
