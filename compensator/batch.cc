@@ -561,6 +561,7 @@ void CompensateChannels(const LaggingDomainParams& params, CompensationMode mode
         "CompensateChannels: y must hold a whole number of samples of every channel");
   if (y_comp.size() != y.size())
     throw std::invalid_argument("CompensateChannels: y_comp must match y");
+  if (channels == 1) return CompensateLogBlocked(params, mode, y, y_comp, threads, 0, kernels);
   const LaggingDomainParams p = Checked(params, mode);
   const Model m(p);
   const Kernels kernel = Pick(kernels);
@@ -578,22 +579,35 @@ void CompensateChannels(const LaggingDomainParams& params, CompensationMode mode
   for (size_t c = 0; c < channels; ++c) logs.push_back({y.data() + c, y_comp.data() + c, channels});
   const std::vector<double> d0 = StartStates(m, logs, starts, threads);
 
+  // Channel groups: 8 lanes, then 4, then single channels per sample.
+  struct Group {
+    size_t c0, width;
+  };
+  std::vector<Group> groups;
+  size_t c_rest = 0;
+  for (const size_t width : {size_t{8}, size_t{4}})
+    for (; lanes && c_rest + width <= channels; c_rest += width) groups.push_back({c_rest, width});
+  for (; c_rest < channels; ++c_rest) groups.push_back({c_rest, 1});
+  // Each range runs in chunks of rows, every group in turn, so that the rows a chunk touches are
+  // still in cache for the next group.
+  constexpr size_t kChunk = 256;
   ParallelFor(nr, threads, [&](size_t r0, size_t r1) {
-    std::vector<double> d(nd * 8);
+    std::vector<double> d(groups.size() * nd * 8);
     for (size_t r = r0; r < r1; ++r) {
-      const size_t k0 = starts[r], k1 = starts[r + 1];
-      size_t c = 0;
-      for (const size_t width : {size_t{8}, size_t{4}}) {
-        for (; lanes && c + width <= channels; c += width) {
-          for (size_t l = 0; l < width; ++l)
-            for (size_t i = 0; i < nd; ++i) d[i * width + l] = d0[((c + l) * nr + r) * nd + i];
-          kernel.channel(m, static_cast<int>(width),
-                         {y.data(), y_comp.data(), channels, c, k0, k1, d.data()});
+      for (size_t g = 0; g < groups.size(); ++g)
+        for (size_t l = 0; l < groups[g].width; ++l)
+          for (size_t i = 0; i < nd; ++i)
+            d[g * nd * 8 + i * groups[g].width + l] = d0[((groups[g].c0 + l) * nr + r) * nd + i];
+      for (size_t k0 = starts[r]; k0 < starts[r + 1]; k0 += kChunk) {
+        const size_t k1 = std::min(starts[r + 1], k0 + kChunk);
+        for (size_t g = 0; g < groups.size(); ++g) {
+          double* dg = &d[g * nd * 8];
+          if (groups[g].width == 1)
+            RunScalar(m, logs[groups[g].c0], k0, k1, dg);
+          else
+            kernel.channel(m, static_cast<int>(groups[g].width),
+                           {y.data(), y_comp.data(), channels, groups[g].c0, k0, k1, dg});
         }
-      }
-      for (; c < channels; ++c) {
-        std::copy_n(&d0[(c * nr + r) * nd], nd, d.data());
-        RunScalar(m, logs[c], k0, k1, d.data());
       }
     }
   });

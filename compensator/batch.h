@@ -32,8 +32,10 @@ void CompensateLogBlocked(const LaggingDomainParams& params, CompensationMode mo
                           size_t block = 0, LaneKernels kernels = LaneKernels::kAvx512);
 
 // `channels` independent logs interleaved sample by sample (y[k * channels + c]), each starting
-// neutral at its first sample. Adjacent channels run in SIMD lanes; `threads` split the time axis
-// (not the channels, which share cache lines), each range starting from states found as above.
+// neutral at its first sample. Adjacent channels run in SIMD lanes, 8 or 4 at a time (a rest of
+// 1-3 channels per sample; a single channel takes the blocked path); `threads` split the time
+// axis (not the channels, which share cache lines), each range starting from states found as
+// above.
 void CompensateChannels(const LaggingDomainParams& params, CompensationMode mode,
                         std::span<const double> y, size_t channels, std::span<double> y_comp,
                         int threads = 1, LaneKernels kernels = LaneKernels::kAvx512);

@@ -146,6 +146,15 @@ TEST(Batch, MoreDomainsThanTheKernelsHoldRunPerSample) {
   EXPECT_LT(WorstDiff(out, ref), 1e-12);
 }
 
+TEST(Batch, OneChannelIsOneLog) {
+  const auto p = Domains(5, 360.0);
+  const auto y = RandomWalk(100'003, 360.0, 60.0, 9);
+  std::vector<double> ref(y.size()), out(y.size(), -1.0);
+  CompensateLog(p, CompensationMode::kInverse, y, ref, {});
+  CompensateChannels(p, CompensationMode::kInverse, y, 1, out, 2);
+  EXPECT_LT(WorstDiff(out, ref), 1e-12);
+}
+
 TEST(Batch, ManyChannelsAgreeWithEachChannelAlone) {  // 13 = 8 + 4 + 1 lanes
   const size_t channels = 13, n = 50'003;
   for (const size_t nd : {size_t{5}, size_t{9}}) {
