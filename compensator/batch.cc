@@ -203,6 +203,21 @@ XMR_ALWAYS_INLINE V Min(V a, V b) {
   return b < a ? b : a;
 }
 
+// clamp(x, -f, f) for f > 0. On 8 lanes (used only by the AVX-512 kernels) this is one VRANGEPD
+// (imm 2: the smaller magnitude of x and f, with the sign of x), the same value bit for bit. It
+// is written as inline assembly because the helpers here are not themselves AVX-512 functions.
+template <class V>
+XMR_ALWAYS_INLINE V Clamp(V x, V f, V nf) {
+#if XMR_X86_KERNELS
+  if constexpr (sizeof(V) == sizeof(V8)) {
+    V r;
+    __asm__("vrangepd $2, %2, %1, %0" : "=v"(r) : "v"(x), "v"(f));
+    return r;
+  }
+#endif
+  return Min(Max(x, nf), f);
+}
+
 // The model in vectors, built once per kernel call (kMax: the domains it holds).
 template <class V, int kMax>
 struct VModel {
@@ -234,7 +249,7 @@ XMR_ALWAYS_INLINE void StepLanes(const Model& m, const VModel<V, kMax>& vm, V (*
   for (size_t i = 0; i < n; ++i) {
     const V f = vm.phi[i], nf = -f, wi = vm.w[i];
     for (int g = 0; g < G; ++g) {
-      const V v = Min(Max(d[i][g] - delta[g], nf), f);
+      const V v = Clamp(d[i][g] - delta[g], f, nf);
       d[i][g] = v;
       e[g] = e[g] + wi * v;
     }
