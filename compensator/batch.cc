@@ -324,6 +324,16 @@ XMR_ALWAYS_INLINE void Split(const V* lanes, V4* four) {
   }
 }
 
+// Eight input and eight output streams are more than the hardware prefetcher keeps up with:
+// every other step, each lane's lines about 1 kB ahead are requested.
+XMR_ALWAYS_INLINE void Prefetch(const double* const* ys, double* const* os, size_t j) {
+  if (j % 8 != 0) return;
+  for (int l = 0; l < 8; ++l) {
+    __builtin_prefetch(ys[l] + j + 128);
+    __builtin_prefetch(os[l] + j + 128, 1);
+  }
+}
+
 template <class V, int G>
 XMR_ALWAYS_INLINE void Finish(const Model& m, const V (*d)[G], const V* prev, BlockLanes& s) {
   for (size_t i = 0; i < m.nd; ++i)
@@ -346,6 +356,7 @@ XMR_ALWAYS_INLINE void RunBlockLanesN(const Model& m, BlockLanes& s, size_t len)
   for (int l = 0; l < 8; ++l) ys[l] = s.y[l], os[l] = s.out[l];
   if constexpr (sizeof(V) == sizeof(V8)) {  // one vector holds all 8 lanes
     for (size_t j = 0; j < len; j += 4) {
+      Prefetch(ys, os, j);
       // r[l] = lane l's four samples | lane l + 4's, then a 4 x 4 transpose in each half.
       V8 r0 = Concat(Load<V4>(ys[0] + j), Load<V4>(ys[4] + j));
       V8 r1 = Concat(Load<V4>(ys[1] + j), Load<V4>(ys[5] + j));
@@ -364,6 +375,7 @@ XMR_ALWAYS_INLINE void RunBlockLanesN(const Model& m, BlockLanes& s, size_t len)
     return;
   }
   for (size_t j = 0; j < len; j += 4) {
+    Prefetch(ys, os, j);
     V4 u4[4][2], o4[4][2];  // [sample][group of 4 lanes]
     for (int h = 0; h < 2; ++h) {
       V4 r0 = Load<V4>(ys[4 * h] + j), r1 = Load<V4>(ys[4 * h + 1] + j);
@@ -411,6 +423,8 @@ XMR_ALWAYS_INLINE void RunChannelLanesN(const Model& m, const ChannelLanes& s) {
   const size_t stride = s.channels, k1 = s.k1;
   for (int g = 0; g < G; ++g) prev[g] = Load<V>(y + (s.k0 - 1) * stride + kWidth * g);
   for (size_t k = s.k0; k < k1; ++k) {
+    __builtin_prefetch(y + (k + 24) * stride);
+    __builtin_prefetch(out + (k + 24) * stride, 1);
     for (int g = 0; g < G; ++g) u[g] = Load<V>(y + k * stride + kWidth * g);
     StepLanes<ND, V, G, kMax>(m, vm, d, u, prev, o);
     for (int g = 0; g < G; ++g) Store(out + k * stride + kWidth * g, o[g]);
