@@ -58,7 +58,7 @@ struct SuitabilityCommand {
 
 struct ExportCCommand {
   std::string params, output;
-  std::string format = "float";  // float | q32 | q16
+  std::string format = "float";        // float | q32 | q16
   std::string name = "xmr_ld_params";  // prefix of the arrays; its upper case prefixes the macros
   bool force = false;
 };
