@@ -166,9 +166,10 @@ std::vector<double> StartStates(const Model& m, const std::vector<StridedLog>& l
 constexpr size_t kMaxLaneDomains = 64;
 
 // ---------------------------------------------------------------------------------------------
-// Lane kernels (GCC vector extensions): 8 lanes, as two vectors of 4 doubles (AVX2, SSE2) or one
-// of 8 (AVX-512). Each lane is an independent chain of the recursion; several chains side by side
-// hide the latency of subtract-max-min, and wider vectors halve the instructions.
+// Lane kernels (GCC vector extensions): 8 lanes, as one vector of 8 doubles (AVX-512), two of 4
+// (AVX2) or four of 2 (baseline). Each lane is an independent chain of the recursion; several
+// chains side by side hide the latency of subtract-max-min, and wider vectors need fewer
+// instructions.
 
 typedef double V2 __attribute__((vector_size(16)));  // the baseline build's registers (SSE2)
 typedef double V4 __attribute__((vector_size(32)));
