@@ -28,10 +28,10 @@ double WorstDiff(const std::vector<double>& a, const std::vector<double>& b) {
 }
 
 // A long random walk: runs of random length and speed in either direction, wrapped when the
-// period is > 0. `travel` scales the runs: small values never move one way far enough for the
-// play to forget its start, so the blocked path has to chain whole-block maps.
-// travel == 0 gives a vibration of +-2 about 100 instead, whose range never lets the play forget
-// its start (2 phi > 4 for every lag but the smallest): every block then depends on all before it.
+// period is > 0. `travel` scales the runs: with small values the input covers 2 phi only slowly,
+// so the windows grow and some blocks chain their predecessor's whole map. travel == 0 gives a
+// vibration of +-2 about 100 instead, whose range never lets the play forget its start (2 phi > 4
+// for every lag but the smallest): every block then depends on all before it.
 std::vector<double> RandomWalk(size_t n, double period, double travel, uint64_t seed) {
   std::mt19937_64 rng(seed);
   if (travel == 0) {
