@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.22)
-project(xmrsim VERSION 0.1.0 LANGUAGES C CXX
+project(xmrsim VERSION 0.2.0 LANGUAGES C CXX
         DESCRIPTION "Virtual magnetoresistive position encoder with a Lagging-domain hysteresis compensator")
 
 set(CMAKE_CXX_STANDARD 20)
@@ -10,36 +10,61 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
+# OFF builds only what needs nothing beyond the C++ standard library: the compensator (model,
+# inverse, calibration, metrics, the C99 core and its header generator), its batch paths and
+# the motion profiles. No third-party package is searched for then.
+option(XMR_BUILD_SIMULATOR
+       "Build the simulator, fitting, I/O and the xmrsim command line (Eigen, SUNDIALS, Ceres, HDF5, yaml-cpp, CLI11, nlohmann-json)"
+       ON)
 option(XMR_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(XMR_BUILD_BENCH "Build the Google Benchmark programs" ON)
 set(XMR_SANITIZERS "" CACHE STRING "Semicolon list of sanitizers, e.g. address;undefined")
 
+include(GNUInstallDirs)
 include(cmake/XmrWarnings.cmake)
 include(cmake/XmrSanitizers.cmake)
+include(cmake/XmrInstall.cmake)
 
-# Dependencies, each found once here; the module folders decide who links what.
-find_package(Eigen3 3.4 REQUIRED CONFIG)
-find_package(CLI11 2.1 REQUIRED CONFIG)
-find_package(Ceres 2.1 REQUIRED CONFIG)
-find_package(nlohmann_json 3.11 REQUIRED CONFIG)
-find_package(yaml-cpp 0.7 REQUIRED CONFIG)
-set(HDF5_PREFER_PARALLEL OFF)
-find_package(HDF5 1.10 REQUIRED COMPONENTS C CXX)
-find_package(SUNDIALS 6.4 REQUIRED CONFIG
-             COMPONENTS cvode nvecserial sunmatrixdense sunmatrixband sunlinsoldense sunlinsolband)
+find_package(Threads REQUIRED)  # the batch paths and sweeps; part of the toolchain
 
+# Standard library only.
+add_subdirectory(common)
 add_subdirectory(compensator)
-add_subdirectory(scale)
-add_subdirectory(sensor)
-add_subdirectory(fitting)
-add_subdirectory(sim)
+
+if(XMR_BUILD_SIMULATOR)
+  # Dependencies, each found once here; the module folders decide who links what.
+  find_package(Eigen3 3.4 REQUIRED CONFIG)
+  find_package(CLI11 2.1 REQUIRED CONFIG)
+  find_package(Ceres 2.1 REQUIRED CONFIG)
+  find_package(nlohmann_json 3.11 REQUIRED CONFIG)
+  find_package(yaml-cpp 0.7 REQUIRED CONFIG)
+  set(HDF5_PREFER_PARALLEL OFF)
+  find_package(HDF5 1.10 REQUIRED COMPONENTS C CXX)
+  find_package(SUNDIALS 6.4 REQUIRED CONFIG
+               COMPONENTS cvode nvecserial sunmatrixdense sunmatrixband sunlinsoldense sunlinsolband)
+  add_subdirectory(scale)
+  add_subdirectory(sensor)
+  add_subdirectory(dynamics)
+  add_subdirectory(fitting)
+  add_subdirectory(sim)  # the simulator, and the motion profiles
+  add_subdirectory(io)
+  add_subdirectory(app)
+  install(DIRECTORY tools/ DESTINATION ${XMR_INSTALL_DATADIR}/tools
+          FILES_MATCHING PATTERN "*.py" PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE
+          GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
+  install(DIRECTORY scenarios/ DESTINATION ${XMR_INSTALL_DATADIR}/scenarios)
+else()
+  add_subdirectory(sim)  # the motion profiles only
+endif()
+
+xmr_install_package()
 
 if(XMR_BUILD_TESTS)
   enable_testing()
   find_package(GTest 1.12 REQUIRED CONFIG)
   add_subdirectory(tests)
 endif()
-if(XMR_BUILD_BENCH)
+if(XMR_BUILD_BENCH AND XMR_BUILD_SIMULATOR)
   find_package(benchmark 1.7 REQUIRED CONFIG)
   add_subdirectory(bench)
 endif()

@@ -12,7 +12,7 @@
 #include <thread>
 #include <vector>
 
-#include "compensator/batch.h"
+#include "compensator/batch/batch.h"
 #include "compensator/lagging_domain.h"
 
 namespace {

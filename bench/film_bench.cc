@@ -4,8 +4,8 @@
 
 #include <cmath>
 
+#include "dynamics/film_dynamics.h"
 #include "sensor/stoner_wohlfarth.h"
-#include "sim/film_dynamics.h"
 
 namespace {
 
@@ -38,7 +38,7 @@ void BM_QuasiStatic(benchmark::State& state) {
 
 void BM_Llg(benchmark::State& state) {
   const sensor::SwFilm film(Film());
-  sim::FieldSchedule s;
+  xmr::dynamics::FieldSchedule s;
   // 10 turns in 1 ms: a 10 kHz field rotation, a fast encoder.
   for (int k = 0; k <= kSteps; ++k) {
     s.t_s.push_back(1e-3 * k / kSteps);
@@ -48,7 +48,7 @@ void BM_Llg(benchmark::State& state) {
   const std::vector<Eigen::Vector3d> m0(64, Eigen::Vector3d(1, 0, 0));
   long steps = 0;
   for (auto _ : state) {
-    auto tr = sim::IntegrateLlg(film, s, m0);
+    auto tr = xmr::dynamics::IntegrateLlg(film, s, m0);
     steps = tr.stats.steps;
     benchmark::DoNotOptimize(tr.m.data());
   }

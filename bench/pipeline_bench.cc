@@ -6,13 +6,15 @@
 #include <fstream>
 #include <sstream>
 
-#include "sim/commands.h"
+#include "app/commands.h"
 #include "sim/pipeline.h"
 #include "sim/scenario.h"
 
 namespace {
 
 using namespace xmr::sim;
+using xmr::app::RunSweep;
+using xmr::app::SweepCommand;
 
 void BM_AmrDefaultEndToEnd(benchmark::State& state) {
   const Scenario s = DefaultScenario();

@@ -1,8 +1,8 @@
-# xmr::compensator: the Lagging-domain model, its calibration and metrics.
-# Standard library only, so that the core also builds for a microcontroller.
-xmr_add_library(compensator SOURCES angle.cc lagging_domain.cc calibration.cc metrics.cc batch.cc)
-find_package(Threads REQUIRED)
-target_link_libraries(xmr_compensator PRIVATE Threads::Threads)
-# The batch kernels are built for several x86-64 levels; without contraction every level rounds
-# the same way, so results do not depend on the machine.
-set_source_files_properties(batch.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# xmr::compensator: the Lagging-domain model, its exact inverse, calibration, metrics and the
+# firmware header generator; compensator/lagging_domain_core.h is the freestanding C99 core.
+# Standard library only (xmr::common is header-only and standard library only too), so that the
+# core also builds for a microcontroller. The SIMD/threaded batch paths are batch/.
+xmr_add_library(compensator SOURCES angle.cc lagging_domain.cc calibration.cc metrics.cc
+                export_c.cc)
+target_link_libraries(xmr_compensator PRIVATE xmr::common)
+add_subdirectory(batch)

@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/random.h"
 #include "compensator/angle.h"
 
 namespace xmr::compensator {
@@ -12,6 +13,24 @@ namespace xmr::compensator {
 const char* ToString(ModelInput v) { return v == ModelInput::kOutput ? "output" : "reference"; }
 const char* ToString(CompensationMode v) {
   return v == CompensationMode::kFeedOutput ? "feed_output" : "inverse";
+}
+
+ModelInput ParseModelInput(const std::string& s) {
+  if (s == "output") return ModelInput::kOutput;
+  if (s == "reference") return ModelInput::kReference;
+  throw std::invalid_argument("model input '" + s + "'; expected 'output' or 'reference'");
+}
+
+CompensationMode DefaultMode(ModelInput input) {
+  return input == ModelInput::kReference ? CompensationMode::kInverse
+                                         : CompensationMode::kFeedOutput;
+}
+
+CompensationMode ParseMode(const std::string& s, ModelInput input) {
+  if (s == "auto") return DefaultMode(input);
+  if (s == "feed_output" || s == "feed-output") return CompensationMode::kFeedOutput;
+  if (s == "inverse") return CompensationMode::kInverse;
+  throw std::invalid_argument("mode '" + s + "'; expected 'auto', 'feed_output' or 'inverse'");
 }
 
 double LaggingDomainParams::total_weight() const {
@@ -143,7 +162,7 @@ template <typename T>
 void LaggingDomainModel<T>::ResetDemagnetized(T u0, uint64_t seed) {
   std::mt19937_64 rng(seed);  // the engine's sequence is fixed by the standard
   for (size_t i = 0; i < d_.size(); ++i) {
-    const double unit = static_cast<double>(rng() >> 11) * 0x1.0p-53;  // [0, 1)
+    const double unit = UnitFromBits(rng());  // [0, 1)
     d_[i] = static_cast<T>((2.0 * unit - 1.0) * static_cast<double>(phi_[i]));
   }
   u_prev_ = u0;

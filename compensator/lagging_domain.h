@@ -34,6 +34,13 @@ enum class CompensationMode { kFeedOutput, kInverse };
 
 const char* ToString(ModelInput v);
 const char* ToString(CompensationMode v);
+// "output" | "reference"; throws std::invalid_argument naming the expected values.
+ModelInput ParseModelInput(const std::string& s);
+// The mode that matches a model input: the exact inverse for reference-fed parameters, the
+// paper's feed-output method for output-fed ones. The one rule behind every "auto".
+CompensationMode DefaultMode(ModelInput input);
+// "auto" (DefaultMode(input)) | "feed_output" | "inverse"; throws on anything else.
+CompensationMode ParseMode(const std::string& s, ModelInput input);
 
 // Parameters of one Lagging-domain model. Host side, double precision.
 struct LaggingDomainParams {

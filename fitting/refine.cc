@@ -1,7 +1,6 @@
 #include "fitting/refine.h"
 
 #include <ceres/ceres.h>
-#include <glog/logging.h>
 
 #include <Eigen/Dense>
 #include <cmath>
@@ -15,17 +14,6 @@ namespace {
 
 namespace cmp = xmr::compensator;
 constexpr double kTwoPi = 6.283185307179586;
-
-// Ceres logs through glog: to stderr only (never files in the temp folder), fatal only. A failed
-// fit is reported once, in RefineSummary::message.
-void QuietCeres() {
-  static const bool once = [] {
-    FLAGS_logtostderr = true;
-    FLAGS_minloglevel = 3;
-    return true;
-  }();
-  (void)once;
-}
 
 // Residuals r_k and, when requested, the row-major Jacobian blocks for u (n), w (n), c (2m+1).
 void EvaluateModel(const double* u, const double* w, const double* c, int n, int m,
@@ -151,7 +139,6 @@ double Objective(const cmp::LaggingDomainParams& p, std::span<const Trace> trace
 
 RefineSummary Refine(const cmp::LaggingDomainParams& initial, std::span<const Trace> traces,
                      const RefineOptions& o) {
-  QuietCeres();
   RefineSummary out;
   out.params = initial;
   out.message = Validate(initial, traces, o);

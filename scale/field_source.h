@@ -5,9 +5,9 @@
 #include <Eigen/Core>
 #include <string>
 
-namespace xmr::scale {
+#include "common/constants.h"
 
-inline constexpr double kMu0 = 1.25663706212e-6;  // vacuum permeability [T m/A]
+namespace xmr::scale {
 
 // Columns are points (3 x n) [m] or fields (3 x n) [A/m].
 using Points = Eigen::Matrix3Xd;

@@ -6,10 +6,10 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/random.h"
+
 namespace xmr::scale {
 namespace {
-
-constexpr double kPi = std::numbers::pi;
 
 void RequireAbove(const Eigen::Ref<const Points>& r, Eigen::Index k) {
   if (!(r(2, k) > 0.0)) {
@@ -132,11 +132,7 @@ PoleLayout MakePoleLayout(const MultipoleScaleOptions& o, int num_poles,
   const double first = o.first_pole_centre_m - 0.5 * (num_poles - 1) * p - 0.5 * p;
   const int mid = (num_poles - 1) / 2;
   std::mt19937_64 rng(imp.seed);
-  auto gauss = [&rng]() {  // Box-Muller on the standard's fully specified engine
-    const double u1 = (static_cast<double>(rng() >> 11) + 1.0) * 0x1.0p-53;
-    const double u2 = static_cast<double>(rng() >> 11) * 0x1.0p-53;
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);
-  };
+  auto gauss = [&rng] { return StandardNormal(rng); };
   for (int j = 0; j <= num_poles; ++j) {
     double b = first + j * p;
     if (imp.pitch_sigma_m > 0) b += imp.pitch_sigma_m * gauss();

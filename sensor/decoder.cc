@@ -4,7 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "sensor/constants.h"
+#include "common/constants.h"
 
 namespace xmr::sensor {
 

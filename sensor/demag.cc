@@ -3,7 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "sensor/constants.h"
+#include "common/constants.h"
 
 namespace xmr::sensor {
 namespace {

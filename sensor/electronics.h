@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <string>
 
-#include "sensor/random.h"
+#include "common/random.h"
 
 namespace xmr::sensor {
 

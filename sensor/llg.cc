@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "sensor/constants.h"
+#include "common/constants.h"
 
 namespace xmr::sensor {
 namespace {

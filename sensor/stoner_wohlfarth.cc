@@ -5,17 +5,12 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "sensor/constants.h"
+#include "common/constants.h"
+#include "common/random.h"
 #include "sensor/demag.h"
 
 namespace xmr::sensor {
 namespace {
-
-double Gauss(std::mt19937_64& rng) {  // Box-Muller on the standard's fully specified engine
-  const double u1 = (static_cast<double>(rng() >> 11) + 1.0) * 0x1.0p-53;
-  const double u2 = static_cast<double>(rng() >> 11) * 0x1.0p-53;
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);
-}
 
 // Inverse of the standard normal CDF (Acklam's rational approximation, |rel. error| < 1.2e-9).
 double NormalQuantile(double p) {
@@ -76,7 +71,7 @@ SwFilm::SwFilm(const FilmOptions& o) : o_(o) {
   // run of neighbouring H_K quantiles (the hard tail) still covers all directions evenly.
   const double u0 = static_cast<double>(rng() >> 11) * 0x1.0p-53;
   for (int i = 0; i < o.grains; ++i) {
-    const double z = o.stratified ? NormalQuantile((i + 0.5) / o.grains) : Gauss(rng);
+    const double z = o.stratified ? NormalQuantile((i + 0.5) / o.grains) : StandardNormal(rng);
     const double hk = o.hk_median_A_per_m * std::exp(o.hk_sigma * z);
     double psi;
     if (o.easy_axis == EasyAxisDistribution::kIsotropic) {
@@ -85,7 +80,7 @@ SwFilm::SwFilm(const FilmOptions& o) : o_(o) {
                                     : static_cast<double>(rng() >> 11) * 0x1.0p-53;
       psi = kPi * u;
     } else {
-      psi = (o.easy_axis_mean_deg + o.easy_axis_sigma_deg * Gauss(rng)) * kPi / 180.0;
+      psi = (o.easy_axis_mean_deg + o.easy_axis_sigma_deg * StandardNormal(rng)) * kPi / 180.0;
     }
     grains_.push_back({hk, psi, w * (1.0 - o.hard_fraction)});
   }

@@ -4,6 +4,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "common/random.h"
+
 namespace xmr::sim {
 
 // The paper's calibration sweep: monotonic from `start` to `turn`, then back to `end`, in steps
@@ -14,8 +16,5 @@ std::vector<double> CalibrationSweep(double start, double turn, double end, doub
 // to a random target (seeded) at least `min_move` away, in steps of `step`; `moves` moves.
 std::vector<double> ValidationRun(double lo, double hi, double step, double min_move, int moves,
                                   uint64_t seed);
-
-// Uniform [0, 1) from a 64-bit engine output, identical on every platform.
-inline double UnitFromBits(uint64_t bits) { return static_cast<double>(bits >> 11) * 0x1.0p-53; }
 
 }  // namespace xmr::sim

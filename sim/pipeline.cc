@@ -4,7 +4,9 @@
 #include <memory>
 #include <stdexcept>
 
+#include "common/constants.h"
 #include "compensator/angle.h"
+#include "dynamics/film_dynamics.h"
 #include "fitting/refine.h"
 #include "scale/cuboid_scale.h"
 #include "scale/multipole_scale.h"
@@ -14,14 +16,11 @@
 #include "sensor/electronics.h"
 #include "sensor/film_state.h"
 #include "sensor/stoner_wohlfarth.h"
-#include "sim/file_io.h"
-#include "sim/film_dynamics.h"
 #include "sim/motion.h"
 
 namespace xmr::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 namespace cmp = xmr::compensator;
 
 std::unique_ptr<scale::FieldSource> MakeScale(const Scenario& s) {
@@ -65,10 +64,10 @@ void Motion(const Scenario& s, std::vector<double>* cal, std::vector<double>* va
       break;
     }
     case MotionProfile::kCsv: {
-      const CsvTable t = ReadCsv(v.csv);
-      run = compensator::Unwrap(t.Numeric("x_deg"), 360.0);
+      run = v.trajectory_deg;  // loaded by the scenario reader
       if (run.size() < 3)
-        throw std::invalid_argument(v.csv + ": the trajectory has fewer than 3 samples");
+        throw std::invalid_argument("motion.validation.csv '" + v.csv +
+                                    "': the trajectory has fewer than 3 samples");
       const double shift = 360.0 * std::round((mid - run.front()) / 360.0);  // keep the phase
       for (double& x : run) x += shift;
       break;
@@ -201,7 +200,7 @@ Simulation Simulate(const Scenario& s) {
         states[g].push_back(sensor::StateOf(qs));
       }
     } else {
-      FieldSchedule fs;
+      dynamics::FieldSchedule fs;
       fs.t_s = t;
       // Strictly increasing times: a standstill sample gets a nanosecond.
       for (size_t k = 1; k < n; ++k)
@@ -210,11 +209,11 @@ Simulation Simulate(const Scenario& s) {
         fs.h_A_per_m.emplace_back(h[l][k].x() + bias.x(), h[l][k].y() + bias.y(), 0.0);
       const std::vector<Eigen::Vector3d> m0(films[g].size(),
                                             Eigen::Vector3d(std::cos(th0), std::sin(th0), 0));
-      IntegratorOptions io;
+      dynamics::IntegratorOptions io;
       io.rtol = 1e-6;  // angles to ~1e-6 rad; the quasi-static comparison is 0.05 deg
       io.atol = 1e-8;
       io.max_step_s = 1e-6;  // catches the onset of a switching event between samples
-      const auto tr = IntegrateLlg(films[g], fs, m0, io);
+      const auto tr = dynamics::IntegrateLlg(films[g], fs, m0, io);
       for (size_t k = 0; k < n; ++k) states[g].push_back(sensor::StateOf(films[g], tr.m[k]));
     }
   }
@@ -283,11 +282,7 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
   if (!r.calibration.success)
     throw std::runtime_error("scenario '" + s.name +
                              "': calibration failed: " + r.calibration.message);
-  r.mode = s.mode == "auto"
-               ? (s.model_input == cmp::ModelInput::kReference ? cmp::CompensationMode::kInverse
-                                                               : cmp::CompensationMode::kFeedOutput)
-           : s.mode == "inverse" ? cmp::CompensationMode::kInverse
-                                 : cmp::CompensationMode::kFeedOutput;
+  r.mode = cmp::ParseMode(s.mode, s.model_input);
   cmp::LaggingDomainParams params = r.calibration.params;
   size_t report_from = 0;  // first validation sample rated
   if (s.refine) {

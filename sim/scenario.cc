@@ -1,7 +1,5 @@
 #include "sim/scenario.h"
 
-#include <yaml-cpp/yaml.h>
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -10,14 +8,14 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "sim/file_io.h"
+#include "common/constants.h"
+#include "common/format.h"
 
 namespace xmr::sim {
 namespace {
 
-constexpr double kMu0 = 1.25663706212e-6;
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
-constexpr double kMilliTesla = 1e-3 / kMu0;  // mT -> A/m
+constexpr double kDeg = kDegToRad;
+constexpr double kMilliTesla = kAPerMPerMilliTesla;  // mT -> A/m
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // One scenario key: how to read it from YAML, write it back, and set it from a sweep.
@@ -27,10 +25,6 @@ struct Key {
   std::function<void(Scenario&, const std::string& text, const std::string& where)> parse;
   std::function<std::string(const Scenario&)> print;
 };
-
-std::string Where(const std::string& src, const YAML::Node& n) {
-  return src + ":" + std::to_string(n.Mark().line + 1);
-}
 
 double ParseNumber(const std::string& text, const std::string& where, const std::string& key) {
   size_t used = 0;
@@ -389,28 +383,6 @@ std::string Suggest(const std::string& path) {
   return best && best_len >= 3 ? " (did you mean '" + best->path + "'?)" : "";
 }
 
-void Walk(Scenario& s, const YAML::Node& node, const std::string& prefix, const std::string& src) {
-  if (!node.IsMap())
-    throw std::invalid_argument(Where(src, node) + ": expected a map of keys" +
-                                (prefix.empty() ? "" : " under '" + prefix + "'"));
-  for (const auto& kv : node) {
-    const std::string key = kv.first.as<std::string>();
-    const std::string path = prefix.empty() ? key : prefix + "." + key;
-    const YAML::Node& v = kv.second;
-    if (v.IsMap()) {
-      Walk(s, v, path, src);
-      continue;
-    }
-    const Key* k = FindKey(path);
-    if (!k)
-      throw std::invalid_argument(Where(src, kv.first) + ": unknown key '" + path + "'" +
-                                  Suggest(path));
-    if (!v.IsScalar())
-      throw std::invalid_argument(Where(src, v) + ": key '" + path + "': expected a single value");
-    k->parse(s, v.Scalar(), Where(src, v));
-  }
-}
-
 void ValidateModules(const Scenario& s, const std::string& src) {
   std::string why;
   auto check = [&](bool ok, const char* what) {
@@ -473,67 +445,10 @@ Scenario DefaultScenario() {
   s.film.hard_hk_median_A_per_m = 20 * kMilliTesla;
   s.film.hard_hk_sigma = 0.7;
   s.electronics.noise_density_V_per_sqrtHz = 20e-9;
-  s.calibration = {6.0, 2.0, 0, 0, MotionProfile::kRandom, 3, ""};
-  s.validation = {6.0, 2.0, 24, 200.0, MotionProfile::kRandom, 3, ""};
+  s.calibration = {6.0, 2.0, 0, 0, MotionProfile::kRandom, 3, "", {}};
+  s.validation = {6.0, 2.0, 24, 200.0, MotionProfile::kRandom, 3, "", {}};
   s.domains = 4;
   return s;
-}
-
-Scenario ParseScenario(const std::string& text, const std::string& src) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw std::invalid_argument(src + ":" + std::to_string(e.mark.line + 1) +
-                                ": not valid YAML: " + e.msg);
-  }
-  Scenario s = DefaultScenario();
-  if (root.IsNull())
-    throw std::invalid_argument(
-        src + ": empty scenario; expected a map of keys (see scenarios/README.md)");
-  Walk(s, root, "", src);
-  ValidateModules(s, src);
-  return s;
-}
-
-Scenario LoadScenario(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::invalid_argument(path + ": cannot open the scenario for reading");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  Scenario s = ParseScenario(ss.str(), path);
-  // A trajectory file is named relative to the scenario that names it.
-  if (!s.validation.csv.empty() && std::filesystem::path(s.validation.csv).is_relative())
-    s.validation.csv = (std::filesystem::path(path).parent_path() / s.validation.csv).string();
-  return s;
-}
-
-std::string ScenarioToYaml(const Scenario& s) {
-  std::ostringstream o;
-  std::string last_group;
-  for (const auto& k : Keys()) {
-    const auto dot = k.path.rfind('.');
-    const std::string group = dot == std::string::npos ? "" : k.path.substr(0, dot);
-    const std::string leaf = dot == std::string::npos ? k.path : k.path.substr(dot + 1);
-    if (group != last_group) {
-      // Open the nested maps that differ from the previous key's.
-      size_t common = 0;
-      const auto split = [](const std::string& g) {
-        std::vector<std::string> parts;
-        std::stringstream ss(g);
-        std::string p;
-        while (std::getline(ss, p, '.')) parts.push_back(p);
-        return parts;
-      };
-      const auto a = split(last_group), b = split(group);
-      while (common < a.size() && common < b.size() && a[common] == b[common]) ++common;
-      for (size_t i = common; i < b.size(); ++i) o << std::string(2 * i, ' ') << b[i] << ":\n";
-      last_group = group;
-    }
-    const size_t depth = group.empty() ? 0 : std::count(group.begin(), group.end(), '.') + 1;
-    o << std::string(2 * depth, ' ') << leaf << ": " << k.print(s) << "\n";
-  }
-  return o.str();
 }
 
 void SetScenarioValue(Scenario* s, const std::string& key, double value) {
@@ -542,5 +457,22 @@ void SetScenarioValue(Scenario* s, const std::string& key, double value) {
   k->parse(*s, FormatDouble(value), "--set " + key);
   ValidateModules(*s, "--set " + key);
 }
+
+void SetScenarioKey(Scenario* s, const std::string& path, const std::string& text,
+                    const std::string& where) {
+  const Key* k = FindKey(path);
+  if (!k) throw std::invalid_argument(where + ": unknown key '" + path + "'" + Suggest(path));
+  k->parse(*s, text, where);
+}
+
+bool IsScenarioKey(const std::string& path) { return FindKey(path) != nullptr; }
+
+std::vector<std::pair<std::string, std::string>> ScenarioKeyValues(const Scenario& s) {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& k : Keys()) out.emplace_back(k.path, k.print(s));
+  return out;
+}
+
+void ValidateScenario(const Scenario& s, const std::string& source) { ValidateModules(s, source); }
 
 }  // namespace xmr::sim

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "compensator/lagging_domain.h"
@@ -31,6 +32,8 @@ struct MotionSegment {
   MotionProfile profile = MotionProfile::kRandom;
   int cycles = 3;   // validation (constant, sinusoidal): back-and-forth cycles
   std::string csv;  // validation (csv): trajectory file, relative to the scenario
+  // validation (csv): the file's x_deg column, loaded by the scenario reader [electrical deg]
+  std::vector<double> trajectory_deg;
 };
 
 struct Scenario {
@@ -58,8 +61,8 @@ struct Scenario {
   bool ellipse_correction = true;
   // Motion.
   double speed_m_per_s = 0.01;  // [m/s] for the scale; [electrical periods/s] x period otherwise
-  MotionSegment calibration{3.0, 1.0, 0, 0, MotionProfile::kRandom, 3, ""};
-  MotionSegment validation{4.0, 1.0, 20, 30.0, MotionProfile::kRandom, 3, ""};
+  MotionSegment calibration{3.0, 1.0, 0, 0, MotionProfile::kRandom, 3, "", {}};
+  MotionSegment validation{4.0, 1.0, 20, 30.0, MotionProfile::kRandom, 3, "", {}};
   // Compensator.
   int domains = 5;
   double length_deg = 0.0;
@@ -75,14 +78,22 @@ struct Scenario {
   double period_length_m() const;
 };
 
-// Parses a scenario file; throws std::invalid_argument naming file, line and key.
-Scenario LoadScenario(const std::string& path);
-Scenario ParseScenario(const std::string& yaml_text, const std::string& source_name);
 // The built-in default (amr_default).
 Scenario DefaultScenario();
-// The resolved scenario as YAML (every key, with its value), stored in every output.
-std::string ScenarioToYaml(const Scenario& s);
-// Sets one key ("scale.distance_mm") to a number, as `sweep --set` does; throws on unknown keys.
+
+// The scenario schema: every key ("scale.distance_mm"), its unit conversion and limits. Readers
+// of scenario files (io/scenario_yaml.h) and `--set` go through it, so that a key means the same
+// wherever it is typed.
+// Sets one key from its text as written in a scenario file; `where` (file:line, or the option)
+// starts every message. Throws std::invalid_argument for an unknown key or a bad value.
+void SetScenarioKey(Scenario* s, const std::string& path, const std::string& text,
+                    const std::string& where);
+bool IsScenarioKey(const std::string& path);
+// Every key with its value as scenario text, in the documented order.
+std::vector<std::pair<std::string, std::string>> ScenarioKeyValues(const Scenario& s);
+// Cross-key checks (module options, ADC headroom, motion); throws naming `source`.
+void ValidateScenario(const Scenario& s, const std::string& source);
+// Sets one key to a number, as `sweep --set` does; throws on unknown keys.
 void SetScenarioValue(Scenario* s, const std::string& key, double value);
 
 }  // namespace xmr::sim

@@ -1,5 +1,5 @@
 // Batch paths against the plain per-sample path (CompensateLog), to 1e-12.
-#include "compensator/batch.h"
+#include "compensator/batch/batch.h"
 
 #include <gtest/gtest.h>
 

@@ -9,8 +9,8 @@
 
 #include "compensator/angle.h"
 #include "compensator/metrics.h"
-#include "sim/example_log.h"
 #include "sim/motion.h"
+#include "tests/support/example_log.h"
 #include "tests/support/fixtures.h"
 
 namespace xmr::compensator {
@@ -81,8 +81,8 @@ TEST(Calibration, OutputFedModelCompensatesItsOwnSweep) {
   // Paper default: the sensor output feeds the model. Calibrated on a reference-driven truth,
   // the output-fed model is an approximation; the test measures how good.
   const auto truth = testing::TypicalTruth();
-  sim::ExampleLogOptions eo;
-  const auto log = sim::MakeExampleLog(eo);
+  xmr::testing::ExampleLogOptions eo;
+  const auto log = xmr::testing::MakeExampleLog(eo);
   CalibrationOptions o;
   o.num_domains = 8;
   const auto c = Calibrate(log.cal_x, log.cal_y, o);
@@ -98,13 +98,13 @@ TEST(Calibration, OutputFedModelCompensatesItsOwnSweep) {
 }
 
 TEST(Calibration, CommonModeHarmonicsThreeTimesTheHysteresisDoNotLeak) {
-  sim::ExampleLogOptions eo;
+  xmr::testing::ExampleLogOptions eo;
   const double hyst = eo.truth.loop_width();  // 0.57 deg
   eo.harmonic2_deg = 3.0 * hyst;
   eo.harmonic4_deg = 0.5 * hyst;
   eo.noise_deg = 0.002;
   eo.seed = 5;
-  const auto log = sim::MakeExampleLog(eo);
+  const auto log = xmr::testing::MakeExampleLog(eo);
   for (ModelInput input : {ModelInput::kOutput, ModelInput::kReference}) {
     CalibrationOptions o;
     o.num_domains = 5;
@@ -136,7 +136,7 @@ TEST(Calibration, CommonModeHarmonicsThreeTimesTheHysteresisDoNotLeak) {
 TEST(Calibration, HammingFilterKeepsConstantsAndLinesAndCutsNoise) {
   std::vector<double> c(50, 3.0), line(50), noisy(2000);
   for (int i = 0; i < 50; ++i) line[i] = 0.5 * i;
-  sim::GaussianSource g(3);
+  xmr::GaussianSource g(3);
   for (auto& v : noisy) v = g.Next();
   for (double v : HammingSmooth(c, 9)) EXPECT_DOUBLE_EQ(v, 3.0);
   const auto ls = HammingSmooth(line, 9);

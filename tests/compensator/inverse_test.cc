@@ -19,9 +19,9 @@ LaggingDomainParams RandomParams(int n, uint64_t seed) {
   p.period = 0;
   double phi = 0;
   for (int i = 0; i < n; ++i) {
-    phi += 0.2 + 3.0 * sim::UnitFromBits(rng());
+    phi += 0.2 + 3.0 * xmr::UnitFromBits(rng());
     p.phi.push_back(phi);
-    p.w.push_back((0.6 / n) * sim::UnitFromBits(rng()));
+    p.w.push_back((0.6 / n) * xmr::UnitFromBits(rng()));
   }
   return p;
 }

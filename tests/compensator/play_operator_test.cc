@@ -28,7 +28,7 @@ std::vector<double> RandomWalk(size_t n, double step, uint64_t seed, double star
   double dir = 1;
   for (size_t k = 1; k < n; ++k) {
     if (rng() % 97 == 0) dir = -dir;
-    v.push_back(v.back() + dir * step * sim::UnitFromBits(rng()));
+    v.push_back(v.back() + dir * step * xmr::UnitFromBits(rng()));
   }
   return v;
 }

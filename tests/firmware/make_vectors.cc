@@ -7,8 +7,8 @@
 
 #include "compensator/angle.h"
 #include "compensator/lagging_domain.h"
+#include "io/params_json.h"
 #include "sim/motion.h"
-#include "sim/params_io.h"
 
 // A C float literal that reads back the same float.
 std::string F(float v) {
@@ -25,7 +25,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   using namespace xmr;
-  const sim::StoredParams sp = sim::ReadParamsJson(argv[1]);
+  const io::StoredParams sp = xmr::io::ReadParamsJson(argv[1]);
   const auto xu = sim::ValidationRun(0, 1800, 0.37, 20, 40, 77);
   const size_t n = std::min<size_t>(xu.size(), 4000);
   compensator::Compensator<float> cf(sp.params, compensator::CompensationMode::kFeedOutput);

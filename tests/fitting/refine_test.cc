@@ -8,10 +8,13 @@
 
 #include "compensator/angle.h"
 #include "compensator/metrics.h"
-#include "sim/example_log.h"
+#include "io/hdf5_dataset.h"
+#include "io/params_json.h"
+#include "io/scenario_yaml.h"
 #include "sim/motion.h"
 #include "sim/pipeline.h"
 #include "sim/scenario.h"
+#include "tests/support/example_log.h"
 #include "tests/support/fixtures.h"
 
 namespace xmr::fitting {
@@ -54,19 +57,19 @@ TEST(Refine, RecoversLagsAndWeightsFromAPerturbedStart) {
 }
 
 TEST(Refine, IsNeverWorseThanItsStart) {
-  sim::ExampleLogOptions eo;
+  xmr::testing::ExampleLogOptions eo;
   eo.harmonic2_deg = 1.0;
   eo.noise_deg = 0.01;
-  const auto log = sim::MakeExampleLog(eo);
+  const auto log = xmr::testing::MakeExampleLog(eo);
   const std::vector<Trace> traces = {{log.cal_x, log.cal_y}};
   std::mt19937_64 rng(5);
   for (int trial = 0; trial < 8; ++trial) {
     cmp::LaggingDomainParams start{{}, {}, 360.0};
     double phi = 0;
     for (int i = 0; i < 5; ++i) {
-      phi += 0.5 + 3.0 * sim::UnitFromBits(rng());
+      phi += 0.5 + 3.0 * xmr::UnitFromBits(rng());
       start.phi.push_back(phi);
-      start.w.push_back(0.1 * sim::UnitFromBits(rng()) - 0.02);  // some negative
+      start.w.push_back(0.1 * xmr::UnitFromBits(rng()) - 0.02);  // some negative
     }
     const RefineSummary r = Refine(start, traces, {});
     EXPECT_LE(r.final_cost, r.initial_cost) << trial;
@@ -140,7 +143,8 @@ TEST(Refine, ImprovesOnADuhemModel) {
 }
 
 TEST(Refine, ImprovesOnTheSimulatedTmrScenario) {
-  sim::Scenario s = sim::LoadScenario(std::string(XMR_SOURCE_DIR) + "/scenarios/tmr_default.yaml");
+  sim::Scenario s =
+      xmr::io::LoadScenario(std::string(XMR_SOURCE_DIR) + "/scenarios/tmr_default.yaml");
   const sim::Simulation run = sim::Simulate(s);
   const Trace cal{run.calibration.x_deg, run.calibration.y_deg};
   const size_t half = run.validation.x_deg.size() / 2;

@@ -7,10 +7,14 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
+#include "io/hdf5_dataset.h"
+#include "io/params_json.h"
+#include "io/scenario_yaml.h"
 #include "sim/pipeline.h"
 #include "sim/scenario.h"
 
 namespace xmr::sim {
+using namespace xmr::io;
 namespace {
 
 namespace fs = std::filesystem;

@@ -6,8 +6,8 @@
 
 #include <cmath>
 
+#include "common/constants.h"
 #include "scale/multipole_scale.h"
-#include "sensor/constants.h"
 #include "sensor/decoder.h"
 #include "sensor/electronics.h"
 

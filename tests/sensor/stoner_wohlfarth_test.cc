@@ -6,8 +6,8 @@
 #include <cmath>
 #include <complex>
 
+#include "common/constants.h"
 #include "scale/cuboid_scale.h"
-#include "sensor/constants.h"
 #include "sensor/demag.h"
 
 namespace xmr::sensor {

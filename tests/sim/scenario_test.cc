@@ -10,10 +10,13 @@
 #include <thread>
 
 #include "compensator/angle.h"
-#include "sim/hdf5_io.h"
+#include "io/hdf5_dataset.h"
+#include "io/params_json.h"
+#include "io/scenario_yaml.h"
 #include "sim/pipeline.h"
 
 namespace xmr::sim {
+using namespace xmr::io;
 namespace {
 
 std::string Error(const std::string& yaml) {
@@ -98,6 +101,7 @@ TEST(Simulation, SameScenarioAndSeedGiveABitIdenticalFile) {
 }  // namespace xmr::sim
 
 namespace xmr::sim {
+using namespace xmr::io;
 namespace {
 
 const char* kSmall =

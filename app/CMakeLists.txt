@@ -1,0 +1,24 @@
+# The xmrsim command line: one file per subcommand (parse the options, call the libraries,
+# print). xmr_app holds the subcommands so that tests and benchmarks call them directly; main.cc
+# is the only translation unit that includes CLI11 (its header is slow to compile).
+add_library(xmr_app STATIC support.cc calibrate.cc compensate.cc hme.cc suitability.cc
+            export_c.cc run.cc simulate.cc sweep.cc)
+add_library(xmr::app ALIAS xmr_app)
+target_include_directories(xmr_app PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(xmr_app PUBLIC xmr::io xmr::sim
+                      PRIVATE xmr::compensator xmr::compensator_batch xmr::fitting xmr::common
+                              nlohmann_json::nlohmann_json)
+xmr_set_warnings(xmr_app)
+
+add_executable(xmrsim main.cc)
+# glog: the application, not the fitting library, decides how loud Ceres may be.
+target_link_libraries(xmrsim PRIVATE xmr::app xmr::common CLI11::CLI11 glog::glog)
+xmr_set_warnings(xmrsim)
+# The executable sits at build/xmrsim, where the README's command runs it; the plot scripts sit
+# at build/share/xmrsim/tools, where it finds them (as it does <prefix>/share/xmrsim/tools).
+set_target_properties(xmrsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+foreach(script plot_run.py plot_sweep.py)
+  configure_file(${PROJECT_SOURCE_DIR}/tools/${script}
+                 ${PROJECT_BINARY_DIR}/share/xmrsim/tools/${script} COPYONLY)
+endforeach()
+install(TARGETS xmrsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

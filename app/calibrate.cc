@@ -1,0 +1,93 @@
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "app/commands.h"
+#include "app/support.h"
+#include "compensator/calibration.h"
+#include "fitting/refine.h"
+#include "io/params_json.h"
+
+namespace xmr::app {
+namespace cmp = xmr::compensator;
+using nlohmann::json;
+using namespace xmr::io;
+
+int RunCalibrate(const CalibrateCommand& c, std::ostream& out) {
+  const double period = c.format.Period();
+  if (c.domains < 1)
+    throw std::invalid_argument("--domains " + std::to_string(c.domains) + "; expected N >= 1");
+  if (!(c.length >= 0)) throw std::invalid_argument("--length must be > 0, or omitted to detect L");
+  cmp::CalibrationOptions o;
+  o.num_domains = c.domains;
+  o.length = c.length;
+  o.input = cmp::ParseModelInput(c.model_input);
+  o.period = period;
+  o.filter_window = c.filter_window;
+  std::string why;
+  if (!o.IsValid(&why)) throw std::invalid_argument(why);
+  StoredParams sp;
+  sp.model_input = o.input;
+  sp.mode = cmp::ParseMode(c.mode, o.input);
+  CheckOutputPath(c.output, c.force);
+  const CsvTable t = LoadTable(c.input, "calibration");
+  const auto x = t.Numeric(c.format.x_column);
+  const auto y = t.Numeric(c.format.y_column);
+  const cmp::CalibrationSummary s = cmp::Calibrate(x, y, o);
+  if (!s.success)
+    throw std::invalid_argument(LineOf(t, s.failure_index) + ": calibration failed: " + s.message);
+  sp.params = s.params;
+  sp.length = s.length;
+  json refinement;
+  if (c.refine) {
+    const fitting::Trace cal{x, y};
+    fitting::RefineOptions ro;
+    ro.input = o.input;
+    ro.period = period;
+    if (!c.holdout.empty()) {
+      const CsvTable h = LoadTable(c.holdout, "validation");
+      const fitting::Trace hold{h.Numeric(c.format.x_column), h.Numeric(c.format.y_column)};
+      fitting::SelectionOptions so;
+      so.max_domains = c.max_domains > 0 ? c.max_domains : c.domains;
+      so.mode = sp.mode;
+      so.refine = ro;
+      const fitting::SelectionSummary sel = fitting::SelectAndRefine(cal, hold, o, so);
+      if (!sel.success) throw std::invalid_argument(c.input + ": " + sel.message);
+      sp.params = sel.refined.params;
+      sp.length = sel.length;
+      out << sel.BriefReport();
+      refinement = {{"initial_objective", sel.refined.initial_cost},
+                    {"refined_objective", sel.refined.final_cost},
+                    {"domains", sel.domains},
+                    {"length", sel.length},
+                    {"holdout", c.holdout},
+                    {"holdout_hme_before", sel.holdout_hme_before},
+                    {"holdout_hme_paper", sel.holdout_hme_paper},
+                    {"holdout_hme_refined", sel.holdout_hme_refined}};
+    } else {
+      const fitting::Trace traces[] = {cal};
+      const fitting::RefineSummary r = fitting::Refine(s.params, traces, ro);
+      if (!r.success) throw std::invalid_argument(c.input + ": " + r.message);
+      sp.params = r.params;
+      out << r.BriefReport();
+      refinement = {{"initial_objective", r.initial_cost},
+                    {"refined_objective", r.final_cost},
+                    {"domains", r.params.num_domains()}};
+    }
+  }
+  sp.unit = c.format.unit;
+  sp.source = std::filesystem::path(c.input).filename().string();
+  if (sp.mode == cmp::CompensationMode::kInverse)
+    cmp::InverseOf(sp.params);  // throws if impossible
+  WriteAtomically(c.output, c.force, [&](std::ostream& os) {
+    json pj = json::parse(ParamsToJson(sp, &s));
+    if (!refinement.is_null()) pj["refinement"] = refinement;
+    os << pj.dump(2) << "\n";
+  });
+  out << s.BriefReport() << "wrote " << c.output << " (mode " << cmp::ToString(sp.mode) << ")\n";
+  return 0;
+}
+
+}  // namespace xmr::app

@@ -1,0 +1,94 @@
+#pragma once
+// The xmrsim subcommands, free of the command-line parser so that tests call them directly.
+// Each throws std::invalid_argument with one clear line (file, line or option, expected value)
+// on bad input, before any output file is created.
+
+#include <cstdint>
+#include <ostream>
+#include <string>
+#include <vector>
+
+namespace xmr::app {
+
+// How a log's columns are read.
+struct LogFormat {
+  std::string unit = "deg";       // deg | rad | mm | um | m
+  double period = -1.0;           // [unit]; < 0 = from the unit (360, 2 pi, 0 = no wrapping)
+  std::string x_column = "x";     // reference
+  std::string y_column = "y";     // sensor output
+  double period_length_mm = 0.0;  // one period's length [mm], to report micrometres; 0 = none
+  double Period() const;          // validated; throws on an unknown unit
+};
+
+struct CalibrateCommand {
+  std::string input, output;
+  int domains = 5;
+  double length = 0.0;  // [unit]; 0 = detect
+  std::string model_input = "output";
+  std::string mode = "auto";  // auto | feed_output | inverse
+  int filter_window = 0;
+  bool refine = false;  // Ceres refinement of phi and w after the paper's calibration
+  int max_domains = 0;  // with a holdout: search N = 1..max_domains (0 = --domains)
+  std::string holdout;  // held-out log scoring the N/L search (CSV or HDF5 /validation)
+  bool force = false;
+  LogFormat format;
+};
+
+struct CompensateCommand {
+  std::string input, params, output;
+  bool force = false;
+  LogFormat format;
+};
+
+struct HmeCommand {
+  std::string input;
+  std::string column;  // "" = y, and y_comp too when present
+  bool json = false;
+  double grid_step = 0.0;
+  LogFormat format;
+};
+
+struct SuitabilityCommand {
+  std::string input;
+  double settle_length = 0.0;
+  double max_relative_spread = 0.25;
+  bool json = false;
+  LogFormat format;
+};
+
+struct ExportCCommand {
+  std::string params, output;
+  std::string format = "float";        // float | q32 | q16
+  std::string name = "xmr_ld_params";  // prefix of the arrays; its upper case prefixes the macros
+  bool force = false;
+};
+
+struct RunCommand {
+  std::string scenario;    // "" = the built-in default (amr_default)
+  std::string output_dir;  // "" = print only
+  bool force = false;
+};
+
+struct SimulateCommand {
+  std::string scenario, output;
+  bool force = false;
+};
+
+struct SweepCommand {
+  std::string scenario, output_dir;
+  std::vector<std::string> sets;  // KEY=START:STOP:COUNT
+  int threads = 1;
+  bool force = false;
+  bool progress = true;
+};
+
+int RunCalibrate(const CalibrateCommand& c, std::ostream& out);
+int RunCompensate(const CompensateCommand& c, std::ostream& out);
+int RunHme(const HmeCommand& c, std::ostream& out);
+int RunSuitability(const SuitabilityCommand& c, std::ostream& out);
+int RunExportC(const ExportCCommand& c, std::ostream& out);
+int RunScenario(const RunCommand& c, std::ostream& out);
+int RunSimulate(const SimulateCommand& c, std::ostream& out);
+int RunSweep(const SweepCommand& c, std::ostream& out);
+
+}  // namespace xmr::app

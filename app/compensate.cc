@@ -1,0 +1,47 @@
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "app/commands.h"
+#include "app/support.h"
+#include "compensator/lagging_domain.h"
+#include "io/params_json.h"
+
+namespace xmr::app {
+namespace cmp = xmr::compensator;
+using nlohmann::json;
+using namespace xmr::io;
+
+int RunCompensate(const CompensateCommand& c, std::ostream& out) {
+  const StoredParams sp = ReadParamsJson(c.params);
+  if (c.format.unit != sp.unit)
+    throw std::invalid_argument("--unit " + c.format.unit + " but " + c.params +
+                                " was calibrated in " + sp.unit);
+  if (c.format.period >= 0 && c.format.period != sp.params.period)
+    throw std::invalid_argument("--period differs from the calibrated period in " + c.params);
+  CheckOutputPath(c.output, c.force);
+  const CsvTable t = LoadTable(c.input, "validation");
+  for (const char* col : {"y_comp", "e_hat"}) {
+    if (t.HasColumn(col))
+      throw std::invalid_argument(c.input + ": already has a column '" + col +
+                                  "'; it would be overwritten");
+  }
+  const auto y = t.Numeric(c.format.y_column);
+  std::vector<double> yc(y.size()), eh(y.size());
+  cmp::CompensateLog(sp.params, sp.mode, y, yc, eh);
+  WriteAtomically(c.output, c.force, [&](std::ostream& os) {
+    for (const auto& h : t.header) os << h << ",";
+    os << "y_comp,e_hat\n";
+    for (size_t r = 0; r < t.rows.size(); ++r) {
+      for (const auto& cell : t.rows[r]) os << cell << ",";
+      os << FormatDouble(yc[r]) << "," << FormatDouble(eh[r]) << "\n";
+    }
+  });
+  out << "compensated " << y.size() << " samples (" << cmp::ToString(sp.mode)
+      << ", N = " << sp.params.num_domains() << "); wrote " << c.output << "\n";
+  return 0;
+}
+
+}  // namespace xmr::app

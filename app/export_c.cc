@@ -1,0 +1,41 @@
+#include "compensator/export_c.h"
+
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "app/commands.h"
+#include "common/version.h"
+#include "io/files.h"
+#include "io/params_json.h"
+
+namespace xmr::app {
+namespace cmp = xmr::compensator;
+using nlohmann::json;
+using namespace xmr::io;
+
+int RunExportC(const ExportCCommand& c, std::ostream& out) {
+  const StoredParams sp = ReadParamsJson(c.params);
+  cmp::ExportCOptions o;
+  o.format = cmp::ParseCFormat(c.format);
+  o.name = c.name;
+  o.generator = std::string("xmrsim ") + kVersion;
+  o.params_file = std::filesystem::path(c.params).filename().string();
+  o.source = sp.source;
+  o.unit = sp.unit;
+  o.length = sp.length;
+  o.model_input = sp.model_input;
+  o.mode = sp.mode;
+  // The firmware core runs the feed-output kernel; the inverse mode's model is exported as such.
+  const cmp::LaggingDomainParams p =
+      sp.mode == cmp::CompensationMode::kInverse ? cmp::InverseOf(sp.params) : sp.params;
+  CheckOutputPath(c.output, c.force);
+  const std::string header = cmp::ExportCHeader(p, o);
+  WriteAtomically(c.output, c.force, [&](std::ostream& os) { os << header; });
+  out << "wrote " << c.output << " (" << c.format << ", N = " << p.num_domains() << ")\n";
+  return 0;
+}
+
+}  // namespace xmr::app

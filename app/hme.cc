@@ -1,0 +1,48 @@
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "app/commands.h"
+#include "app/support.h"
+
+namespace xmr::app {
+namespace cmp = xmr::compensator;
+using nlohmann::json;
+using namespace xmr::io;
+
+int RunHme(const HmeCommand& c, std::ostream& out) {
+  const double period = c.format.Period();
+  const CsvTable t = LoadTable(c.input, "validation");
+  const auto x = t.Numeric(c.format.x_column);
+  std::vector<std::string> cols;
+  if (!c.column.empty())
+    cols.push_back(c.column);
+  else {
+    cols.push_back(c.format.y_column);
+    if (t.HasColumn("y_comp")) cols.push_back("y_comp");
+  }
+  cmp::HmeOptions o = HmeOptionsFor(c.format, period);
+  o.grid_step = c.grid_step;
+  json j;
+  std::vector<cmp::HmeResult> res;
+  for (const auto& col : cols) {
+    const auto y = t.Numeric(col);
+    const auto r = cmp::ComputeHme(x, y, o);
+    if (!r.valid) throw std::invalid_argument(c.input + ": column '" + col + "': " + r.message);
+    res.push_back(r);
+    j[col] = HmeJson(r);
+  }
+  if (res.size() == 2) j["gain"] = cmp::Gain(res[0].hme, res[1].hme);
+  j["unit"] = c.format.unit;
+  if (c.json) {
+    out << j.dump(2) << "\n";
+  } else {
+    for (size_t i = 0; i < cols.size(); ++i) PrintHme(out, cols[i].c_str(), res[i], c.format.unit);
+    if (res.size() == 2) out << "gain = " << 100.0 * cmp::Gain(res[0].hme, res[1].hme) << " %\n";
+  }
+  return 0;
+}
+
+}  // namespace xmr::app

@@ -1,0 +1,153 @@
+// xmrsim command line. The only translation unit that includes CLI11 (its header is slow).
+#include <glog/logging.h>
+
+#include <CLI/CLI.hpp>
+#include <exception>
+#include <iostream>
+
+#include "app/commands.h"
+#include "common/version.h"
+
+namespace {
+
+void AddFormat(CLI::App* app, xmr::app::LogFormat* f, bool with_x = true) {
+  app->add_option("--unit", f->unit, "unit of the x and y columns: deg, rad, mm, um, m")
+      ->capture_default_str();
+  app->add_option("--period", f->period,
+                  "period of x and y in --unit (0 = no wrapping; default from --unit)");
+  if (with_x) app->add_option("--x-column", f->x_column, "reference column")->capture_default_str();
+  app->add_option("--y-column", f->y_column, "sensor-output column")->capture_default_str();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace xmr::app;
+  // Ceres reports through glog even when its own logging is silent; a failed fit is reported once,
+  // by the command. The program (not the fitting library) keeps glog on stderr and quiet.
+  FLAGS_logtostderr = true;
+  FLAGS_minloglevel = 3;
+  CLI::App app{
+      "xmrsim: virtual magnetoresistive encoder and Lagging-domain hysteresis compensator"};
+  app.set_version_flag("--version", std::string("xmrsim ") + xmr::kVersion);
+  app.require_subcommand(1);
+
+  CalibrateCommand cal;
+  auto* c = app.add_subcommand("calibrate",
+                               "calibrate the Lagging-domain model on one sweep (CSV: x, y)");
+  c->add_option("sweep", cal.input, "calibration sweep CSV")->required();
+  c->add_option("-o,--output", cal.output, "PARAMS.json to write")->required();
+  c->add_option("-N,--domains", cal.domains, "number of domains N")->capture_default_str();
+  c->add_option("-L,--length", cal.length, "saturation length L in --unit (default: detected)");
+  c->add_option("--input", cal.model_input, "signal fed to the model: output or reference")
+      ->check(CLI::IsMember({"output", "reference"}))
+      ->capture_default_str();
+  c->add_option("--mode", cal.mode, "compensation mode: auto, feed_output or inverse")
+      ->check(CLI::IsMember({"auto", "feed_output", "inverse"}))
+      ->capture_default_str();
+  c->add_option("--filter", cal.filter_window, "Hamming smoothing window [samples], 0 = off")
+      ->capture_default_str();
+  c->add_flag("--refine", cal.refine, "refine phi and w with Ceres after the paper's calibration");
+  c->add_option("--max-domains", cal.max_domains,
+                "with --holdout: search N = 1..max (default: --domains)");
+  c->add_option("--holdout", cal.holdout,
+                "held-out log (CSV or HDF5) that scores the N and L search");
+  c->add_flag("--force", cal.force, "replace an existing output file");
+  AddFormat(c, &cal.format);
+
+  CompensateCommand comp;
+  auto* p =
+      app.add_subcommand("compensate", "compensate a log (CSV with y) with calibrated parameters");
+  p->add_option("log", comp.input, "log CSV")->required();
+  p->add_option("--params", comp.params, "PARAMS.json from calibrate")->required();
+  p->add_option("-o,--output", comp.output, "CSV to write: the input columns plus y_comp and e_hat")
+      ->required();
+  p->add_flag("--force", comp.force, "replace an existing output file");
+  AddFormat(p, &comp.format, false);
+
+  HmeCommand hme;
+  auto* h = app.add_subcommand("hme", "hysteresis impact (HME), mean reversal B and gain of a log");
+  h->add_option("log", hme.input, "log CSV")->required();
+  h->add_option("--column", hme.column,
+                "output column to rate (default: y, and y_comp when present)");
+  h->add_option("--grid-step", hme.grid_step, "common grid step in --unit (default: median step)");
+  h->add_option("--period-length-mm", hme.format.period_length_mm,
+                "length of one period [mm], to report um");
+  h->add_flag("--json", hme.json, "print JSON");
+  AddFormat(h, &hme.format);
+
+  SuitabilityCommand suit;
+  auto* s = app.add_subcommand("suitability",
+                               "the paper's test: is the up-down error difference constant?");
+  s->add_option("sweep", suit.input, "straight up-and-down movement CSV")->required();
+  s->add_option("--settle", suit.settle_length,
+                "travel after the turn to leave out in --unit (default: detected)");
+  s->add_option("--max-spread", suit.max_relative_spread, "largest std/|mean| still suitable")
+      ->capture_default_str();
+  s->add_flag("--json", suit.json, "print JSON");
+  AddFormat(s, &suit.format);
+
+  ExportCCommand ex;
+  auto* x =
+      app.add_subcommand("export-c", "write calibrated parameters as a C header for firmware");
+  x->add_option("params", ex.params, "PARAMS.json from calibrate")->required();
+  x->add_option("-o,--output", ex.output, "header to write, e.g. lagging_domain_params.h")
+      ->required();
+  x->add_option("--format", ex.format, "float, q32 (binary angles, period 2^32) or q16")
+      ->check(CLI::IsMember({"float", "q32", "q16"}))
+      ->capture_default_str();
+  x->add_option("--name", ex.name, "C prefix of the arrays (macros in upper case)")
+      ->capture_default_str();
+  x->add_flag("--force", ex.force, "replace an existing output file");
+
+  RunCommand run;
+  auto* r = app.add_subcommand(
+      "run",
+      "simulate, calibrate, compensate and rate a scenario (default: the built-in amr_default)");
+  r->add_option("scenario", run.scenario, "scenario YAML (default: the built-in amr_default)");
+  r->add_option("-o,--output-dir", run.output_dir,
+                "folder for dataset.h5, report.json and plots (default: print only)");
+  r->add_flag("--force", run.force, "replace existing output files");
+
+  SimulateCommand simc;
+  auto* m = app.add_subcommand("simulate", "simulate a scenario into an HDF5 dataset");
+  m->add_option("scenario", simc.scenario, "scenario YAML")->required();
+  m->add_option("-o,--output", simc.output, "HDF5 file to write")->required();
+  m->add_flag("--force", simc.force, "replace an existing output file");
+
+  SweepCommand sw;
+  auto* w = app.add_subcommand("sweep",
+                               "run a scenario over a grid of key values (sweep.csv and a plot)");
+  w->add_option("scenario", sw.scenario, "scenario YAML")->required();
+  w->add_option("--set", sw.sets,
+                "KEY=START:STOP:COUNT, e.g. scale.distance_mm=0.2:1.5:14 (repeatable)")
+      ->required();
+  w->add_option("-j,--threads", sw.threads, "worker threads")->capture_default_str();
+  w->add_option("-o,--output-dir", sw.output_dir, "folder for sweep.csv and the plot")->required();
+  w->add_flag("--force", sw.force, "replace existing output files");
+  bool quiet = false;
+  w->add_flag("--quiet", quiet, "no progress bar");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    if (*c) return RunCalibrate(cal, std::cout);
+    if (*p) return RunCompensate(comp, std::cout);
+    if (*h) return RunHme(hme, std::cout);
+    if (*s) return RunSuitability(suit, std::cout);
+    if (*x) return RunExportC(ex, std::cout);
+    if (*r) return RunScenario(run, std::cout);
+    if (*m) return RunSimulate(simc, std::cout);
+    if (*w) {
+      sw.progress = !quiet;
+      return RunSweep(sw, std::cout);
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "xmrsim: error: " << e.what() << "\n";
+    return 2;
+  }
+  return 0;
+}

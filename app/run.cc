@@ -1,0 +1,99 @@
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "app/commands.h"
+#include "app/support.h"
+#include "io/hdf5_dataset.h"
+#include "io/params_json.h"
+#include "io/scenario_yaml.h"
+#include "sim/pipeline.h"
+
+namespace xmr::app {
+namespace cmp = xmr::compensator;
+using nlohmann::json;
+using namespace xmr::io;
+using namespace xmr::sim;
+
+namespace {
+
+json ReportJson(const Simulation& sim, const RunReport& r) {
+  const auto& s = sim.scenario;
+  json j{{"scenario", s.name},
+         {"sensor", s.sensor == sensor::BridgeKind::kAmr ? "amr" : "tmr"},
+         {"seed", s.seed},
+         {"unit", "deg"},
+         {"hme_before", r.before.hme},
+         {"hme_after", r.after.hme},
+         {"gain", r.gain},
+         {"mean_reversal_before", r.before.mean_reversal},
+         {"mean_reversal_after", r.after.mean_reversal},
+         {"period_length_m", s.period_length_m()},
+         {"calibration_samples", sim.calibration.x_deg.size()},
+         {"validation_samples", sim.validation.x_deg.size()},
+         {"suitability",
+          {{"relative_spread", r.suitability.relative_spread},
+           {"suitable", r.suitability.suitable},
+           {"verdict", r.suitability.verdict}}}};
+  if (r.before.hme_um > 0) {
+    j["hme_before_um"] = r.before.hme_um;
+    j["hme_after_um"] = r.after.hme_um;
+  }
+  StoredParams sp{
+      r.calibration.params, r.calibration.length, "deg", r.calibration.input, r.mode, s.name};
+  j["params"] = json::parse(ParamsToJson(sp, &r.calibration));
+  if (r.refined) {
+    j["refinement"] = {
+        {"domains", r.refined_domains},
+        {"length", r.refined_length},
+        {"initial_objective", r.initial_objective},
+        {"refined_objective", r.refined_objective},
+        {"paper_hme_after", r.paper_after.hme},
+        {"paper_gain", cmp::Gain(r.before.hme, r.paper_after.hme)},
+        {"rated_on", "second half of the validation run (the first half chose N and L)"}};
+    j["params"]["phi"] = r.final_params.phi;
+    j["params"]["w"] = r.final_params.w;
+    j["params"]["domains"] = r.final_params.num_domains();
+  }
+  j["resolved_scenario"] = ScenarioToYaml(s);
+  return j;
+}
+
+}  // namespace
+
+int RunScenario(const RunCommand& c, std::ostream& out) {
+  namespace fs = std::filesystem;
+  const Scenario sc = c.scenario.empty() ? DefaultScenario() : LoadScenario(c.scenario);
+  std::string h5, report;
+  if (!c.output_dir.empty()) {
+    PrepareOutputFolder(c.output_dir);
+    h5 = (fs::path(c.output_dir) / "dataset.h5").string();
+    report = (fs::path(c.output_dir) / "report.json").string();
+    CheckOutputPath(h5, c.force);
+    CheckOutputPath(report, c.force);
+  }
+  Simulation sim = Simulate(sc);
+  const RunReport r = CalibrateAndCompensate(&sim);
+  out << "xmrsim run: scenario " << sc.name << " ("
+      << (sc.sensor == sensor::BridgeKind::kAmr ? "AMR" : "TMR") << ", distance "
+      << sc.head.distance_m * 1e3 << " mm, seed " << sc.seed << ")\n"
+      << r.calibration.BriefReport();
+  out << r.refinement;
+  PrintHme(out, "before", r.before, "deg");
+  if (r.refined) PrintHme(out, "paper ", r.paper_after, "deg");
+  PrintHme(out, "after ", r.after, "deg");
+  out << "gain = " << std::setprecision(4) << 100.0 * r.gain << " %\n"
+      << "suitability: " << r.suitability.verdict << "\n";
+  if (!report.empty()) {
+    WriteSimulationHdf5(h5, sim, c.force);
+    WriteAtomically(report, c.force,
+                    [&](std::ostream& os) { os << ReportJson(sim, r).dump(2) << "\n"; });
+    Plot("plot_run.py", {h5, report, c.output_dir});
+    out << "wrote " << h5 << ", " << report << " and plots in " << c.output_dir << "\n";
+  }
+  return 0;
+}
+
+}  // namespace xmr::app

@@ -1,0 +1,113 @@
+#include "app/support.h"
+
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+
+#include "io/hdf5_dataset.h"
+
+namespace xmr::app {
+namespace cmp = xmr::compensator;
+using nlohmann::json;
+using namespace xmr::io;
+
+double LogFormat::Period() const {
+  double def;
+  if (unit == "deg")
+    def = 360.0;
+  else if (unit == "rad")
+    def = 2.0 * std::numbers::pi;
+  else if (unit == "mm" || unit == "um" || unit == "m")
+    def = 0.0;
+  else
+    throw std::invalid_argument("--unit '" + unit + "'; expected deg, rad, mm, um or m");
+  if (period < 0) return def;
+  if (!std::isfinite(period)) throw std::invalid_argument("--period must be finite and >= 0");
+  return period;
+}
+
+std::string LineOf(const CsvTable& t, size_t idx) {
+  return idx < t.line.size() ? t.path + ":" + std::to_string(t.line[idx]) : t.path;
+}
+
+// A log as a table: a CSV file, or one segment of a simulator HDF5 dataset (columns time,
+// position, x, y, and y_comp when the dataset was compensated).
+CsvTable LoadTable(const std::string& path, const char* segment) {
+  if (!IsHdf5Path(path)) return ReadCsv(path);
+  const Hdf5Log log = ReadHdf5Segment(path, segment);
+  const bool compensated = !log.y_comp.empty() && log.y_comp != log.y;  // `simulate` stores y
+  CsvTable t;
+  t.path = path + ":/" + segment;
+  t.header = {"time", "position", "x", "y"};
+  if (compensated) t.header.push_back("y_comp");
+  for (size_t k = 0; k < log.x.size(); ++k) {
+    t.rows.push_back({FormatDouble(log.time.empty() ? 0.0 : log.time[k]),
+                      FormatDouble(log.position.empty() ? 0.0 : log.position[k]),
+                      FormatDouble(log.x[k]), FormatDouble(log.y[k])});
+    if (compensated) t.rows.back().push_back(FormatDouble(log.y_comp[k]));
+    t.line.push_back(k + 1);  // sample number for messages
+  }
+  if (t.rows.empty()) throw std::invalid_argument(t.path + ": no samples");
+  return t;
+}
+
+cmp::HmeOptions HmeOptionsFor(const LogFormat& f, double period) {
+  cmp::HmeOptions o;
+  o.period = period;
+  o.period_length_m = f.period_length_mm * 1e-3;
+  return o;
+}
+
+void PrintHme(std::ostream& out, const char* label, const cmp::HmeResult& r,
+              const std::string& unit) {
+  out << std::setprecision(6) << label << ": HME = " << r.hme << " " << unit;
+  if (r.hme_um > 0) out << " (" << r.hme_um << " um)";
+  out << ", mean reversal B = " << r.mean_reversal << " " << unit << " (" << r.up_passes << " up, "
+      << r.down_passes << " down passes)\n";
+}
+
+json HmeJson(const cmp::HmeResult& r) {
+  json j{{"hme", r.hme},
+         {"mean_reversal", r.mean_reversal},
+         {"hme_position", r.hme_position},
+         {"up_passes", r.up_passes},
+         {"down_passes", r.down_passes},
+         {"compared_points", r.compared_points}};
+  if (r.hme_um > 0) {
+    j["hme_um"] = r.hme_um;
+    j["mean_reversal_um"] = r.mean_reversal_um;
+  }
+  return j;
+}
+
+std::string ToolsDir() {
+  namespace fs = std::filesystem;
+  if (const char* env = std::getenv("XMRSIM_TOOLS_DIR"); env && *env) return env;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    for (const fs::path& dir : {exe.parent_path().parent_path() / "share/xmrsim/tools",
+                                exe.parent_path() / "share/xmrsim/tools"})
+      if (fs::is_regular_file(dir / "plot_run.py", ec)) return dir.string();
+  }
+  return "";
+}
+
+void Plot(const std::string& script, const std::vector<std::string>& args) {
+  const std::string dir = ToolsDir();
+  if (dir.empty()) {
+    std::cerr << "xmrsim: warning: plots not written (no share/xmrsim/tools beside the binary; "
+                 "set XMRSIM_TOOLS_DIR)\n";
+    return;
+  }
+  std::string cmd = "/usr/bin/python3 '" + dir + "/" + script + "'";
+  for (const auto& a : args) cmd += " '" + a + "'";
+  cmd += " 2>&1";
+  if (std::system(cmd.c_str()) != 0)
+    std::cerr << "xmrsim: warning: plots not written (" << script << " failed)\n";
+}
+
+}  // namespace xmr::app

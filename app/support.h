@@ -1,0 +1,34 @@
+#pragma once
+// What the subcommands share: logs as tables (CSV or a simulator HDF5 segment), HME printing,
+// and the plot scripts. Internal to the command line.
+
+#include <nlohmann/json.hpp>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "app/commands.h"
+#include "compensator/metrics.h"
+#include "io/files.h"
+
+namespace xmr::app {
+
+using io::CsvTable;
+
+// "file:line" of row `idx` of a table, or the file alone.
+std::string LineOf(const CsvTable& t, size_t idx);
+// A log as a table: a CSV file, or one segment of a simulator HDF5 dataset (columns time,
+// position, x, y, and y_comp when the dataset was compensated).
+CsvTable LoadTable(const std::string& path, const char* segment);
+compensator::HmeOptions HmeOptionsFor(const LogFormat& f, double period);
+void PrintHme(std::ostream& out, const char* label, const compensator::HmeResult& r,
+              const std::string& unit);
+nlohmann::json HmeJson(const compensator::HmeResult& r);
+
+// The folder of the plot scripts, found relative to the running binary: <bin>/../share/xmrsim/
+// tools when installed, <build>/share/xmrsim/tools in the build tree; XMRSIM_TOOLS_DIR overrides.
+std::string ToolsDir();
+// Runs a plot script with Debian's python3; a missing matplotlib is a warning, not an error.
+void Plot(const std::string& script, const std::vector<std::string>& args);
+
+}  // namespace xmr::app

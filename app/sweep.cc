@@ -1,0 +1,83 @@
+#include "sim/sweep.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <stdexcept>
+
+#include "app/commands.h"
+#include "app/support.h"
+#include "io/scenario_yaml.h"
+
+namespace xmr::app {
+using namespace xmr::io;
+
+namespace {
+
+// KEY=START:STOP:COUNT -> the axis; the key is checked against the base scenario.
+sim::SweepAxis ParseSet(const std::string& set, const sim::Scenario& base) {
+  const auto eq = set.find('=');
+  sim::SweepAxis a;
+  a.key = set.substr(0, eq);
+  double lo = 0, hi = 0;
+  int n = 0;
+  char c1 = 0, c2 = 0, extra = 0;
+  if (eq == std::string::npos ||
+      std::sscanf(set.c_str() + eq + 1, "%lf%c%lf%c%d%c", &lo, &c1, &hi, &c2, &n, &extra) != 5 ||
+      c1 != ':' || c2 != ':' || n < 1)
+    throw std::invalid_argument("--set '" + set +
+                                "'; expected KEY=START:STOP:COUNT with COUNT >= 1");
+  for (int i = 0; i < n; ++i) a.values.push_back(n == 1 ? lo : lo + (hi - lo) * i / (n - 1));
+  sim::Scenario probe = base;
+  sim::SetScenarioValue(&probe, a.key, a.values.front());  // unknown keys fail before any work
+  return a;
+}
+
+}  // namespace
+
+int RunSweep(const SweepCommand& c, std::ostream& out) {
+  namespace fs = std::filesystem;
+  const sim::Scenario base = LoadScenario(c.scenario);
+  if (c.sets.empty())
+    throw std::invalid_argument("sweep: give at least one --set KEY=START:STOP:COUNT");
+  if (c.threads < 1) throw std::invalid_argument("sweep: -j must be >= 1");
+  std::vector<sim::SweepAxis> axes;
+  for (const auto& set : c.sets) axes.push_back(ParseSet(set, base));
+  const size_t total = sim::SweepSize(axes);
+  PrepareOutputFolder(c.output_dir);
+  const std::string csv = (fs::path(c.output_dir) / "sweep.csv").string();
+  const std::string resolved = (fs::path(c.output_dir) / "sweep_scenario.yaml").string();
+  CheckOutputPath(csv, c.force);
+  CheckOutputPath(resolved, c.force);
+  auto progress = [&](size_t d, size_t n) {
+    const int w = 30, filled = static_cast<int>(w * d / n);
+    std::cerr << "\rsweep [" << std::string(filled, '#') << std::string(w - filled, '.') << "] "
+              << d << "/" << n << std::flush;
+  };
+  const auto points = sim::RunSweep(base, axes, c.threads,
+                                    c.progress ? std::function<void(size_t, size_t)>(progress)
+                                               : std::function<void(size_t, size_t)>());
+  if (c.progress) std::cerr << "\n";
+  WriteAtomically(csv, c.force, [&](std::ostream& os) {
+    for (const auto& a : axes) os << a.key << ",";
+    os << "hme_before,hme_after,gain,status\n";
+    for (const auto& r : points) {
+      for (double v : r.values) os << FormatDouble(v) << ",";
+      std::string st = r.status;
+      for (auto& ch : st)
+        if (ch == ',' || ch == '\n') ch = ';';
+      os << FormatDouble(r.hme_before) << "," << FormatDouble(r.hme_after) << ","
+         << FormatDouble(r.gain) << "," << st << "\n";
+    }
+  });
+  WriteAtomically(resolved, c.force, [&](std::ostream& os) {
+    os << "# the resolved base scenario of this sweep; swept:";
+    for (const auto& set : c.sets) os << " " << set;
+    os << "\n" << ScenarioToYaml(base);
+  });
+  Plot("plot_sweep.py", {csv, c.output_dir});
+  out << "swept " << total << " points with " << c.threads << " thread(s); wrote " << csv << "\n";
+  return 0;
+}
+
+}  // namespace xmr::app

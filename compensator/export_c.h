@@ -1,0 +1,36 @@
+#pragma once
+// The firmware header generator: a calibrated Lagging-domain model as C99 constants for the
+// freestanding core (compensator/lagging_domain_core.h), in float or in fixed point (binary
+// angles: q32 lags in 2^-32 of the period with Q31 weights, q16 in 2^-16 with Q15 weights).
+// Standard library only, like the rest of the compensator.
+
+#include <string>
+
+#include "compensator/lagging_domain.h"
+
+namespace xmr::compensator {
+
+enum class CFormat { kFloat, kQ32, kQ16 };
+CFormat ParseCFormat(const std::string& s);  // "float" | "q32" | "q16"; throws otherwise
+const char* ToString(CFormat f);
+
+struct ExportCOptions {
+  CFormat format = CFormat::kFloat;
+  // C prefix of the arrays; its upper case prefixes the macros. Must be a C identifier.
+  std::string name = "xmr_ld_params";
+  // Provenance written into the header's comment.
+  std::string generator = "xmrsim";  // program and version
+  std::string params_file;           // the parameter file's name
+  std::string source;                // the calibration log's name
+  std::string unit = "deg";          // unit of phi, L and the period
+  double length = 0.0;               // L [unit]
+  ModelInput model_input = ModelInput::kOutput;
+  CompensationMode mode = CompensationMode::kFeedOutput;
+};
+
+// The header text. `feed_output_params` is the model the core runs (for the inverse mode, the
+// caller passes InverseOf(params)). Throws std::invalid_argument when the model does not fit the
+// format (fixed point needs a period and sum |w| < 1.9) or the name is not a C identifier.
+std::string ExportCHeader(const LaggingDomainParams& feed_output_params, const ExportCOptions& o);
+
+}  // namespace xmr::compensator

@@ -1,0 +1,144 @@
+#include "dynamics/film_dynamics.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "sensor/llg.h"
+
+namespace xmr::dynamics {
+namespace {
+
+// One linear segment of the schedule at a time: the integrator stops at each sample, so the
+// field's kinks never fall inside a step.
+struct Segment {
+  double t0 = 0, t1 = 1;
+  Eigen::Vector3d h0 = Eigen::Vector3d::Zero(), rate = Eigen::Vector3d::Zero();
+  Eigen::Vector3d At(double t) const { return h0 + rate * (t - t0); }
+  void Set(const FieldSchedule& s, size_t k) {
+    t0 = s.t_s[k];
+    t1 = s.t_s[k + 1];
+    h0 = s.h_A_per_m[k];
+    rate = (s.h_A_per_m[k + 1] - s.h_A_per_m[k]) / (t1 - t0);
+  }
+};
+
+class LlgOde final : public OdeSystem {
+ public:
+  explicit LlgOde(const sensor::SwFilm& film) : llg_(film) {}
+  int size() const override { return llg_.size(); }
+  int Rhs(double t, const double* y, double* ydot) noexcept override {
+    llg_.Rhs(seg.At(t), y, ydot);
+    for (int i = 0; i < size(); ++i)
+      if (!std::isfinite(ydot[i])) return 1;
+    return 0;
+  }
+  bool has_jacobian() const override { return true; }
+  int Jacobian(double t, const double* y, JacobianWriter& jac) noexcept override {
+    llg_.Jacobian(seg.At(t), y, [&jac](int r, int c, double v) { jac.Set(r, c, v); });
+    return 0;
+  }
+  int half_bandwidth() const override { return llg_.coupled() ? -1 : 2; }  // 3x3 diagonal blocks
+  Segment seg;
+
+ private:
+  sensor::LlgFilm llg_;
+};
+
+class JaOde final : public OdeSystem {
+ public:
+  explicit JaOde(const sensor::JilesAthertonParams& p) : p_(p) {}
+  int size() const override { return 3; }
+  int Rhs(double t, const double* y, double* ydot) noexcept override {
+    Eigen::Vector3d d;
+    if (!sensor::JilesAthertonRate(p_, seg.At(t), Eigen::Vector3d(y[0], y[1], y[2]), seg.rate, &d))
+      return 1;
+    ydot[0] = d.x();
+    ydot[1] = d.y();
+    ydot[2] = d.z();
+    return 0;
+  }
+  Segment seg;
+
+ private:
+  sensor::JilesAthertonParams p_;
+};
+
+}  // namespace
+
+void FieldSchedule::Validate() const {
+  if (t_s.size() != h_A_per_m.size())
+    throw std::invalid_argument("field schedule: " + std::to_string(t_s.size()) + " times but " +
+                                std::to_string(h_A_per_m.size()) + " fields");
+  if (t_s.size() < 2) throw std::invalid_argument("field schedule: expected at least 2 samples");
+  for (size_t k = 0; k < t_s.size(); ++k) {
+    if (!std::isfinite(t_s[k]) || !h_A_per_m[k].allFinite())
+      throw std::invalid_argument("field schedule: sample " + std::to_string(k) + " is not finite");
+    if (k > 0 && !(t_s[k] > t_s[k - 1]))
+      throw std::invalid_argument("field schedule: time of sample " + std::to_string(k) +
+                                  " does not increase");
+  }
+}
+
+LlgTrajectory IntegrateLlg(const sensor::SwFilm& film, const FieldSchedule& s,
+                           const std::vector<Eigen::Vector3d>& m0,
+                           const IntegratorOptions& options) {
+  s.Validate();
+  if (m0.size() != static_cast<size_t>(film.size()))
+    throw std::invalid_argument("LLG: one start direction per grain expected");
+  LlgOde ode(film);
+  CvodeIntegrator integ(ode, options);
+  std::vector<double> y(ode.size());
+  for (int i = 0; i < film.size(); ++i) {
+    if (!(m0[i].norm() > 0))
+      throw std::invalid_argument("LLG: start direction of grain " + std::to_string(i) +
+                                  " is zero");
+    const Eigen::Vector3d u = m0[i].normalized();
+    y[3 * i] = u.x();
+    y[3 * i + 1] = u.y();
+    y[3 * i + 2] = u.z();
+  }
+  LlgTrajectory out;
+  auto record = [&] {
+    std::vector<Eigen::Vector3d> ms(film.size());
+    for (int i = 0; i < film.size(); ++i)
+      ms[i] = Eigen::Vector3d(y[3 * i], y[3 * i + 1], y[3 * i + 2]).normalized();
+    out.m.push_back(std::move(ms));
+  };
+  integ.Reset(s.t_s[0], y.data());
+  record();
+  for (size_t k = 0; k + 1 < s.t_s.size(); ++k) {
+    ode.seg.Set(s, k);
+    integ.AdvanceTo(s.t_s[k + 1], y.data());
+    record();
+  }
+  out.stats = integ.stats();
+  return out;
+}
+
+JilesAthertonTrajectory IntegrateJilesAtherton(const sensor::JilesAthertonParams& p,
+                                               const FieldSchedule& s, const Eigen::Vector3d& m0,
+                                               const IntegratorOptions& options) {
+  std::string why;
+  if (!p.IsValid(&why)) throw std::invalid_argument(why);
+  s.Validate();
+  JaOde ode(p);
+  CvodeIntegrator integ(ode, options);
+  double y[3] = {m0.x(), m0.y(), m0.z()};
+  JilesAthertonTrajectory out;
+  integ.Reset(s.t_s[0], y);
+  out.m_A_per_m.push_back(m0);
+  Eigen::Vector3d last_rate = Eigen::Vector3d::Zero();
+  for (size_t k = 0; k + 1 < s.t_s.size(); ++k) {
+    ode.seg.Set(s, k);
+    // A reversal of the field flips the irreversible branch, a true kink of the right-hand side:
+    // restart the multistep history there rather than step across it.
+    if (k > 0 && ode.seg.rate.dot(last_rate) <= 0) integ.Reset(s.t_s[k], y);
+    last_rate = ode.seg.rate;
+    integ.AdvanceTo(s.t_s[k + 1], y);
+    out.m_A_per_m.emplace_back(y[0], y[1], y[2]);
+  }
+  out.stats = integ.stats();
+  return out;
+}
+
+}  // namespace xmr::dynamics

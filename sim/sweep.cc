@@ -1,0 +1,55 @@
+#include "sim/sweep.h"
+
+#include <limits>
+#include <mutex>
+#include <stdexcept>
+
+#include "common/parallel.h"
+#include "sim/pipeline.h"
+
+namespace xmr::sim {
+
+size_t SweepSize(const std::vector<SweepAxis>& axes) {
+  size_t total = 1;
+  for (const auto& a : axes) {
+    if (a.values.empty()) throw std::invalid_argument("sweep axis '" + a.key + "' has no values");
+    if (total > std::numeric_limits<size_t>::max() / a.values.size())
+      throw std::invalid_argument("sweep: the grid has more points than can be counted");
+    total *= a.values.size();
+  }
+  return total;
+}
+
+std::vector<SweepPoint> RunSweep(const Scenario& base, const std::vector<SweepAxis>& axes,
+                                 int threads, const std::function<void(size_t, size_t)>& progress) {
+  const size_t total = SweepSize(axes);
+  std::vector<SweepPoint> points(total);
+  std::mutex m;
+  size_t done = 0;
+  ParallelForEach(total, threads, [&](size_t i) {
+    SweepPoint& pt = points[i];
+    pt.values.resize(axes.size());
+    size_t rem = i;
+    for (size_t a = axes.size(); a-- > 0;) {
+      pt.values[a] = axes[a].values[rem % axes[a].values.size()];
+      rem /= axes[a].values.size();
+    }
+    try {
+      Scenario s = base;
+      for (size_t a = 0; a < axes.size(); ++a) SetScenarioValue(&s, axes[a].key, pt.values[a]);
+      Simulation sim = Simulate(s);
+      pt.hme_before = HmeBefore(sim).hme;  // reported even when the calibration fails
+      const RunReport r = CalibrateAndCompensate(&sim);
+      pt.hme_after = r.after.hme;
+      pt.gain = r.gain;
+    } catch (const std::exception& e) {
+      pt.status = std::string("error: ") + e.what();
+    }
+    std::lock_guard<std::mutex> lock(m);
+    ++done;
+    if (progress) progress(done, total);
+  });
+  return points;
+}
+
+}  // namespace xmr::sim

@@ -1,0 +1,328 @@
+// The xmrsim command line end to end on small CSV files, and one clear error per bad input.
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "io/files.h"
+#include "tests/support/example_log.h"
+
+namespace xmr::app {
+using namespace xmr::io;
+using testing::ExampleLogOptions;
+using testing::MakeExampleLog;
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int code;
+  std::string out, err;
+};
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("xmr_cli_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    ExampleLogOptions o;
+    o.harmonic2_deg = 0.3;
+    o.noise_deg = 0.001;
+    o.step_deg = 0.1;
+    o.validation_moves = 12;
+    const auto log = MakeExampleLog(o);
+    WriteLog("cal.csv", log.cal_x, log.cal_y);
+    WriteLog("val.csv", log.val_x, log.val_y);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  void WriteLog(const std::string& name, const std::vector<double>& x,
+                const std::vector<double>& y) {
+    std::ofstream f(dir_ / name);
+    f << "time_s,x,y\n";
+    for (size_t k = 0; k < x.size(); ++k)
+      f << k * 1e-3 << "," << FormatDouble(x[k]) << "," << FormatDouble(y[k]) << "\n";
+  }
+  std::string P(const std::string& name) const { return (dir_ / name).string(); }
+
+  Result Run(const std::string& args) const {
+    const auto out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
+    const std::string cmd = std::string(XMRSIM_BINARY) + " " + args + " >" + out.string() + " 2>" +
+                            err.string() + " </dev/null";
+    const int status = std::system(cmd.c_str());
+    Result r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, Slurp(out), Slurp(err)};
+    fs::remove(out);
+    fs::remove(err);
+    return r;
+  }
+  // A bad input: non-zero exit, one line on stderr containing `expect`, and no output file.
+  void ExpectError(const std::string& args, const std::string& expect,
+                   const std::string& output) const {
+    const auto r = Run(args);
+    EXPECT_NE(r.code, 0) << args;
+    EXPECT_NE(r.err.find(expect), std::string::npos) << "stderr: " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    if (!output.empty()) {
+      EXPECT_FALSE(fs::exists(output)) << output;
+    }
+    for (const auto& e : fs::directory_iterator(dir_)) {
+      EXPECT_EQ(e.path().string().find(".tmp-"), std::string::npos)
+          << "temporary file left: " << e.path();
+    }
+  }
+  fs::path dir_;
+};
+
+TEST_F(Cli, CalibrateCompensateHmeEndToEnd) {
+  auto r = Run("calibrate " + P("cal.csv") + " --domains 5 -o " + P("params.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("down-turn-up"), std::string::npos) << r.out;
+  const auto j = nlohmann::json::parse(Slurp(dir_ / "params.json"));
+  EXPECT_EQ(j["domains"], 5);
+  EXPECT_EQ(j["model_input"], "output");
+  EXPECT_EQ(j["mode"], "feed_output");
+  EXPECT_EQ(j["unit"], "deg");
+  EXPECT_EQ(j["period"], 360.0);
+  EXPECT_TRUE(j.contains("version"));
+  r = Run("compensate " + P("val.csv") + " --params " + P("params.json") + " -o " + P("out.csv"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto t = ReadCsv(P("out.csv"));
+  ASSERT_EQ(t.header, (std::vector<std::string>{"time_s", "x", "y", "y_comp", "e_hat"}));
+  EXPECT_EQ(t.rows.size(), ReadCsv(P("val.csv")).rows.size());
+  r = Run("hme " + P("out.csv") + " --json --period-length-mm 2");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto h = nlohmann::json::parse(r.out);
+  EXPECT_GT(h["gain"].get<double>(), 0.85) << r.out;
+  EXPECT_GT(h["y"]["hme"].get<double>(), 0.5);
+  EXPECT_NEAR(h["y"]["hme_um"].get<double>(), h["y"]["hme"].get<double>() * 2000 / 360, 1e-9);
+  r = Run("hme " + P("out.csv") + " --column y_comp");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("y_comp: HME = "), std::string::npos) << r.out;
+  // The exact-inverse mode on reference-fed parameters.
+  r = Run("calibrate " + P("cal.csv") + " --input reference -o " + P("ref.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(Slurp(dir_ / "ref.json"))["mode"], "inverse");
+  r = Run("compensate " + P("val.csv") + " --params " + P("ref.json") + " -o " + P("out2.csv"));
+  ASSERT_EQ(r.code, 0) << r.err;
+}
+
+TEST_F(Cli, SuitabilityAndRun) {
+  auto r = Run("suitability " + P("cal.csv"));
+  EXPECT_EQ(r.code, 0) << r.err << r.out;
+  EXPECT_NE(r.out.find("suitable"), std::string::npos);
+  r = Run("run -o " + P("job"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("gain = "), std::string::npos);
+  const auto j = nlohmann::json::parse(Slurp(dir_ / "job" / "report.json"));
+  EXPECT_GT(j["gain"].get<double>(), 0.8);
+  r = Run("run -o " + P("job"));  // the report exists: not overwritten silently
+  EXPECT_NE(r.code, 0);
+}
+
+TEST_F(Cli, HelpForEverySubcommand) {
+  for (const char* sub : {"calibrate", "compensate", "hme", "suitability", "run"}) {
+    const auto r = Run(std::string(sub) + " --help");
+    EXPECT_EQ(r.code, 0) << sub;
+    EXPECT_NE(r.out.find("Usage"), std::string::npos) << sub << ": " << r.out;
+  }
+}
+
+TEST_F(Cli, BadInputGivesOneClearErrorAndNoFile) {
+  const std::string out = P("p.json");
+  std::ofstream(dir_ / "nocol.csv") << "x,z\n1,2\n2,3\n";
+  ExpectError("calibrate " + P("nocol.csv") + " -o " + out, P("nocol.csv") + ": missing column 'y'",
+              out);
+  std::ofstream(dir_ / "nan.csv") << "x,y\n1,2\n2,NaN\n";
+  ExpectError("calibrate " + P("nan.csv") + " -o " + out,
+              P("nan.csv") + ":3: column 'y': 'NaN' is not finite", out);
+  std::ofstream(dir_ / "text.csv") << "x,y\n1,2\n2,two\n";
+  ExpectError("calibrate " + P("text.csv") + " -o " + out,
+              P("text.csv") + ":3: column 'y': 'two' is not a number", out);
+  std::ofstream(dir_ / "empty.csv") << "";
+  ExpectError("calibrate " + P("empty.csv") + " -o " + out, "empty file", out);
+  {
+    std::ofstream f(dir_ / "mono.csv");
+    f << "x,y\n";
+    for (int i = 0; i < 500; ++i) f << i * 0.1 << "," << i * 0.1 << "\n";
+  }
+  ExpectError("calibrate " + P("mono.csv") + " -o " + out, "no turning point", out);
+  {
+    std::ofstream f(dir_ / "short.csv");
+    f << "x,y\n";
+    for (int i = 0; i <= 300; ++i) f << 100 - i * 0.1 << "," << 100 - i * 0.1 + 0.2 << "\n";
+    for (int i = 1; i <= 20; ++i) f << 70 + i * 0.1 << "," << 70 + i * 0.1 + 0.2 - 0.01 * i << "\n";
+  }
+  ExpectError("calibrate " + P("short.csv") + " -L 5 -o " + out, "too short to saturate", out);
+  ExpectError("calibrate " + P("cal.csv") + " --domains 0 -o " + out,
+              "--domains 0; expected N >= 1", out);
+  ExpectError("calibrate " + P("cal.csv") + " --domains 4000 -o " + out, "too large for this sweep",
+              out);
+  {
+    std::ofstream f(dir_ / "back.csv");
+    f << "x,y\n";
+    for (int i = 0; i <= 300; ++i)
+      f << 100 - i * 0.1 + (i == 150 ? 1.0 : 0.0) << "," << 100 - i * 0.1 << "\n";
+    for (int i = 1; i <= 300; ++i) f << 70 + i * 0.1 << "," << 70 + i * 0.1 << "\n";
+  }
+  ExpectError("calibrate " + P("back.csv") + " -o " + out,
+              P("back.csv") + ":152: calibration failed: the sweep is not monotonic", out);
+  ExpectError("calibrate " + P("missing.csv") + " -o " + out,
+              P("missing.csv") + ": cannot open for reading", out);
+  ExpectError("calibrate " + P("cal.csv") + " -o " + P("no/such/dir.json"), "does not exist",
+              P("no/such/dir.json"));
+  ExpectError("calibrate " + P("cal.csv") + " -o " + dir_.string(), "is a folder", "");
+  // Existing output: kept unless --force; read-only output never replaced.
+  std::ofstream(dir_ / "keep.json") << "precious\n";
+  ExpectError("calibrate " + P("cal.csv") + " -o " + P("keep.json"), "exists; not overwritten", "");
+  EXPECT_EQ(Slurp(dir_ / "keep.json"), "precious\n");
+  ::chmod(P("keep.json").c_str(), 0444);
+  ExpectError("calibrate " + P("cal.csv") + " --force -o " + P("keep.json"), "read-only", "");
+  EXPECT_EQ(Slurp(dir_ / "keep.json"), "precious\n");
+  // compensate: parameters file problems name the file and key.
+  std::ofstream(dir_ / "bad.json") << "{\"format\": \"xmrsim-lagging-domain\", \"phi\": [1]}";
+  ExpectError("compensate " + P("val.csv") + " --params " + P("bad.json") + " -o " + P("o.csv"),
+              P("bad.json") + ": missing key 'w'", P("o.csv"));
+  ExpectError("hme " + P("mono.csv"), "both directions", "");
+}
+
+}  // namespace
+}  // namespace xmr::app
+
+namespace xmr::app {
+using namespace xmr::io;
+using testing::ExampleLogOptions;
+using testing::MakeExampleLog;
+namespace {
+
+class SimCli : public Cli {
+ protected:
+  std::string Small(const std::string& extra = "") {
+    const std::string p = P("small.yaml");
+    std::ofstream(p)
+        << "name: small\nfilm:\n  grains: 8\n  hard_grains: 64\nmotion:\n  calibration:\n"
+           "    span_periods: 2\n    step_deg: 4\n  validation:\n    span_periods: 2\n    "
+           "step_deg: 4\n"
+           "    moves: 6\n    min_move_deg: 120\n"
+        << extra;
+    return p;
+  }
+};
+
+TEST_F(SimCli, SimulateThenTheCompensatorCommandsOnTheDataset) {
+  const std::string sc = Small();
+  auto r = Run("simulate " + sc + " -o " + P("out.h5"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = Run("simulate " + sc + " -o " + P("out.h5"));
+  EXPECT_NE(r.code, 0);  // exists: kept
+  EXPECT_NE(r.err.find("exists; not overwritten"), std::string::npos) << r.err;
+  ASSERT_EQ(Run("calibrate " + P("out.h5") + " -N 3 -L 90 -o " + P("p.json")).code, 0);
+  r = Run("compensate " + P("out.h5") + " --params " + P("p.json") + " -o " + P("c.csv"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(ReadCsv(P("c.csv")).header,
+            (std::vector<std::string>{"time", "position", "x", "y", "y_comp", "e_hat"}));
+  r = Run("hme " + P("c.csv") + " --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(nlohmann::json::parse(r.out).contains("gain"));
+  EXPECT_EQ(Run("suitability " + P("out.h5") + " --max-spread 10").code, 0);
+}
+
+TEST_F(SimCli, RunWritesReportDatasetAndPlots) {
+  const auto r = Run("run " + Small() + " -o " + P("res"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(Slurp(dir_ / "res" / "report.json"));
+  for (const char* k :
+       {"hme_before", "hme_after", "gain", "params", "resolved_scenario", "suitability"})
+    EXPECT_TRUE(j.contains(k)) << k;
+  EXPECT_TRUE(fs::exists(dir_ / "res" / "dataset.h5"));
+  if (std::system("/usr/bin/python3 -c 'import matplotlib, h5py' 2>/dev/null") == 0) {
+    EXPECT_TRUE(fs::exists(dir_ / "res" / "error_vs_position.png"));
+    EXPECT_TRUE(fs::exists(dir_ / "res" / "calibration.png"));
+  }
+}
+
+TEST_F(SimCli, SweepIsIdenticalForAnyThreadCount) {
+  const std::string sc = Small();
+  const std::string set = " --set scale.distance_mm=0.9:1.5:3 --set film.hard_fraction=0.1:0.2:2";
+  auto r1 = Run("sweep " + sc + set + " -j 1 -o " + P("s1"));
+  ASSERT_EQ(r1.code, 0) << r1.err;
+  EXPECT_NE(r1.err.find("sweep ["), std::string::npos) << "no progress bar";
+  auto r2 = Run("sweep " + sc + set + " -j 2 --quiet -o " + P("s2"));
+  ASSERT_EQ(r2.code, 0) << r2.err;
+  const std::string a = Slurp(dir_ / "s1" / "sweep.csv");
+  EXPECT_EQ(a, Slurp(dir_ / "s2" / "sweep.csv"));
+  EXPECT_EQ(std::count(a.begin(), a.end(), '\n'), 7);  // header + 3 x 2 points
+  EXPECT_TRUE(fs::exists(dir_ / "s1" / "sweep_scenario.yaml"));
+}
+
+TEST_F(SimCli, BadScenariosGiveOneClearErrorAndNoFile) {
+  const std::string out = P("bad.h5");
+  auto bad = [&](const std::string& yaml, const std::string& expect) {
+    std::ofstream(dir_ / "bad.yaml") << yaml;
+    ExpectError("simulate " + P("bad.yaml") + " -o " + out, expect, out);
+  };
+  bad("scale:\n  distance_mm: 1\n  distanc_mm: 2\n",
+      P("bad.yaml") + ":3: unknown key 'scale.distanc_mm'");
+  bad("scale:\n  distance_m: 0.001\n",
+      "unknown key 'scale.distance_m' (did you mean 'scale.distance_mm'?)");
+  bad("film:\n  grains: lots\n",
+      P("bad.yaml") + ":2: key 'film.grains': 'lots' is not a finite number");
+  bad("scale:\n  distance_mm: -0.3\n",
+      P("bad.yaml") + ":2: key 'scale.distance_mm' = -0.3; expected > 0");
+  std::ofstream(dir_ / "empty.csv") << "";
+  bad("motion:\n  validation:\n    profile: csv\n    csv: empty.csv\n",
+      P("empty.csv") + ": empty file");
+  bad("motion:\n  validation:\n    moves: 0\n", "key 'motion.validation.moves' = 0");
+  bad("electronics:\n  gain: 500\n", "exceeds the ADC range");
+  ExpectError("simulate " + Small() + " -o " + P("nowhere/out.h5"), "does not exist",
+              P("nowhere/out.h5"));
+  ExpectError("sweep " + Small() + " --set scale.nope=1:2:2 -o " + P("sw"),
+              "--set: unknown key 'scale.nope'", "");
+  ExpectError("run " + P("missing.yaml"),
+              P("missing.yaml") + ": cannot open the scenario for reading", "");
+}
+
+}  // namespace
+}  // namespace xmr::app
+
+namespace xmr::app {
+using namespace xmr::io;
+using testing::ExampleLogOptions;
+using testing::MakeExampleLog;
+namespace {
+
+TEST_F(Cli, CalibrateRefineWithAndWithoutHoldout) {
+  auto r = Run("calibrate " + P("cal.csv") + " --refine -N 3 -o " + P("r1.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("refinement: "), std::string::npos) << r.out;
+  auto j = nlohmann::json::parse(Slurp(dir_ / "r1.json"));
+  ASSERT_TRUE(j.contains("refinement"));
+  EXPECT_LE(j["refinement"]["refined_objective"].get<double>(),
+            j["refinement"]["initial_objective"].get<double>());
+  r = Run("calibrate " + P("cal.csv") + " --refine -N 2 --max-domains 3 --holdout " + P("val.csv") +
+          " -o " + P("r2.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("held-out HME"), std::string::npos) << r.out;
+  j = nlohmann::json::parse(Slurp(dir_ / "r2.json"));
+  EXPECT_LE(j["refinement"]["domains"].get<int>(), 3);
+  EXPECT_EQ(j["domains"].get<int>(), j["refinement"]["domains"].get<int>());
+  ExpectError(
+      "calibrate " + P("cal.csv") + " --refine --holdout " + P("nope.csv") + " -o " + P("r3.json"),
+      P("nope.csv") + ": cannot open for reading", P("r3.json"));
+}
+
+}  // namespace
+}  // namespace xmr::app

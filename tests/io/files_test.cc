@@ -1,0 +1,115 @@
+#include "io/files.h"
+
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "common/errors.h"
+
+namespace xmr::io {
+namespace {
+
+namespace fs = std::filesystem;
+
+class FileIo : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("xmr_io_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string Write(const std::string& name, const std::string& text) {
+    const auto p = (dir_ / name).string();
+    std::ofstream(p) << text;
+    return p;
+  }
+  std::string Message(const std::function<void()>& f) {
+    try {
+      f();
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "(no error)";
+  }
+  fs::path dir_;
+};
+
+TEST_F(FileIo, ReadsColumnsAndKeepsText) {
+  const auto p = Write("a.csv", "# comment\nx, y ,note\n1,2,first\n\n3.5,-4e-3,second\n");
+  const auto t = ReadCsv(p);
+  ASSERT_EQ(t.header.size(), 3u);
+  EXPECT_EQ(t.header[1], "y");
+  EXPECT_EQ(t.Numeric("y")[1], -4e-3);
+  EXPECT_EQ(t.rows[1][2], "second");
+  EXPECT_EQ(t.line[1], 5u);
+}
+
+TEST_F(FileIo, ErrorsNameFileLineAndColumn) {
+  const auto p = Write("bad.csv", "x,y\n1,2\n3,abc\n");
+  EXPECT_EQ(Message([&] { ReadCsv(p).Numeric("y"); }),
+            p + ":3: column 'y': 'abc' is not a number; expected a finite decimal value");
+  const auto n = Write("nan.csv", "x,y\n1,nan\n");
+  EXPECT_EQ(Message([&] { ReadCsv(n).Numeric("y"); }),
+            n + ":2: column 'y': 'nan' is not finite; expected a finite decimal value");
+  EXPECT_EQ(Message([&] { ReadCsv(p).Numeric("z"); }),
+            p + ": missing column 'z' (columns found: x, y)");
+  const auto e = Write("empty.csv", "");
+  EXPECT_EQ(Message([&] { ReadCsv(e); }), e + ": empty file; expected a header row and data rows");
+  const auto r = Write("ragged.csv", "x,y\n1,2,3\n");
+  EXPECT_EQ(Message([&] { ReadCsv(r); }), r + ":2: 3 cells; expected 2 as in the header");
+  // An I/O failure is its own tier: xmr::IoError, carrying the path.
+  const std::string none = (dir_ / "none.csv").string();
+  try {
+    ReadCsv(none);
+    ADD_FAILURE() << "no exception";
+  } catch (const IoError& e) {
+    EXPECT_EQ(e.path(), none);
+    EXPECT_EQ(std::string(e.what()), none + ": cannot open for reading");
+  }
+}
+
+TEST_F(FileIo, AtomicWriteLeavesNothingOnFailure) {
+  const auto out = (dir_ / "out.txt").string();
+  EXPECT_THROW(WriteAtomically(out, false,
+                               [](std::ostream& os) {
+                                 os << "half";
+                                 throw std::invalid_argument("boom");
+                               }),
+               std::invalid_argument);
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir_), fs::directory_iterator{}), 0);
+  WriteAtomically(out, false, [](std::ostream& os) { os << "full"; });
+  std::ifstream in(out);
+  std::string s;
+  in >> s;
+  EXPECT_EQ(s, "full");
+}
+
+TEST_F(FileIo, RefusesToOverwriteSilently) {
+  const auto p = Write("keep.csv", "precious");
+  EXPECT_NE(
+      Message([&] { CheckOutputPath(p, false); }).find("exists; not overwritten (pass --force"),
+      std::string::npos);
+  EXPECT_NO_THROW(CheckOutputPath(p, true));
+  ::chmod(p.c_str(), 0444);
+  EXPECT_EQ(Message([&] { CheckOutputPath(p, true); }),
+            p + ": exists and is read-only; not overwritten");
+  EXPECT_EQ(Message([&] { CheckOutputPath(dir_.string(), true); }),
+            dir_.string() + ": is a folder; expected a file path to write");
+  const auto missing = (dir_ / "no" / "such.csv").string();
+  EXPECT_EQ(Message([&] { CheckOutputPath(missing, false); }),
+            missing + ": cannot write: folder '" + (dir_ / "no").string() + "' does not exist");
+}
+
+TEST_F(FileIo, DoublesRoundTrip) {
+  for (double v : {0.1, 1.0 / 3.0, -2.5e-300, 359.99999999999994})
+    EXPECT_EQ(std::stod(FormatDouble(v)), v);
+}
+
+}  // namespace
+}  // namespace xmr::io
