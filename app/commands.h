@@ -38,6 +38,8 @@ struct CompensateCommand {
   std::string input, params, output;
   bool force = false;
   LogFormat format;
+  int threads = 0;                             // 0 = every core
+  size_t batch_min_samples = size_t{1} << 16;  // the blocked path from here on (same bits)
 };
 
 struct HmeCommand {

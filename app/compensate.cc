@@ -1,11 +1,15 @@
+#include <algorithm>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
+#include <thread>
 
 #include "app/commands.h"
 #include "app/support.h"
+#include "compensator/angle.h"
+#include "compensator/batch/batch.h"
 #include "compensator/lagging_domain.h"
 #include "io/params_json.h"
 
@@ -29,8 +33,17 @@ int RunCompensate(const CompensateCommand& c, std::ostream& out) {
                                   "'; it would be overwritten");
   }
   const auto y = t.Numeric(c.format.y_column);
+  if (c.threads < 0) throw std::invalid_argument("--threads must be >= 0 (0 = every core)");
+  const int threads = c.threads > 0
+                          ? c.threads
+                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::vector<double> yc(y.size()), eh(y.size());
-  cmp::CompensateLog(sp.params, sp.mode, y, yc, eh);
+  cmp::CompensateLogAuto(sp.params, sp.mode, y, yc, threads, c.batch_min_samples);
+  // e_hat is the correction applied, y - y_comp (within the period): the same bits whichever
+  // path compensated; it differs from the model's sum w_i d_i by rounding only.
+  const double period = sp.params.period;
+  for (size_t k = 0; k < y.size(); ++k)
+    eh[k] = period > 0 ? cmp::WrapSymmetric(y[k] - yc[k], period) : y[k] - yc[k];
   WriteAtomically(c.output, c.force, [&](std::ostream& os) {
     for (const auto& h : t.header) os << h << ",";
     os << "y_comp,e_hat\n";

@@ -63,6 +63,9 @@ int main(int argc, char** argv) {
   p->add_option("-o,--output", comp.output, "CSV to write: the input columns plus y_comp and e_hat")
       ->required();
   p->add_flag("--force", comp.force, "replace an existing output file");
+  p->add_option("-j,--threads", comp.threads,
+                "threads of the batch path for long logs (0 = every core; same result for any)")
+      ->capture_default_str();
   AddFormat(p, &comp.format, false);
 
   HmeCommand hme;

@@ -25,7 +25,7 @@ xmr_set_warnings(xmr_test_support)
 xmr_add_test(compensator_test
   SOURCES compensator/play_operator_test.cc compensator/inverse_test.cc
           compensator/calibration_test.cc compensator/metrics_test.cc compensator/core_test.cc
-          compensator/batch_test.cc
+          compensator/batch_test.cc compensator/export_c_test.cc
   LIBS xmr::compensator xmr::compensator_batch xmr::common xmr_test_support)
 
 # Packaging: the install tree and its consumers (see tests/packaging/).
@@ -36,7 +36,7 @@ if(NOT XMR_BUILD_SIMULATOR)
 endif()
 
 xmr_add_test(io_test SOURCES io/files_test.cc LIBS xmr::io)
-xmr_add_test(cli_test SOURCES app/cli_test.cc
+xmr_add_test(cli_test SOURCES app/cli_test.cc app/commands_test.cc
              LIBS xmr::app xmr::io xmr::compensator xmr::compensator_batch xmr_test_support
                   nlohmann_json::nlohmann_json)
 target_compile_definitions(cli_test PRIVATE XMRSIM_BINARY="$<TARGET_FILE:xmrsim>")

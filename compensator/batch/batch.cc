@@ -87,6 +87,15 @@ void StepMap(const Model& m, const StridedLog& log, size_t k0, size_t k1, double
   }
 }
 
+// Advances the state d (after sample k0 - 1) over samples [k0, k1), per sample, without output:
+// the lag update of RunScalar.
+void AdvanceState(const Model& m, const StridedLog& log, size_t k0, size_t k1, double* d) {
+  for (size_t k = k0; k < k1; ++k) {
+    const double delta = m.Delta(log.at(k - 1), log.at(k));
+    for (size_t i = 0; i < m.nd; ++i) d[i] = std::min(std::max(d[i] - delta, -m.phi[i]), m.phi[i]);
+  }
+}
+
 // Runs samples [k0, k1) (k0 >= 1) from the state d after sample k0 - 1, per sample.
 void RunScalar(const Model& m, const StridedLog& log, size_t k0, size_t k1, double* d) {
   for (size_t k = k0; k < k1; ++k) {
@@ -107,15 +116,18 @@ void RunScalar(const Model& m, const StridedLog& log, size_t k0, size_t k1, doub
 //
 // Most blocks need nothing but a short window before their start: the play forgets its start
 // once the input has covered a range of 2 phi, so the window's map collapses (lo == hi, exactly,
-// because both bounds saturate at the same clamp). The windows grow (64, 256, ... samples) until
-// they collapse, reach sample 0 (whose state is known) or span the whole previous block; that
-// last map is then composed with the previous block's start state in one cheap sequential pass.
+// because both bounds saturate at the same clamp, and from there on the bounds take the same
+// steps as the per-sample state). The windows grow (256, 1024, ... samples) until they collapse
+// or span the whole previous block. A block whose window never collapses (a standstill vibration
+// smaller than its lags) takes its state from the previous block's, advanced per sample in one
+// sequential pass: the same operations as the per-sample path, so every start state, and with
+// it every output, is bit for bit that of CompensateLog.
 std::vector<double> StartStates(const Model& m, const std::vector<StridedLog>& logs,
                                 const std::vector<size_t>& starts, int threads) {
   const size_t nb = starts.size() - 1, nd = m.nd, jobs = logs.size() * nb;
   std::vector<double> d0(jobs * nd, 0.0);
-  // For a block still open: its predecessor's whole map (the last window tried), else empty.
-  std::vector<std::vector<double>> open_map(jobs);
+  // Blocks whose window did not collapse; their state follows from the previous block's.
+  std::vector<char> open(jobs, 0);
   ParallelFor(jobs, threads, [&](size_t j0, size_t j1) {
     std::vector<double> a(nd), lo(nd), hi(nd);
     for (size_t j = j0; j < j1; ++j) {
@@ -128,24 +140,23 @@ std::vector<double> StartStates(const Model& m, const std::vector<StridedLog>& l
         StepMap(m, logs[j / nb], k0, s, a.data(), lo.data(), hi.data());
         bool collapsed = true;
         for (size_t i = 0; i < nd; ++i) collapsed = collapsed && lo[i] == hi[i];
-        if (collapsed || k0 == 1) {  // from sample 0 the start state is 0
-          for (size_t i = 0; i < nd; ++i) d0[j * nd + i] = std::min(std::max(a[i], lo[i]), hi[i]);
+        if (collapsed) {
+          for (size_t i = 0; i < nd; ++i) d0[j * nd + i] = lo[i];
           break;
         }
         if (window == longest) {
-          open_map[j] = a;
-          open_map[j].insert(open_map[j].end(), lo.begin(), lo.end());
-          open_map[j].insert(open_map[j].end(), hi.begin(), hi.end());
+          open[j] = 1;
           break;
         }
       }
     }
   });
   for (size_t j = 0; j < jobs; ++j) {  // in order: a block's predecessor comes first
-    const auto& mp = open_map[j];
-    if (mp.empty()) continue;
-    for (size_t i = 0; i < nd; ++i)
-      d0[j * nd + i] = std::min(std::max(d0[(j - 1) * nd + i] + mp[i], mp[nd + i]), mp[2 * nd + i]);
+    if (!open[j]) continue;
+    const size_t b = j % nb;
+    double* d = &d0[j * nd];
+    std::copy(d - nd, d, d);
+    AdvanceState(m, logs[j / nb], starts[b - 1], starts[b], d);
   }
   return d0;
 }
@@ -569,6 +580,15 @@ void CompensateLogBlocked(const LaggingDomainParams& params, CompensationMode mo
     }
     for (; b < b1; ++b) RunScalar(m, log, starts[b], starts[b + 1], &d0[b * nd]);
   });
+}
+
+void CompensateLogAuto(const LaggingDomainParams& params, CompensationMode mode,
+                       std::span<const double> y, std::span<double> y_comp, int threads,
+                       size_t min_batch_samples) {
+  if (y.size() < min_batch_samples)
+    CompensateLog(params, mode, y, y_comp, {});
+  else
+    CompensateLogBlocked(params, mode, y, y_comp, threads);
 }
 
 void CompensateChannels(const LaggingDomainParams& params, CompensationMode mode,

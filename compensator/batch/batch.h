@@ -7,7 +7,8 @@
 // So a long log splits into blocks: each block's composite map is found independently (in
 // parallel), the block start states follow in one cheap sequential pass, and then every block
 // runs from its known start (in parallel). Many channels run side by side, vectorized across
-// channels. Both agree with CompensateLog to rounding (tested to 1e-12).
+// channels. Both give CompensateLog's outputs bit for bit (tested), whatever the threads, blocks
+// and kernel set.
 
 #include <cstddef>
 #include <span>
@@ -30,6 +31,13 @@ LaneKernels SupportedLaneKernels(LaneKernels want);
 void CompensateLogBlocked(const LaggingDomainParams& params, CompensationMode mode,
                           std::span<const double> y, std::span<double> y_comp, int threads = 1,
                           size_t block = 0, LaneKernels kernels = LaneKernels::kAvx512);
+
+// The product's entry point for one log: the per-sample path (CompensateLog) below
+// `min_batch_samples`, the blocked path from there on. Both give the same bits; e_hat is not
+// produced (see CompensateLog for the model's estimate).
+void CompensateLogAuto(const LaggingDomainParams& params, CompensationMode mode,
+                       std::span<const double> y, std::span<double> y_comp, int threads = 1,
+                       size_t min_batch_samples = size_t{1} << 16);
 
 // `channels` independent logs interleaved sample by sample (y[k * channels + c]), each starting
 // neutral at its first sample. Adjacent channels run in SIMD lanes, 8 or 4 at a time (a rest of

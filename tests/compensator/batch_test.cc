@@ -1,4 +1,4 @@
-// Batch paths against the plain per-sample path (CompensateLog), to 1e-12.
+// Batch paths against the plain per-sample path (CompensateLog): the same bits.
 #include "compensator/batch/batch.h"
 
 #include <gtest/gtest.h>
@@ -94,7 +94,7 @@ TEST(Batch, BlockedLogAgreesWithThePerSamplePath) {
       for (size_t block :
            {size_t{0}, size_t{1}, size_t{7}, size_t{1000}, size_t{8192}, y.size() + 5}) {
         CompensateLogBlocked(p, mode, y, out, threads, block);
-        EXPECT_LT(WorstDiff(out, ref), 1e-12) << "threads " << threads << ", block " << block;
+        EXPECT_EQ(WorstDiff(out, ref), 0.0) << "threads " << threads << ", block " << block;
       }
     }
   }
@@ -117,7 +117,7 @@ TEST(Batch, BlockedLongLogsAgreeWithThePerSamplePath) {
               for (auto kernels : kKernels) {
                 std::fill(out.begin(), out.end(), -1.0);
                 CompensateLogBlocked(p, mode, y, out, threads, block, kernels);
-                EXPECT_LT(WorstDiff(out, ref), 1e-12)
+                EXPECT_EQ(WorstDiff(out, ref), 0.0)
                     << "period " << period << ", N " << nd << ", travel " << travel << ", threads "
                     << threads << ", block " << block << ", kernels " << static_cast<int>(kernels);
                 // Every instruction set: the same bits.
@@ -138,12 +138,12 @@ TEST(Batch, MoreDomainsThanTheKernelsHoldRunPerSample) {
   std::vector<double> ref(y.size()), out(y.size());
   CompensateLog(p, CompensationMode::kFeedOutput, y, ref, {});
   CompensateLogBlocked(p, CompensationMode::kFeedOutput, y, out, 2, 1000);
-  EXPECT_LT(WorstDiff(out, ref), 1e-12);
+  EXPECT_EQ(WorstDiff(out, ref), 0.0);
   std::vector<double> two(2 * y.size()), two_out(2 * y.size());
   for (size_t k = 0; k < y.size(); ++k) two[2 * k] = two[2 * k + 1] = y[k];
   CompensateChannels(p, CompensationMode::kFeedOutput, two, 2, two_out, 2);
   for (size_t k = 0; k < y.size(); ++k) out[k] = two_out[2 * k + 1];
-  EXPECT_LT(WorstDiff(out, ref), 1e-12);
+  EXPECT_EQ(WorstDiff(out, ref), 0.0);
 }
 
 TEST(Batch, OneChannelIsOneLog) {
@@ -152,7 +152,7 @@ TEST(Batch, OneChannelIsOneLog) {
   std::vector<double> ref(y.size()), out(y.size(), -1.0);
   CompensateLog(p, CompensationMode::kInverse, y, ref, {});
   CompensateChannels(p, CompensationMode::kInverse, y, 1, out, 2);
-  EXPECT_LT(WorstDiff(out, ref), 1e-12);
+  EXPECT_EQ(WorstDiff(out, ref), 0.0);
 }
 
 TEST(Batch, ManyChannelsAgreeWithEachChannelAlone) {  // 13 = 8 + 4 + 1 lanes
@@ -174,7 +174,7 @@ TEST(Batch, ManyChannelsAgreeWithEachChannelAlone) {  // 13 = 8 + 4 + 1 lanes
         for (size_t c = 0; c < channels; ++c) {
           std::vector<double> got(n);
           for (size_t k = 0; k < n; ++k) got[k] = out[k * channels + c];
-          EXPECT_LT(WorstDiff(got, refs[c]), 1e-12)
+          EXPECT_EQ(WorstDiff(got, refs[c]), 0.0)
               << "N " << nd << ", channel " << c << ", threads " << threads << ", kernels "
               << static_cast<int>(kernels);
         }
@@ -201,7 +201,7 @@ TEST(Batch, ChannelsAgreeWithEachChannelAlone) {
       std::vector<double> one(logs[c].begin(), logs[c].begin() + n), ref(n), got(n);
       CompensateLog(p, CompensationMode::kFeedOutput, one, ref, {});
       for (size_t k = 0; k < n; ++k) got[k] = out[k * channels + c];
-      EXPECT_LT(WorstDiff(got, ref), 1e-12) << "channel " << c << ", threads " << threads;
+      EXPECT_EQ(WorstDiff(got, ref), 0.0) << "channel " << c << ", threads " << threads;
     }
   }
   EXPECT_THROW(

@@ -1,0 +1,50 @@
+// The firmware header generator as a library function (export-c calls it).
+#include "compensator/export_c.h"
+
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+
+#include "tests/support/fixtures.h"
+
+namespace xmr::compensator {
+namespace {
+
+TEST(ExportC, FloatHeaderListsTheModel) {
+  ExportCOptions o;
+  o.params_file = "p.json";
+  o.source = "sweep.csv";
+  o.length = 14;
+  const std::string h = ExportCHeader(testing::TypicalTruth(), o);
+  EXPECT_NE(h.find("#define XMR_LD_PARAMS_N 4\n"), std::string::npos) << h;
+  EXPECT_NE(h.find("#define XMR_LD_PARAMS_PERIOD 360.0f"), std::string::npos) << h;
+  EXPECT_NE(h.find("xmr_ld_params_phi[4] = {1.0f, 2.5f, 4.5f, 7.0f};"), std::string::npos) << h;
+  EXPECT_NE(h.find("Calibration: sweep.csv, N = 4, L = 14 deg"), std::string::npos) << h;
+}
+
+TEST(ExportC, FixedPointScalesLagsToBinaryAngles) {
+  ExportCOptions o;
+  o.format = CFormat::kQ32;
+  o.name = "fw";
+  const std::string h = ExportCHeader(testing::TypicalTruth(), o);
+  // phi = 1 deg of 360 -> 2^32 / 360 = 11930464.7 -> 11930465; w = 0.05 -> 0.05 * 2^31.
+  EXPECT_NE(h.find("fw_phi[4] = {11930465, "), std::string::npos) << h;
+  EXPECT_NE(h.find("fw_w_q31[4] = {107374182, "), std::string::npos) << h;
+}
+
+TEST(ExportC, RefusesWhatTheFormatCannotHold) {
+  ExportCOptions o;
+  o.format = CFormat::kQ16;
+  LaggingDomainParams no_period = testing::TypicalTruth(0.0);
+  EXPECT_THROW(ExportCHeader(no_period, o), std::invalid_argument);
+  LaggingDomainParams heavy = testing::TypicalTruth();
+  heavy.w = {0.5, 0.5, 0.5, 0.5};
+  EXPECT_THROW(ExportCHeader(heavy, o), std::invalid_argument);
+  o.format = CFormat::kFloat;
+  o.name = "9lives";
+  EXPECT_THROW(ExportCHeader(testing::TypicalTruth(), o), std::invalid_argument);
+  EXPECT_THROW(ParseCFormat("q8"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace xmr::compensator
