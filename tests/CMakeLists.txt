@@ -29,7 +29,7 @@ xmr_add_test(compensator_test
   LIBS xmr::compensator xmr::compensator_batch xmr::common xmr_test_support)
 
 # Packaging: the install tree and its consumers (see tests/packaging/).
-# add_subdirectory(packaging)
+add_subdirectory(packaging)
 
 if(NOT XMR_BUILD_SIMULATOR)
   return()

@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Installs the build tree into a temporary prefix, then builds and runs two consumers against it:
+# a CMake project using find_package(xmrsim 0.2 COMPONENTS compensator), and a C99 program that
+# includes only the installed core header. Also checks the install layout: every header under
+# <prefix>/include/xmrsim/, the binary, the plot scripts and the scenarios.
+# Usage: check_install.sh BUILD_DIR SOURCE_DIR [expect-simulator: 1|0]
+set -euo pipefail
+build=$1 src=$2 sim=${3:-1}
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+prefix=$work/prefix
+cmake --install "$build" --prefix "$prefix" >/dev/null
+# One project prefix: nothing but xmrsim/ under include/.
+extra=$(ls "$prefix/include" | grep -v '^xmrsim$' || true)
+[ -z "$extra" ] || { echo "FAIL: include/ holds more than xmrsim/: $extra"; exit 1; }
+for f in include/xmrsim/compensator/lagging_domain.h include/xmrsim/compensator/lagging_domain_core.h \
+         include/xmrsim/compensator/batch/batch.h include/xmrsim/common/version.h \
+         lib/cmake/xmrsim/xmrsimConfig.cmake lib/cmake/xmrsim/xmrsimConfigVersion.cmake; do
+  [ -f "$prefix/$f" ] || { echo "FAIL: $f not installed"; exit 1; }
+done
+if [ "$sim" = 1 ]; then
+  for f in bin/xmrsim share/xmrsim/tools/plot_run.py share/xmrsim/scenarios/amr_default.yaml \
+           include/xmrsim/sim/pipeline.h include/xmrsim/io/hdf5_dataset.h; do
+    [ -e "$prefix/$f" ] || { echo "FAIL: $f not installed"; exit 1; }
+  done
+  # The installed binary finds its plot scripts beside itself, not in the source tree.
+  (cd "$work" && "$prefix/bin/xmrsim" run "$prefix/share/xmrsim/scenarios/rotating_amr.yaml" \
+     -o "$work/run" >/dev/null)
+  [ -f "$work/run/report.json" ] || { echo "FAIL: installed run wrote no report"; exit 1; }
+fi
+gen=()
+command -v ninja >/dev/null && gen=(-G Ninja)
+cmake -S "$src/tests/packaging/consumer" -B "$work/consumer" "${gen[@]}" \
+      -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build "$work/consumer" >/dev/null
+"$work/consumer/app"
+cmake -S "$src/tests/packaging/core_consumer" -B "$work/core" "${gen[@]}" \
+      -DXMRSIM_INCLUDE_DIR="$prefix/include/xmrsim" >/dev/null
+cmake --build "$work/core" >/dev/null
+"$work/core/core"
+echo "install and consumers: ok"
