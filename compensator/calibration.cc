@@ -187,218 +187,250 @@ std::string CalibrationSummary::BriefReport() const {
   return o.str();
 }
 
-CalibrationSummary Calibrate(std::span<const double> x, std::span<const double> y,
-                             const CalibrationOptions& opt) {
-  CalibrationSummary s;
-  s.input = opt.input;
-  auto fail = [&s](std::string m, size_t idx = kNpos) {
-    s.success = false;
-    s.message = std::move(m);
-    s.failure_index = idx;
-    return s;
-  };
-  std::string why;
-  if (!opt.IsValid(&why)) return fail(why);
-  const int n_dom = opt.num_domains;
+namespace {
+
+// The calibration's numbers, each with its reason.
+// L search: a coarse grid between the shortest and longest admissible L, then golden-section
+// refinement between the best grid point's neighbours.
+constexpr int kLengthGridPoints = 240;
+constexpr int kGoldenSectionIterations = 80;
+constexpr double kGoldenSectionTolerance = 1e-12;  // of l_max
+// The shortest L gives each of the N segments this many median sampling steps.
+constexpr double kSamplesPerSegmentAtShortestL = 3.0;
+// The model needs L below the period (a lag range of a whole period means no hysteresis).
+constexpr double kLongestLOfPeriod = 0.999;
+// The kink estimate of L replaces the grid's when its fit is no worse than this (relative).
+constexpr double kKinkFitTolerance = 1e-6;
+// A segment line needs at least this many samples; "saturated" needs a plateau of at least
+// kMinPlateauSamples; fewer than kFewPlateauSamples earns a warning.
+constexpr size_t kMinSegmentSamples = 3;
+constexpr size_t kMinPlateauSamples = 5;
+constexpr size_t kFewPlateauSamples = 10;
+// Saturated means flat: over a further L the plateau drifts less than this share of the loop.
+constexpr double kMaxPlateauDrift = 0.1;
+
+bool Fail(CalibrationSummary& s, std::string m, size_t idx = kNpos) {
+  s.success = false;
+  s.message = std::move(m);
+  s.failure_index = idx;
+  return false;
+}
+
+// Step 1: the sweep's samples are usable (sizes, finite values, enough of them).
+bool CheckSamples(std::span<const double> x, std::span<const double> y, CalibrationSummary& s) {
   const size_t n = x.size();
   if (y.size() != n)
-    return fail("x has " + std::to_string(n) + " samples but y has " + std::to_string(y.size()));
+    return Fail(s, "x has " + std::to_string(n) + " samples but y has " + std::to_string(y.size()));
   if (n < 4)
-    return fail("the sweep has " + std::to_string(n) +
-                " samples; expected a sweep with a turn (>= 4 samples)");
+    return Fail(s, "the sweep has " + std::to_string(n) +
+                       " samples; expected a sweep with a turn (>= 4 samples)");
   for (size_t k = 0; k < n; ++k) {
-    if (!std::isfinite(x[k])) return fail("reference x is not finite (" + Num(x[k]) + ")", k);
-    if (!std::isfinite(y[k])) return fail("output y is not finite (" + Num(y[k]) + ")", k);
+    if (!std::isfinite(x[k])) return Fail(s, "reference x is not finite (" + Num(x[k]) + ")", k);
+    if (!std::isfinite(y[k])) return Fail(s, "output y is not finite (" + Num(y[k]) + ")", k);
   }
-  const double period = opt.period;
-  const std::vector<double> xu = Unwrap(x, period);
-  std::vector<double> e(n), u(n);
-  for (size_t k = 0; k < n; ++k) {
-    e[k] = WrapSymmetric(y[k] - x[k], period);
-    u[k] = opt.input == ModelInput::kReference ? xu[k] : xu[k] + e[k];
-  }
+  return true;
+}
+
+// Step 2: the turn t1 and the sweep's direction; one way to the turn and back, nothing else.
+bool FindTurn(const std::vector<double>& xu, double monotonic_tolerance, CalibrationSummary& s,
+              double* tol_out) {
+  const size_t n = xu.size();
   const auto [mn, mx] = std::minmax_element(xu.begin(), xu.end());
   const double span = *mx - *mn;
   if (!(span > 0.0))
-    return fail("the reference does not move; expected a sweep one way, a turn and back");
-  const double tol = opt.monotonic_tolerance >= 0 ? opt.monotonic_tolerance : 1e-9 * span;
+    return Fail(s, "the reference does not move; expected a sweep one way, a turn and back");
+  const double tol = monotonic_tolerance >= 0 ? monotonic_tolerance : 1e-9 * span;
   size_t k0 = 1;
   while (k0 < n && std::abs(xu[k0] - xu[0]) <= tol) ++k0;
   const int dir = xu[k0 < n ? k0 : n - 1] > xu[0] ? +1 : -1;
   s.direction = dir;
   const size_t t1 = static_cast<size_t>((dir < 0 ? mn : mx) - xu.begin());
-  if (t1 + 2 >= n) {
-    return fail("no turning point: the reference moves monotonically " +
-                std::string(dir < 0 ? "down" : "up") +
-                " to the end; expected a sweep one way, a turn and back");
-  }
-  for (size_t k = 1; k <= t1; ++k) {
+  if (t1 + 2 >= n)
+    return Fail(s, "no turning point: the reference moves monotonically " +
+                       std::string(dir < 0 ? "down" : "up") +
+                       " to the end; expected a sweep one way, a turn and back");
+  for (size_t k = 1; k <= t1; ++k)
     if ((xu[k] - xu[k - 1]) * dir < -tol)
-      return fail("the sweep is not monotonic: the reference reverses before the turn at sample " +
+      return Fail(s,
+                  "the sweep is not monotonic: the reference reverses before the turn at sample " +
                       std::to_string(t1) + "; expected one turn only",
                   k);
-  }
-  for (size_t k = t1 + 1; k < n; ++k) {
+  for (size_t k = t1 + 1; k < n; ++k)
     if ((xu[k] - xu[k - 1]) * dir > tol)
-      return fail(
+      return Fail(
+          s,
           "the sweep is not monotonic: the reference reverses again after the turn at sample " +
               std::to_string(t1) + "; expected one turn only",
           k);
-  }
   s.turn_index = t1;
   s.pre_turn_travel = std::abs(xu[t1] - xu[0]);
+  *tol_out = tol;
+  return true;
+}
 
-  // Post-turn error, less the pre-turn branch's error at the same reference position.
-  std::vector<double> post_s, post_d, post_pre;
-  std::vector<size_t> post_idx;
-  {
-    std::vector<double> px, pe;  // pre branch, ascending in x
-    for (size_t k = 0; k <= t1; ++k) {
-      px.push_back(xu[k]);
-      pe.push_back(e[k]);
-    }
-    if (dir > 0) {
-      // already ascending
-    } else {
-      std::reverse(px.begin(), px.end());
-      std::reverse(pe.begin(), pe.end());
-    }
-    size_t p = 0;
-    for (size_t k = t1; k < n; ++k) {
-      double d = e[k];
-      if (opt.remove_common_mode) {
-        const double xq = xu[k];
-        if (xq < px.front() - tol || xq > px.back() + tol) break;  // beyond the pre branch
-        // Post branch runs away from the turn: ascending x for a down-turn-up sweep.
-        if (dir < 0) {
-          while (p + 2 < px.size() && px[p + 1] < xq) ++p;
-        } else {
-          if (k == t1) p = px.size() >= 2 ? px.size() - 2 : 0;
-          while (p > 0 && px[p] > xq) --p;
-        }
-        const double dx = px[p + 1] - px[p];
-        const double t = dx > 0 ? std::clamp((xq - px[p]) / dx, 0.0, 1.0) : 0.0;
-        d -= pe[p] + t * (pe[p + 1] - pe[p]);
-      }
-      post_idx.push_back(k);
-      post_d.push_back(d);
-      post_pre.push_back(opt.remove_common_mode ? std::abs(xu[k] - xu[0]) : HUGE_VAL);
-    }
+// The post-turn branch: travel s of the model input since the turn, the error d (less the
+// common mode), how far the pre-turn branch had travelled at the same position, sample indices.
+struct PostTurnBranch {
+  std::vector<double> s, d, pre_travel;
+  std::vector<size_t> index;
+  double s_max = 0.0;
+  std::string limit_note;  // why the branch stops early, for messages
+};
+
+// Step 3: the post-turn error, less the pre-turn branch's error at the same reference position
+// (errors common to both directions: scale harmonics, pitch errors).
+bool RemoveCommonMode(const std::vector<double>& xu, const std::vector<double>& e,
+                      const std::vector<double>& u, double tol, const CalibrationOptions& opt,
+                      CalibrationSummary& s, PostTurnBranch* b) {
+  const size_t n = xu.size(), t1 = s.turn_index;
+  const int dir = s.direction;
+  std::vector<double> px, pe;  // pre branch, ascending in x
+  for (size_t k = 0; k <= t1; ++k) {
+    px.push_back(xu[k]);
+    pe.push_back(e[k]);
   }
-  if (post_d.size() < 3) {
-    return fail("the sweep is too short to saturate: after the turn only " +
-                    std::to_string(post_d.size()) +
+  if (dir < 0) {
+    std::reverse(px.begin(), px.end());
+    std::reverse(pe.begin(), pe.end());
+  }
+  size_t p = 0;
+  for (size_t k = t1; k < n; ++k) {
+    double d = e[k];
+    if (opt.remove_common_mode) {
+      const double xq = xu[k];
+      if (xq < px.front() - tol || xq > px.back() + tol) break;  // beyond the pre branch
+      // Post branch runs away from the turn: ascending x for a down-turn-up sweep.
+      if (dir < 0) {
+        while (p + 2 < px.size() && px[p + 1] < xq) ++p;
+      } else {
+        if (k == t1) p = px.size() >= 2 ? px.size() - 2 : 0;
+        while (p > 0 && px[p] > xq) --p;
+      }
+      const double dx = px[p + 1] - px[p];
+      const double t = dx > 0 ? std::clamp((xq - px[p]) / dx, 0.0, 1.0) : 0.0;
+      d -= pe[p] + t * (pe[p + 1] - pe[p]);
+    }
+    b->index.push_back(k);
+    b->d.push_back(d);
+    b->pre_travel.push_back(opt.remove_common_mode ? std::abs(xu[k] - xu[0]) : HUGE_VAL);
+  }
+  if (b->d.size() < 3)
+    return Fail(s,
+                "the sweep is too short to saturate: after the turn only " +
+                    std::to_string(b->d.size()) +
                     " samples lie within the range the pre-turn branch covered",
                 t1);
-  }
-  post_d = HammingSmooth(post_d, opt.filter_window);
-  const double sdir = -dir;
-  const double u_turn = u[t1];
-  post_s.resize(post_idx.size());
-  for (size_t k = 0; k < post_idx.size(); ++k) post_s[k] = (u[post_idx[k]] - u_turn) * sdir;
-  const double s_max = *std::max_element(post_s.begin(), post_s.end());
-  s.post_turn_travel = s_max;
-  const std::string limit_note = opt.remove_common_mode && post_idx.back() + 1 < n
-                                     ? " (limited to where the pre-turn branch reaches)"
-                                     : "";
+  b->d = HammingSmooth(b->d, opt.filter_window);
+  const double sdir = -dir, u_turn = u[t1];
+  b->s.resize(b->index.size());
+  for (size_t k = 0; k < b->index.size(); ++k) b->s[k] = (u[b->index[k]] - u_turn) * sdir;
+  b->s_max = *std::max_element(b->s.begin(), b->s.end());
+  s.post_turn_travel = b->s_max;
+  b->limit_note = opt.remove_common_mode && b->index.back() + 1 < n
+                      ? " (limited to where the pre-turn branch reaches)"
+                      : "";
+  return true;
+}
 
-  double length = opt.length;
-  PiecewiseFit fit;
-  if (length > 0.0) {
-    if (s_max < length * (1.0 - 1e-9)) {
-      return fail("the sweep is too short to saturate: after the turn the model input travels " +
-                      Num(s_max) + limit_note + ", less than L = " + Num(length),
-                  post_idx.back());
-    }
-    fit = FitSegments(post_s, post_d, post_pre, n_dom, length);
-  } else {
-    s.length_detected = true;
-    std::vector<double> steps;
-    for (size_t k = 1; k < post_s.size(); ++k) {
-      const double ds = std::abs(post_s[k] - post_s[k - 1]);
-      if (ds > 0) steps.push_back(ds);
-    }
-    if (steps.empty()) return fail("the model input does not move after the turn", t1);
-    std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
-    const double step = steps[steps.size() / 2];
-    const double l_min = 3.0 * n_dom * step;
-    // Saturated means a plateau at least as long as L; and the model needs L below the period.
-    const double l_max = period > 0 ? std::min(s_max / 2.0, 0.999 * period) : s_max / 2.0;
-    if (!(l_max > l_min)) {
-      return fail("N = " + std::to_string(n_dom) +
-                      " is too large for this sweep: " + std::to_string(n_dom) +
-                      " segments of 3 samples and a plateau need a travel above " +
-                      Num(1.05 * l_min) + " after the turn, the model input travels " + Num(s_max) +
-                      limit_note,
-                  post_idx.back());
-    }
-    constexpr int kGrid = 240;
-    std::vector<double> grid(kGrid), sse(kGrid);
-    size_t best = 0;
-    for (int g = 0; g < kGrid; ++g) {
-      grid[g] = l_min + (l_max - l_min) * g / (kGrid - 1);
-      sse[g] = FitSegments(post_s, post_d, post_pre, n_dom, grid[g]).mse();
-      if (sse[g] < sse[best]) best = g;
-    }
-    double a = grid[best > 0 ? best - 1 : 0], b = grid[best + 1 < kGrid ? best + 1 : kGrid - 1];
-    const double gr = (std::sqrt(5.0) - 1.0) / 2.0;
-    double c = b - gr * (b - a), d = a + gr * (b - a);
-    double fc = FitSegments(post_s, post_d, post_pre, n_dom, c).mse(),
-           fd = FitSegments(post_s, post_d, post_pre, n_dom, d).mse();
-    for (int it = 0; it < 80 && (b - a) > 1e-12 * l_max; ++it) {
-      if (fc <= fd) {
-        b = d;
-        d = c;
-        fd = fc;
-        c = b - gr * (b - a);
-        fc = FitSegments(post_s, post_d, post_pre, n_dom, c).mse();
-      } else {
-        a = c;
-        c = d;
-        fc = fd;
-        d = a + gr * (b - a);
-        fd = FitSegments(post_s, post_d, post_pre, n_dom, d).mse();
-      }
-    }
-    length = fc <= fd ? c : d;
-    double best_sse = std::min({fc, fd, sse[best]});
-    if (sse[best] < std::min(fc, fd)) length = grid[best];
-    fit = FitSegments(post_s, post_d, post_pre, n_dom, length);
-    // The SSE is flat between sample positions; the kinks of the fitted lines place L finer.
-    const double l_kink = LengthFromKinks(fit, n_dom);
-    if (l_kink > l_min && l_kink < l_max) {
-      PiecewiseFit fk = FitSegments(post_s, post_d, post_pre, n_dom, l_kink);
-      if (fk.mse() <= best_sse * (1.0 + 1e-6) + 1e-300) {
-        length = l_kink;
-        fit = fk;
-      }
-    }
-    if (fit.plateau_count < 5) {
-      return fail("the sweep is too short to saturate: no plateau after the detected L = " +
-                      Num(length) + " (post-turn travel " + Num(s_max) + limit_note + ")",
-                  post_idx.back());
+// Step 4: L, when it is not given: the least mean squared residual of the piecewise fit over a
+// grid, refined by golden sections, then placed finer by the kinks of the fitted lines.
+bool DetectLength(const PostTurnBranch& b, int n_dom, double period, CalibrationSummary& s,
+                  double* length, PiecewiseFit* fit) {
+  auto mse = [&](double l) { return FitSegments(b.s, b.d, b.pre_travel, n_dom, l).mse(); };
+  std::vector<double> steps;
+  for (size_t k = 1; k < b.s.size(); ++k) {
+    const double ds = std::abs(b.s[k] - b.s[k - 1]);
+    if (ds > 0) steps.push_back(ds);
+  }
+  if (steps.empty()) return Fail(s, "the model input does not move after the turn", s.turn_index);
+  std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
+  const double step = steps[steps.size() / 2];
+  const double l_min = kSamplesPerSegmentAtShortestL * n_dom * step;
+  // Saturated means a plateau at least as long as L; and the model needs L below the period.
+  const double l_max =
+      period > 0 ? std::min(b.s_max / 2.0, kLongestLOfPeriod * period) : b.s_max / 2.0;
+  if (!(l_max > l_min))
+    return Fail(s,
+                "N = " + std::to_string(n_dom) + " is too large for this sweep: " +
+                    std::to_string(n_dom) + " segments of " + Num(kSamplesPerSegmentAtShortestL) +
+                    " samples and a plateau as long need a travel above " + Num(2.0 * l_min) +
+                    " after the turn (and L below " + Num(kLongestLOfPeriod) +
+                    " of the period), the model input travels " + Num(b.s_max) + b.limit_note,
+                b.index.back());
+  std::vector<double> grid(kLengthGridPoints), sse(kLengthGridPoints);
+  size_t best = 0;
+  for (int g = 0; g < kLengthGridPoints; ++g) {
+    grid[g] = l_min + (l_max - l_min) * g / (kLengthGridPoints - 1);
+    sse[g] = mse(grid[g]);
+    if (sse[g] < sse[best]) best = g;
+  }
+  double lo = grid[best > 0 ? best - 1 : 0];
+  double hi = grid[best + 1 < static_cast<size_t>(kLengthGridPoints) ? best + 1 : best];
+  const double gr = (std::sqrt(5.0) - 1.0) / 2.0;
+  double c = hi - gr * (hi - lo), d = lo + gr * (hi - lo);
+  double fc = mse(c), fd = mse(d);
+  for (int it = 0; it < kGoldenSectionIterations && (hi - lo) > kGoldenSectionTolerance * l_max;
+       ++it) {
+    if (fc <= fd) {
+      hi = d, d = c, fd = fc;
+      c = hi - gr * (hi - lo);
+      fc = mse(c);
+    } else {
+      lo = c, c = d, fc = fd;
+      d = lo + gr * (hi - lo);
+      fd = mse(d);
     }
   }
-  {
-    // Saturated means flat: over a further L the plateau must drift less than 10% of the loop.
-    const double drop = std::abs(fit.plateau_level - post_d.front());
-    if (fit.plateau_count >= 5 && std::abs(fit.plateau_slope) * length > 0.1 * drop + 1e-12) {
-      return fail(
-          "the sweep is too short to saturate: after the turn the error is still changing at L = " +
-              Num(length) + " (post-turn travel " + Num(s_max) + limit_note +
-              "); expected a flat plateau",
-          post_idx.back());
+  double l = fc <= fd ? c : d;
+  const double best_sse = std::min({fc, fd, sse[best]});
+  if (sse[best] < std::min(fc, fd)) l = grid[best];
+  *fit = FitSegments(b.s, b.d, b.pre_travel, n_dom, l);
+  // The SSE is flat between sample positions; the kinks of the fitted lines place L finer.
+  const double l_kink = LengthFromKinks(*fit, n_dom);
+  if (l_kink > l_min && l_kink < l_max) {
+    PiecewiseFit fk = FitSegments(b.s, b.d, b.pre_travel, n_dom, l_kink);
+    if (fk.mse() <= best_sse * (1.0 + kKinkFitTolerance) + 1e-300) {
+      l = l_kink;
+      *fit = fk;
     }
   }
+  if (fit->plateau_count < kMinPlateauSamples)
+    return Fail(s,
+                "the sweep is too short to saturate: no plateau after the detected L = " + Num(l) +
+                    " (post-turn travel " + Num(b.s_max) + b.limit_note + ")",
+                b.index.back());
+  *length = l;
+  return true;
+}
+
+// Step 5: the error has stopped changing after L (the sweep saturated).
+bool CheckPlateau(const PostTurnBranch& b, const PiecewiseFit& fit, double length,
+                  CalibrationSummary& s) {
+  const double drop = std::abs(fit.plateau_level - b.d.front());
+  if (fit.plateau_count >= kMinPlateauSamples &&
+      std::abs(fit.plateau_slope) * length > kMaxPlateauDrift * drop + 1e-12)
+    return Fail(s,
+                "the sweep is too short to saturate: after the turn the error is still changing "
+                "at L = " +
+                    Num(length) + " (post-turn travel " + Num(b.s_max) + b.limit_note +
+                    "); expected a flat plateau",
+                b.index.back());
+  return true;
+}
+
+// Step 6: lags and weights from the segment slopes: phi_i = i L / (2N), w_N = -k_N,
+// w_j = k_{j+1} - k_j.
+bool FitWeights(const PostTurnBranch& b, const PiecewiseFit& fit, int n_dom, double length,
+                double period, CalibrationSummary& s) {
+  for (int j = 0; j < n_dom; ++j)
+    if (fit.count[j] < kMinSegmentSamples)
+      return Fail(s, "N = " + std::to_string(n_dom) + " is too large for this sweep: segment " +
+                         std::to_string(j + 1) + " of L/N = " + Num(length / n_dom) + " has " +
+                         std::to_string(fit.count[j]) +
+                         " samples (expected >= " + std::to_string(kMinSegmentSamples) +
+                         "); use fewer domains or a denser sweep");
+  const double sdir = -s.direction;
   s.length = length;
-  for (int j = 0; j < n_dom; ++j) {
-    if (fit.count[j] < 3) {
-      return fail("N = " + std::to_string(n_dom) + " is too large for this sweep: segment " +
-                  std::to_string(j + 1) + " of L/N = " + Num(length / n_dom) + " has " +
-                  std::to_string(fit.count[j]) +
-                  " samples (expected >= 3); use fewer domains or a denser sweep");
-    }
-  }
   s.segment_samples = fit.count;
   s.slopes.resize(n_dom);
   for (int j = 0; j < n_dom; ++j) s.slopes[j] = sdir * fit.slope_s[j];
@@ -410,20 +442,23 @@ CalibrationSummary Calibrate(std::span<const double> x, std::span<const double> 
     s.params.w[i] = i + 1 < n_dom ? s.slopes[i + 1] - s.slopes[i] : -s.slopes[i];
   }
   s.fit_rms = std::sqrt(fit.sse / static_cast<double>(std::max<size_t>(1, fit.used)));
-  s.saturation_index = post_idx.back();
-  for (size_t k = 0; k < post_s.size(); ++k) {
-    if (post_s[k] >= length) {
-      s.saturation_index = post_idx[k];
+  s.saturation_index = b.index.back();
+  for (size_t k = 0; k < b.s.size(); ++k)
+    if (b.s[k] >= length) {
+      s.saturation_index = b.index[k];
       break;
     }
-  }
-  // Warnings: the findings a user must see, not silent garbage.
-  for (int j = 0; j < n_dom; ++j) {
+  return true;
+}
+
+// Step 7: the findings a user must see, not silent garbage.
+void CollectWarnings(const PiecewiseFit& fit, int n_dom, const CalibrationOptions& opt,
+                     CalibrationSummary& s) {
+  for (int j = 0; j < n_dom; ++j)
     if (fit.count[j] < static_cast<size_t>(opt.min_samples_per_segment))
       s.warnings.push_back("segment " + std::to_string(j + 1) + " has only " +
                            std::to_string(fit.count[j]) +
                            " samples; its slope is poorly determined");
-  }
   std::string neg;
   for (int i = 0; i < n_dom; ++i)
     if (s.params.w[i] < 0) neg += (neg.empty() ? "" : ", ") + std::to_string(i + 1);
@@ -431,17 +466,66 @@ CalibrationSummary Calibrate(std::span<const double> x, std::span<const double> 
     s.warnings.push_back(
         "negative weights at domains " + neg +
         " (noise, or a sweep that does not follow the model); consider fewer domains or a filter");
-  if (s.pre_turn_travel < 2.0 * length)
+  if (s.pre_turn_travel < 2.0 * s.length)
     s.warnings.push_back("the sweep travels " + Num(s.pre_turn_travel) +
-                         " before the turn, less than 2L = " + Num(2.0 * length) +
+                         " before the turn, less than 2L = " + Num(2.0 * s.length) +
                          ": the pre-turn branch may not have settled");
-  if (fit.plateau_count < 10)
+  if (fit.plateau_count < kFewPlateauSamples)
     s.warnings.push_back("only " + std::to_string(fit.plateau_count) +
                          " samples after saturation: the sweep barely settles after the turn");
   if (!(s.params.total_weight() < 1.0))
     s.warnings.push_back("total weight " + Num(s.params.total_weight()) +
                          " >= 1: the exact inverse does not exist");
-  if (!s.params.IsValid(&why)) return fail("calibrated parameters are unusable: " + why);
+}
+
+}  // namespace
+
+CalibrationSummary Calibrate(std::span<const double> x, std::span<const double> y,
+                             const CalibrationOptions& opt) {
+  CalibrationSummary s;
+  s.input = opt.input;
+  std::string why;
+  if (!opt.IsValid(&why)) {
+    Fail(s, why);
+    return s;
+  }
+  if (!CheckSamples(x, y, s)) return s;
+  const int n_dom = opt.num_domains;
+  const size_t n = x.size();
+  const double period = opt.period;
+  // Reference unwrapped, error e = y - x within the period, model input u.
+  const std::vector<double> xu = Unwrap(x, period);
+  std::vector<double> e(n), u(n);
+  for (size_t k = 0; k < n; ++k) {
+    e[k] = WrapSymmetric(y[k] - x[k], period);
+    u[k] = opt.input == ModelInput::kReference ? xu[k] : xu[k] + e[k];
+  }
+  double tol = 0.0;
+  if (!FindTurn(xu, opt.monotonic_tolerance, s, &tol)) return s;
+  PostTurnBranch branch;
+  if (!RemoveCommonMode(xu, e, u, tol, opt, s, &branch)) return s;
+  double length = opt.length;
+  PiecewiseFit fit;
+  if (length > 0.0) {
+    if (branch.s_max < length * (1.0 - 1e-9)) {
+      Fail(s,
+           "the sweep is too short to saturate: after the turn the model input travels " +
+               Num(branch.s_max) + branch.limit_note + ", less than L = " + Num(length),
+           branch.index.back());
+      return s;
+    }
+    fit = FitSegments(branch.s, branch.d, branch.pre_travel, n_dom, length);
+  } else {
+    s.length_detected = true;
+    if (!DetectLength(branch, n_dom, period, s, &length, &fit)) return s;
+  }
+  if (!CheckPlateau(branch, fit, length, s)) return s;
+  if (!FitWeights(branch, fit, n_dom, length, period, s)) return s;
+  CollectWarnings(fit, n_dom, opt, s);
+  if (!s.params.IsValid(&why)) {
+    Fail(s, "calibrated parameters are unusable: " + why);
+    return s;
+  }
   s.success = true;
   s.message = "ok";
   return s;

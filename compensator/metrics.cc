@@ -183,6 +183,85 @@ HmeResult ComputeHme(std::span<const double> x, std::span<const double> y, const
 
 double Gain(double before, double after) { return before > 0 ? 1.0 - after / before : 0.0; }
 
+namespace {
+
+// The suitability test's numbers.
+// Cells of the common grid at most (bounds the work on a very fine or very long sweep).
+constexpr size_t kMaxSuitabilityCells = 2'000'000;
+// Settled: within this share of the far half's median ...
+constexpr double kSettledRelative = 0.005;
+// ... or within this many robust sigmas (1.4826 MAD) of its noise, whichever is larger.
+constexpr double kSettledSigmas = 3.0;
+constexpr double kMadToSigma = 1.4826;
+// The detected settling travel never exceeds this share of the range visited.
+constexpr double kLongestSettleOfRange = 0.5;
+// Positions needed to detect the settling travel, and to judge the spread.
+constexpr size_t kMinPositionsToDetectSettling = 8;
+constexpr size_t kMinPositionsToJudge = 3;
+
+// e_up - e_down at each grid position visited both ways, ordered by distance from the turn.
+std::vector<std::pair<double, double>> DifferenceByDistanceFromTurn(const std::vector<double>& xu,
+                                                                    const GridStats& g, double step,
+                                                                    double* turn) {
+  const auto [mn, mx] = std::minmax_element(xu.begin(), xu.end());
+  size_t k1 = 1;
+  while (k1 + 1 < xu.size() && xu[k1] == xu[0]) ++k1;
+  *turn = xu[k1] > xu[0] ? *mx : *mn;  // first pass up: the turn is at the top
+  std::vector<std::pair<double, double>> by_dist;
+  for (size_t i = 0; i < g.up_n.size(); ++i) {
+    if (g.up_n[i] == 0 || g.dn_n[i] == 0) continue;
+    const double xg = g.origin + i * step;
+    by_dist.emplace_back(std::abs(xg - *turn), g.up_sum[i] / g.up_n[i] - g.dn_sum[i] / g.dn_n[i]);
+  }
+  std::sort(by_dist.begin(), by_dist.end());
+  return by_dist;
+}
+
+// The travel after the turn over which the difference is still settling: beyond it, every
+// point lies within the far half's median by the larger of a relative and a noise tolerance.
+double DetectSettling(const std::vector<std::pair<double, double>>& by_dist) {
+  std::vector<double> far;
+  for (size_t i = by_dist.size() / 2; i < by_dist.size(); ++i) far.push_back(by_dist[i].second);
+  std::nth_element(far.begin(), far.begin() + far.size() / 2, far.end());
+  const double ref = far[far.size() / 2];
+  std::vector<double> dev;
+  for (size_t i = by_dist.size() / 2; i < by_dist.size(); ++i)
+    dev.push_back(std::abs(by_dist[i].second - ref));
+  std::nth_element(dev.begin(), dev.begin() + dev.size() / 2, dev.end());
+  const double tol = std::max(kSettledRelative * std::abs(ref),
+                              kSettledSigmas * kMadToSigma * dev[dev.size() / 2]);
+  double settle = 0;
+  for (const auto& [dist, v] : by_dist) {
+    if (dist > by_dist.back().first * kLongestSettleOfRange) break;
+    if (std::abs(v - ref) > tol) settle = dist;
+  }
+  return settle;
+}
+
+// Mean, spread and range of the settled differences, and the verdict.
+void Judge(const std::vector<double>& diff, const SuitabilityOptions& opt, SuitabilityResult* r) {
+  double sum = 0, sq = 0;
+  for (double d : diff) sum += d;
+  r->mean = sum / diff.size();
+  for (double d : diff) sq += (d - r->mean) * (d - r->mean);
+  r->spread = std::sqrt(sq / diff.size());
+  const auto [dmn, dmx] = std::minmax_element(diff.begin(), diff.end());
+  r->range = *dmx - *dmn;
+  r->points = diff.size();
+  r->relative_spread = std::abs(r->mean) > 0 ? r->spread / std::abs(r->mean) : HUGE_VAL;
+  r->suitable = r->relative_spread <= opt.max_relative_spread;
+  std::ostringstream v;
+  v.precision(3);
+  v << (r->suitable ? "suitable" : "not suitable") << ": the up-down difference " << r->mean
+    << " varies by " << r->spread << " (std), " << 100 * r->relative_spread << "% of its mean"
+    << (r->suitable ? " (<= " : " (> ") << 100 * opt.max_relative_spread << "%)";
+  if (!r->suitable)
+    v << "; the hysteresis is not constant over the range, so the Lagging-domain model fits poorly";
+  r->verdict = v.str();
+}
+
+}  // namespace
+
 SuitabilityResult Suitability(std::span<const double> x, std::span<const double> y,
                               const SuitabilityOptions& opt) {
   SuitabilityResult r;
@@ -195,7 +274,7 @@ SuitabilityResult Suitability(std::span<const double> x, std::span<const double>
     return r;
   }
   GridStats g;
-  r.message = Accumulate(xu, e, step, 2'000'000, &g);
+  r.message = Accumulate(xu, e, step, kMaxSuitabilityCells, &g);
   if (!r.message.empty()) return r;
   if (g.up_passes != 1 || g.down_passes != 1) {
     r.message = "expected one straight movement up and one down; found " +
@@ -203,67 +282,23 @@ SuitabilityResult Suitability(std::span<const double> x, std::span<const double>
                 " down passes";
     return r;
   }
-  // The turn is at the end of the first pass; leave out the settling travel next to it.
-  const auto [mn, mx] = std::minmax_element(xu.begin(), xu.end());
-  size_t k1 = 1;
-  while (k1 + 1 < xu.size() && xu[k1] == xu[0]) ++k1;
-  const double turn_x = xu[k1] > xu[0] ? *mx : *mn;  // first pass up: the turn is at the top
-  // e_up - e_down ordered by distance from the turn.
-  std::vector<std::pair<double, double>> by_dist;
-  for (size_t i = 0; i < g.up_n.size(); ++i) {
-    if (g.up_n[i] == 0 || g.dn_n[i] == 0) continue;
-    const double xg = g.origin + i * step;
-    by_dist.emplace_back(std::abs(xg - turn_x), g.up_sum[i] / g.up_n[i] - g.dn_sum[i] / g.dn_n[i]);
-  }
-  std::sort(by_dist.begin(), by_dist.end());
+  double turn_x = 0;
+  const auto by_dist = DifferenceByDistanceFromTurn(xu, g, step, &turn_x);
   double settle = opt.settle_length;
-  if (!(settle > 0) && by_dist.size() >= 8) {
-    // Settled: within 0.5% of the far half's median (or 3 robust sigmas of its noise) from there
-    // on; never more than half of the range.
-    std::vector<double> far;
-    for (size_t i = by_dist.size() / 2; i < by_dist.size(); ++i) far.push_back(by_dist[i].second);
-    std::nth_element(far.begin(), far.begin() + far.size() / 2, far.end());
-    const double ref = far[far.size() / 2];
-    std::vector<double> dev;
-    for (size_t i = by_dist.size() / 2; i < by_dist.size(); ++i)
-      dev.push_back(std::abs(by_dist[i].second - ref));
-    std::nth_element(dev.begin(), dev.begin() + dev.size() / 2, dev.end());
-    const double tol = std::max(0.005 * std::abs(ref), 3.0 * 1.4826 * dev[dev.size() / 2]);
-    settle = 0;
-    for (const auto& [dist, v] : by_dist) {
-      if (dist > by_dist.back().first / 2) break;
-      if (std::abs(v - ref) > tol) settle = dist;
-    }
-  }
+  if (!(settle > 0) && by_dist.size() >= kMinPositionsToDetectSettling)
+    settle = DetectSettling(by_dist);
   r.settle_length = settle;
-  std::vector<double> diff;
   // The first pass's own start is a transient too (the film starts in an unknown state).
+  std::vector<double> diff;
   const double start_dist = std::abs(xu[0] - turn_x);
   for (const auto& [dist, v] : by_dist)
     if (dist > settle && dist < start_dist - settle) diff.push_back(v);
-  if (diff.size() < 3) {
+  if (diff.size() < kMinPositionsToJudge) {
     r.message = "fewer than 3 positions beyond the settling length " + std::to_string(settle) +
                 " were visited in both directions; the movement is too short";
     return r;
   }
-  double sum = 0, sq = 0;
-  for (double d : diff) sum += d;
-  r.mean = sum / diff.size();
-  for (double d : diff) sq += (d - r.mean) * (d - r.mean);
-  r.spread = std::sqrt(sq / diff.size());
-  const auto [dmn, dmx] = std::minmax_element(diff.begin(), diff.end());
-  r.range = *dmx - *dmn;
-  r.points = diff.size();
-  r.relative_spread = std::abs(r.mean) > 0 ? r.spread / std::abs(r.mean) : HUGE_VAL;
-  r.suitable = r.relative_spread <= opt.max_relative_spread;
-  std::ostringstream v;
-  v.precision(3);
-  v << (r.suitable ? "suitable" : "not suitable") << ": the up-down difference " << r.mean
-    << " varies by " << r.spread << " (std), " << 100 * r.relative_spread << "% of its mean"
-    << (r.suitable ? " (<= " : " (> ") << 100 * opt.max_relative_spread << "%)";
-  if (!r.suitable)
-    v << "; the hysteresis is not constant over the range, so the Lagging-domain model fits poorly";
-  r.verdict = v.str();
+  Judge(diff, opt, &r);
   r.valid = true;
   r.message = "ok";
   return r;

@@ -83,72 +83,77 @@ void Motion(const Scenario& s, std::vector<double>* cal, std::vector<double>* va
 
 }  // namespace
 
-Simulation Simulate(const Scenario& s) {
-  Simulation out;
-  out.scenario = s;
-  const int e_per_turn = s.sensor == sensor::BridgeKind::kAmr ? 2 : 1;
-  // Film: one per distinct element location (all at the chip centre by default).
-  sensor::BridgeOptions bo = s.bridge;
-  bo.kind = s.sensor;
-  const sensor::Bridges bridges(bo);
-  std::vector<Eigen::Vector3d> locations;
-  std::vector<int> loc_of(bridges.elements().size());
-  for (size_t e = 0; e < bridges.elements().size(); ++e) {
-    const Eigen::Vector3d off = bridges.elements()[e].offset_m;
-    size_t l = 0;
-    while (l < locations.size() && (locations[l] - off).norm() > 1e-12) ++l;
-    if (l == locations.size()) locations.push_back(off);
-    loc_of[e] = static_cast<int>(l);
-  }
-  // A film per distinct (location, bias): TMR free layers feel their junction's interlayer
-  // coupling along its reference direction.
+namespace {
+
+// The read head's elements grouped by film: one film per distinct (location, bias). TMR free
+// layers feel their junction's interlayer coupling along its reference direction.
+struct FilmLayout {
+  std::vector<Eigen::Vector3d> locations;  // distinct element offsets [m]
+  std::vector<int> loc_of;                 // element -> location
   struct Group {
     int loc;
-    Eigen::Vector2d bias;
+    Eigen::Vector2d bias;  // [A/m], film frame
   };
   std::vector<Group> groups;
-  std::vector<int> group_of(bridges.elements().size());
-  for (size_t e = 0; e < bridges.elements().size(); ++e) {
+  std::vector<int> group_of;  // element -> film
+};
+
+FilmLayout LayOutFilms(const Scenario& s, const sensor::Bridges& bridges,
+                       const sensor::BridgeOptions& bo) {
+  FilmLayout f;
+  const auto& el = bridges.elements();
+  f.loc_of.resize(el.size());
+  f.group_of.resize(el.size());
+  for (size_t e = 0; e < el.size(); ++e) {
+    const Eigen::Vector3d off = el[e].offset_m;
+    size_t l = 0;
+    while (l < f.locations.size() && (f.locations[l] - off).norm() > 1e-12) ++l;
+    if (l == f.locations.size()) f.locations.push_back(off);
+    f.loc_of[e] = static_cast<int>(l);
+  }
+  for (size_t e = 0; e < el.size(); ++e) {
     Eigen::Vector2d bias = Eigen::Vector2d::Zero();
     if (s.sensor == sensor::BridgeKind::kTmr && bo.free_layer_coupling_A_per_m != 0) {
-      const double a = bridges.elements()[e].axis_rad;
+      const double a = el[e].axis_rad;
       bias = bo.free_layer_coupling_A_per_m * Eigen::Vector2d(std::cos(a), std::sin(a));
     }
     size_t g = 0;
-    while (g < groups.size() &&
-           (groups[g].loc != loc_of[e] || (groups[g].bias - bias).norm() > 1e-9))
+    while (g < f.groups.size() &&
+           (f.groups[g].loc != f.loc_of[e] || (f.groups[g].bias - bias).norm() > 1e-9))
       ++g;
-    if (g == groups.size()) groups.push_back({loc_of[e], bias});
-    group_of[e] = static_cast<int>(g);
+    if (g == f.groups.size()) f.groups.push_back({f.loc_of[e], bias});
+    f.group_of[e] = static_cast<int>(g);
   }
-  std::vector<sensor::SwFilm> films;
-  for (size_t g = 0; g < groups.size(); ++g) {
-    sensor::FilmOptions fo = s.film;
-    fo.seed = s.seed * 1000003ull + g;
-    films.emplace_back(fo);
-  }
+  return f;
+}
+
+// The applied field along the run: head position (or field angle), time, the in-plane field at
+// every element location (film frame: x along the travel, y = -z so that the field angle grows
+// with the position) and the 3D field at the chip centre.
+struct FieldHistory {
+  std::vector<double> pos, t;
+  std::vector<std::vector<Eigen::Vector2d>> h;  // [location][sample] [A/m]
+  std::vector<Eigen::Vector3d> h_centre;        // [sample] [A/m]
+};
+
+FieldHistory FieldsAlongRun(const Scenario& s, const FilmLayout& layout,
+                            const std::vector<double>& all) {
+  const int e_per_turn = s.sensor == sensor::BridgeKind::kAmr ? 2 : 1;
+  const size_t n = all.size();
   scale::ReadHeadOptions ho = s.head;
-  ho.element_offsets_m = scale::Points(3, static_cast<Eigen::Index>(locations.size()));
-  for (size_t l = 0; l < locations.size(); ++l)
-    ho.element_offsets_m.col(static_cast<Eigen::Index>(l)) = locations[l];
+  ho.element_offsets_m = scale::Points(3, static_cast<Eigen::Index>(layout.locations.size()));
+  for (size_t l = 0; l < layout.locations.size(); ++l)
+    ho.element_offsets_m.col(static_cast<Eigen::Index>(l)) = layout.locations[l];
   const scale::ReadHead head(ho);
   std::unique_ptr<scale::FieldSource> field;
   if (s.field_source == FieldSourceKind::kScale) field = MakeScale(s);
-
-  std::vector<double> cal, val;
-  Motion(s, &cal, &val);
-  const size_t ncal = cal.size();
-  std::vector<double> all = cal;
-  all.insert(all.end(), val.begin(), val.end());
-  const size_t n = all.size();
   const double p = s.scale.pole_length_m;
   const double period_m = s.period_length_m();
-
-  // Position, time and in-plane field (film frame: x along the travel, y = -z so that the
-  // field angle grows with the position) at every location.
-  std::vector<double> pos(n), t(n);
-  std::vector<std::vector<Eigen::Vector2d>> h(locations.size(), std::vector<Eigen::Vector2d>(n));
-  std::vector<Eigen::Vector3d> h_centre(n);
+  FieldHistory f;
+  f.pos.resize(n);
+  f.t.resize(n);
+  f.h.assign(layout.locations.size(), std::vector<Eigen::Vector2d>(n));
+  f.h_centre.resize(n);
   double time = 0;
   for (size_t k = 0; k < n; ++k) {
     const double xel = all[k];
@@ -158,17 +163,17 @@ Simulation Simulate(const Scenario& s) {
                   ? d_el / 360.0 * period_m / s.speed_m_per_s
                   : d_el / (360.0 * e_per_turn) / s.rotating_frequency_Hz;
     }
-    t[k] = time;
+    f.t[k] = time;
     if (s.field_source == FieldSourceKind::kScale) {
-      pos[k] = (xel / e_per_turn + 90.0) / 180.0 * p;  // field angle k x - 90 deg = xel / e
-      const scale::Points pts = head.ElementPoints(pos[k]);
+      f.pos[k] = (xel / e_per_turn + 90.0) / 180.0 * p;  // field angle k x - 90 deg = xel / e
+      const scale::Points pts = head.ElementPoints(f.pos[k]);
       scale::Points hh(3, pts.cols());
       field->Field(pts, hh);
-      for (size_t l = 0; l < locations.size(); ++l) h[l][k] = {hh(0, l), -hh(2, l)};
-      h_centre[k] = field->FieldAt(head.ElementPoints(pos[k]).col(0));
+      for (size_t l = 0; l < layout.locations.size(); ++l) f.h[l][k] = {hh(0, l), -hh(2, l)};
+      f.h_centre[k] = field->FieldAt(head.ElementPoints(f.pos[k]).col(0));
     } else {
       const double phi = xel / e_per_turn * kPi / 180.0;
-      pos[k] = phi;
+      f.pos[k] = phi;
       Eigen::Vector2d hv;
       if (s.field_source == FieldSourceKind::kRotating) {
         hv = s.rotating_field_A_per_m * Eigen::Vector2d(std::cos(phi), std::sin(phi));
@@ -179,80 +184,120 @@ Simulation Simulate(const Scenario& s) {
         hv = s.linear_amplitude_A_per_m * u *
              Eigen::Vector2d(std::cos(s.linear_direction_rad), std::sin(s.linear_direction_rad));
       }
-      for (auto& hl : h) hl[k] = hv;
-      h_centre[k] = {hv.x(), 0.0, -hv.y()};
+      for (auto& hl : f.h) hl[k] = hv;
+      f.h_centre[k] = {hv.x(), 0.0, -hv.y()};
     }
   }
+  return f;
+}
 
-  // Film states along the run.
-  std::vector<std::vector<sensor::FilmState>> states(groups.size());
-  for (size_t g = 0; g < groups.size(); ++g) {
-    const size_t l = groups[g].loc;
-    const Eigen::Vector2d bias = groups[g].bias;
+// The film states along the run, quasi-static or by LLG time integration.
+std::vector<std::vector<sensor::FilmState>> FilmStatesAlongRun(
+    const Scenario& s, const FilmLayout& layout, const std::vector<sensor::SwFilm>& films,
+    const FieldHistory& f) {
+  const size_t n = f.t.size();
+  std::vector<std::vector<sensor::FilmState>> states(layout.groups.size());
+  for (size_t g = 0; g < layout.groups.size(); ++g) {
+    const size_t l = layout.groups[g].loc;
+    const Eigen::Vector2d bias = layout.groups[g].bias;
     states[g].reserve(n);
-    const Eigen::Vector2d h0 = h[l][0] + bias;
+    const Eigen::Vector2d h0 = f.h[l][0] + bias;
     const double th0 = std::atan2(h0.y(), h0.x());
     if (s.solver == FilmSolver::kQuasiStatic) {
       sensor::QuasiStaticSolver qs(films[g]);
       qs.Reset(th0);
       for (size_t k = 0; k < n; ++k) {
-        qs.Step(h[l][k] + bias);
+        qs.Step(f.h[l][k] + bias);
         states[g].push_back(sensor::StateOf(qs));
       }
-    } else {
-      dynamics::FieldSchedule fs;
-      fs.t_s = t;
-      // Strictly increasing times: a standstill sample gets a nanosecond.
-      for (size_t k = 1; k < n; ++k)
-        if (!(fs.t_s[k] > fs.t_s[k - 1])) fs.t_s[k] = fs.t_s[k - 1] + 1e-9;
-      for (size_t k = 0; k < n; ++k)
-        fs.h_A_per_m.emplace_back(h[l][k].x() + bias.x(), h[l][k].y() + bias.y(), 0.0);
-      const std::vector<Eigen::Vector3d> m0(films[g].size(),
-                                            Eigen::Vector3d(std::cos(th0), std::sin(th0), 0));
-      dynamics::IntegratorOptions io;
-      io.rtol = 1e-6;  // angles to ~1e-6 rad; the quasi-static comparison is 0.05 deg
-      io.atol = 1e-8;
-      io.max_step_s = 1e-6;  // catches the onset of a switching event between samples
-      const auto tr = dynamics::IntegrateLlg(films[g], fs, m0, io);
-      for (size_t k = 0; k < n; ++k) states[g].push_back(sensor::StateOf(films[g], tr.m[k]));
+      continue;
     }
+    dynamics::FieldSchedule fs;
+    fs.t_s = f.t;
+    // Strictly increasing times: a standstill sample gets a nanosecond.
+    for (size_t k = 1; k < n; ++k)
+      if (!(fs.t_s[k] > fs.t_s[k - 1])) fs.t_s[k] = fs.t_s[k - 1] + 1e-9;
+    for (size_t k = 0; k < n; ++k)
+      fs.h_A_per_m.emplace_back(f.h[l][k].x() + bias.x(), f.h[l][k].y() + bias.y(), 0.0);
+    const std::vector<Eigen::Vector3d> m0(films[g].size(),
+                                          Eigen::Vector3d(std::cos(th0), std::sin(th0), 0));
+    dynamics::IntegratorOptions io;
+    io.rtol = 1e-6;  // angles to ~1e-6 rad; the quasi-static comparison is 0.05 deg
+    io.atol = 1e-8;
+    io.max_step_s = 1e-6;  // catches the onset of a switching event between samples
+    const auto tr = dynamics::IntegrateLlg(films[g], fs, m0, io);
+    for (size_t k = 0; k < n; ++k) states[g].push_back(sensor::StateOf(films[g], tr.m[k]));
   }
+  return states;
+}
 
-  // Bridges and electronics.
+// Bridges and electronics: the ADC readings of channels A and B [V] at every sample.
+std::vector<Eigen::Vector2d> ReadOut(const Scenario& s, const sensor::Bridges& bridges,
+                                     const FilmLayout& layout,
+                                     const std::vector<std::vector<sensor::FilmState>>& states,
+                                     const FieldHistory& f) {
   sensor::ElectronicsOptions eo = s.electronics;
   eo.seed = s.seed * 7919ull + 17;
   sensor::Electronics el(eo);
+  const size_t n = f.t.size();
   std::vector<Eigen::Vector2d> sig(n);
   std::vector<sensor::FilmState> fe(bridges.elements().size());
   std::vector<Eigen::Vector2d> he(bridges.elements().size());
   for (size_t k = 0; k < n; ++k) {
     for (size_t e = 0; e < fe.size(); ++e) {
-      fe[e] = states[group_of[e]][k];
-      he[e] = h[loc_of[e]][k];
+      fe[e] = states[layout.group_of[e]][k];
+      he[e] = f.h[layout.loc_of[e]][k];
     }
     sig[k] = el.Process(bridges.Output(fe, he));
   }
+  return sig;
+}
+
+}  // namespace
+
+Simulation Simulate(const Scenario& s) {
+  Simulation out;
+  out.scenario = s;
+  sensor::BridgeOptions bo = s.bridge;
+  bo.kind = s.sensor;
+  const sensor::Bridges bridges(bo);
+  const FilmLayout layout = LayOutFilms(s, bridges, bo);
+  std::vector<sensor::SwFilm> films;
+  for (size_t g = 0; g < layout.groups.size(); ++g) {
+    sensor::FilmOptions fo = s.film;
+    fo.seed = s.seed * 1000003ull + g;
+    films.emplace_back(fo);
+  }
+  // Motion: the calibration sweep, then the validation run [electrical deg, unwrapped].
+  std::vector<double> cal, val;
+  Motion(s, &cal, &val);
+  const size_t ncal = cal.size();
+  std::vector<double> all = cal;
+  all.insert(all.end(), val.begin(), val.end());
+  const size_t n = all.size();
+  const FieldHistory f = FieldsAlongRun(s, layout, all);
+  const auto states = FilmStatesAlongRun(s, layout, films, f);
+  const std::vector<Eigen::Vector2d> sig = ReadOut(s, bridges, layout, states, f);
   // Decoding, with the Lissajous correction fitted on the calibration sweep.
   sensor::EllipseCorrection corr;
-  bool use_corr = false;
-  if (s.ellipse_correction) {
+  const bool use_corr = s.ellipse_correction;
+  if (use_corr) {
     std::vector<double> a(ncal), b(ncal);
     for (size_t k = 0; k < ncal; ++k) {
       a[k] = sig[k].x();
       b[k] = sig[k].y();
     }
     corr = sensor::FitEllipse(a, b);
-    use_corr = true;
   }
   auto fill = [&](SegmentData& d, size_t from, size_t to) {
     for (size_t k = from; k < to; ++k) {
       const double ang =
           use_corr ? corr.Angle(sig[k].x(), sig[k].y()) : std::atan2(sig[k].y(), sig[k].x());
-      d.time_s.push_back(t[k]);
-      d.position_m.push_back(pos[k]);
+      d.time_s.push_back(f.t[k]);
+      d.position_m.push_back(f.pos[k]);
       d.x_deg.push_back(cmp::WrapPositive(all[k], 360.0));
       d.y_deg.push_back(cmp::WrapPositive(ang * 180.0 / kPi, 360.0));
-      d.field.push_back(h_centre[k]);
+      d.field.push_back(f.h_centre[k]);
       const Eigen::Vector3d m = states[0][k].Mean();
       d.magnetization_deg.push_back(std::atan2(m.y(), m.x()) * 180.0 / kPi);
       d.signals_V.push_back(sig[k]);
