@@ -12,6 +12,7 @@
 #include <thread>
 #include <vector>
 
+#include "common/parallel.h"
 #include "compensator/batch/batch.h"
 #include "compensator/lagging_domain.h"
 
@@ -53,15 +54,8 @@ void BM_StreamOnly(benchmark::State& state) {  // reads y, writes out: the memor
   std::vector<double> out(kSamples);
   const auto threads = static_cast<size_t>(state.range(0));
   for (auto _ : state) {
-    if (threads == 1) {
-      StreamRange(y.data(), out.data(), 0, kSamples);
-    } else {
-      std::vector<std::thread> pool;
-      for (size_t t = 0; t < threads; ++t)
-        pool.emplace_back(StreamRange, y.data(), out.data(), kSamples * t / threads,
-                          kSamples * (t + 1) / threads);
-      for (auto& th : pool) th.join();
-    }
+    xmr::ParallelFor(kSamples, static_cast<int>(threads),
+                     [&](size_t a, size_t b) { StreamRange(y.data(), out.data(), a, b); });
     benchmark::DoNotOptimize(out.data());
     benchmark::ClobberMemory();
   }
@@ -148,11 +142,8 @@ void BM_RatioToStream(benchmark::State& state) {
   double t_stream = 0, t_blocked = 0, t_paper = 0;
   for (auto _ : state) {
     auto t0 = Clock::now();
-    std::vector<std::thread> pool;
-    for (size_t t = 0; t < threads; ++t)
-      pool.emplace_back(StreamRange, y.data(), out.data(), kSamples * t / threads,
-                        kSamples * (t + 1) / threads);
-    for (auto& th : pool) th.join();
+    xmr::ParallelFor(kSamples, static_cast<int>(threads),
+                     [&](size_t a, size_t b) { StreamRange(y.data(), out.data(), a, b); });
     benchmark::ClobberMemory();
     auto t1 = Clock::now();
     CompensateLogBlocked(Params(), CompensationMode::kFeedOutput, y, out,

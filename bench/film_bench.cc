@@ -4,8 +4,10 @@
 
 #include <cmath>
 
+#include "common/constants.h"
 #include "dynamics/film_dynamics.h"
 #include "sensor/stoner_wohlfarth.h"
+#include "tests/support/amr_sensor.h"
 
 namespace {
 
@@ -57,7 +59,27 @@ void BM_Llg(benchmark::State& state) {
   state.counters["cvode_steps"] = static_cast<double>(steps);
 }
 
+// The typical AMR sensor's film (amr_default: 16 soft grains and 1024 hard ones) in the scale's
+// field at 1.3 mm (about 11 mT), quasi-static.
+void BM_QuasiStaticAmrSensorFilm(benchmark::State& state) {
+  const auto sensor = xmr::testing::TypicalAmrSensor();
+  const sensor::SwFilm film(sensor.film);
+  sensor::QuasiStaticSolver qs(film);
+  const double h = 11e-3 / kMu0;
+  for (auto _ : state) {
+    qs.Reset(0.0);
+    for (int k = 0; k < kSteps; ++k) {
+      const double phi = 2 * M_PI * 10.0 * k / kSteps;
+      benchmark::DoNotOptimize(qs.Step(h * Eigen::Vector2d(std::cos(phi), std::sin(phi))));
+    }
+  }
+  state.counters["grain_steps_per_s"] = benchmark::Counter(
+      static_cast<double>(film.size()) * kSteps * static_cast<double>(state.iterations()),
+      benchmark::Counter::kIsRate);
+}
+
 BENCHMARK(BM_QuasiStatic)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_QuasiStaticAmrSensorFilm)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Llg)->Unit(benchmark::kMillisecond)->Iterations(2);
 
 }  // namespace

@@ -1,17 +1,21 @@
 // Field points per second: the 2D Fourier series against the strip superposition and the 3D
-// cuboid chain, all on the same 1024 points of the paper's scale (p = 2 mm, t = 1 mm, z = 0.5 mm).
+// cuboid chain, all on the same 1024 points over two poles of the typical AMR sensor's scale
+// (tests/support/ amr_sensor.h: p = 2 mm at 1.3 mm).
 #include <benchmark/benchmark.h>
 
 #include "scale/cuboid_scale.h"
 #include "scale/multipole_scale.h"
+#include "tests/support/amr_sensor.h"
 
 namespace {
 
 using namespace xmr::scale;
 
-Points Row() {
+Points Row() {  // over two poles at the typical AMR sensor's distance
+  const auto sensor = xmr::testing::TypicalAmrSensor();
+  const double p = sensor.scale.pole_length_m, z = sensor.head.distance_m;
   Points r(3, 1024);
-  for (int i = 0; i < 1024; ++i) r.col(i) << -2e-3 + 4e-3 * i / 1023.0, 0.0, 0.5e-3;
+  for (int i = 0; i < 1024; ++i) r.col(i) << -p + 2 * p * i / 1023.0, 0.0, z;
   return r;
 }
 

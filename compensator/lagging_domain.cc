@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/errors.h"
 #include "common/random.h"
 #include "compensator/angle.h"
 
@@ -203,10 +204,9 @@ std::vector<double> ApplyForward(LaggingDomainModel<double>& model, std::span<co
 
 void CompensateLog(const LaggingDomainParams& params, CompensationMode mode,
                    std::span<const double> y, std::span<double> y_comp, std::span<double> e_hat) {
-  if ((!y_comp.empty() && y_comp.size() != y.size()) ||
-      (!e_hat.empty() && e_hat.size() != y.size())) {
-    throw std::invalid_argument("CompensateLog: output spans must be empty or match the input");
-  }
+  // The caller sizes the outputs: a mismatch is a programmer error, not a user's.
+  XMR_ASSERT(y_comp.empty() || y_comp.size() == y.size());
+  XMR_ASSERT(e_hat.empty() || e_hat.size() == y.size());
   if (y.empty()) return;
   Compensator<double> comp(params, mode);
   comp.ResetNeutral(y[0]);

@@ -431,7 +431,7 @@ Scenario DefaultScenario() {
   // field: the source of the hysteresis, which grows as the field weakens with distance.
   Scenario s;
   s.name = "amr_default";
-  s.head.distance_m = 1.3e-3;
+  s.head.distance_m = 1.3 * 1e-3;  // as the key distance_mm: 1.3 converts it, to the bit
   s.film.grains = 16;
   s.film.hk_median_A_per_m = 0.5 * kMilliTesla;
   s.film.hk_sigma = 0.3;

@@ -9,6 +9,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "common/errors.h"
 #include "common/parallel.h"
 #include "compensator/angle.h"
 
@@ -532,8 +533,7 @@ LaneKernels SupportedLaneKernels(LaneKernels want) { return Supported(want); }
 void CompensateLogBlocked(const LaggingDomainParams& params, CompensationMode mode,
                           std::span<const double> y, std::span<double> y_comp, int threads,
                           size_t block, LaneKernels kernels) {
-  if (y_comp.size() != y.size())
-    throw std::invalid_argument("CompensateLogBlocked: y_comp must match y");
+  XMR_ASSERT(y_comp.size() == y.size());  // the caller sizes the output
   if (y.empty()) return;
   const LaggingDomainParams p = Checked(params, mode);
   const Model m(p);
@@ -597,8 +597,7 @@ void CompensateChannels(const LaggingDomainParams& params, CompensationMode mode
   if (channels == 0 || y.size() % channels != 0)
     throw std::invalid_argument(
         "CompensateChannels: y must hold a whole number of samples of every channel");
-  if (y_comp.size() != y.size())
-    throw std::invalid_argument("CompensateChannels: y_comp must match y");
+  XMR_ASSERT(y_comp.size() == y.size());  // the caller sizes the output
   if (channels == 1) return CompensateLogBlocked(params, mode, y, y_comp, threads, 0, kernels);
   const LaggingDomainParams p = Checked(params, mode);
   const Model m(p);

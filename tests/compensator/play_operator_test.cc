@@ -178,3 +178,19 @@ TEST(LaggingDomain, RejectsBadParameters) {
 
 }  // namespace
 }  // namespace xmr::compensator
+
+namespace xmr::compensator {
+namespace {
+
+// Error tiers: outputs sized wrongly by the caller are a broken invariant, which aborts with
+// the condition instead of passing for a user's mistake.
+TEST(ErrorTiersDeathTest, MissizedOutputAborts) {
+  const LaggingDomainParams p{{1.0}, {0.1}, 360.0};
+  const std::vector<double> y(10, 1.0);
+  std::vector<double> short_out(3);
+  EXPECT_DEATH(CompensateLog(p, CompensationMode::kFeedOutput, y, short_out, {}),
+               "internal error: y_comp.empty\\(\\) \\|\\| y_comp.size\\(\\) == y.size\\(\\)");
+}
+
+}  // namespace
+}  // namespace xmr::compensator

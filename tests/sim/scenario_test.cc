@@ -14,6 +14,7 @@
 #include "io/params_json.h"
 #include "io/scenario_yaml.h"
 #include "sim/pipeline.h"
+#include "tests/support/amr_sensor.h"
 
 namespace xmr::sim {
 using namespace xmr::io;
@@ -154,6 +155,24 @@ TEST(Simulation, UniformFieldSources) {
   EXPECT_NEAR(hmax, -hmin, 1e-9 * hmax);
   EXPECT_NEAR(hmax * 1.25663706212e-6, 10e-3, 1e-9);
   EXPECT_NEAR(l.calibration.magnetization_deg.back(), 0.0, 5.0);
+}
+
+}  // namespace
+}  // namespace xmr::sim
+
+namespace xmr::sim {
+namespace {
+
+// The shared fixture, the built-in default and the shipped file are one sensor.
+TEST(Scenario, ShippedAmrDefaultIsTheTypicalAmrSensor) {
+  const Scenario file =
+      io::LoadScenario(std::string(XMR_SOURCE_DIR) + "/scenarios/amr_default.yaml");
+  EXPECT_EQ(io::ScenarioToYaml(file), io::ScenarioToYaml(DefaultScenario()));
+  const auto sensor = testing::TypicalAmrSensor();
+  EXPECT_EQ(file.scale.pole_length_m, sensor.scale.pole_length_m);
+  EXPECT_EQ(file.head.distance_m, sensor.head.distance_m);
+  EXPECT_EQ(file.film.hard_grains, sensor.film.hard_grains);
+  EXPECT_EQ(sensor.scale.pole_length_m, 2e-3);
 }
 
 }  // namespace
