@@ -5,9 +5,9 @@ add_library(xmr_app STATIC support.cc calibrate.cc compensate.cc hme.cc suitabil
             export_c.cc run.cc simulate.cc sweep.cc)
 add_library(xmr::app ALIAS xmr_app)
 target_include_directories(xmr_app PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(xmr_app PUBLIC xmr::io xmr::sim
-                      PRIVATE xmr::compensator xmr::compensator_batch xmr::fitting xmr::common
-                              nlohmann_json::nlohmann_json)
+# app/commands.h needs only the standard library; everything else is the subcommands' own.
+target_link_libraries(xmr_app PRIVATE xmr::io xmr::sim xmr::compensator xmr::compensator_batch
+                                      xmr::fitting xmr::common nlohmann_json::nlohmann_json)
 xmr_set_warnings(xmr_app)
 
 add_executable(xmrsim main.cc)

@@ -31,6 +31,9 @@ int RunCalibrate(const CalibrateCommand& c, std::ostream& out) {
   StoredParams sp;
   sp.model_input = o.input;
   sp.mode = cmp::ParseMode(c.mode, o.input);
+  o.mode = sp.mode;
+  o.min_self_check_gain = c.min_self_check_gain;
+  if (!o.IsValid(&why)) throw std::invalid_argument("--min-self-check-gain: " + why);
   CheckOutputPath(c.output, c.force);
   const CsvTable t = LoadTable(c.input, "calibration");
   const auto x = t.Numeric(c.format.x_column);
@@ -41,7 +44,7 @@ int RunCalibrate(const CalibrateCommand& c, std::ostream& out) {
   sp.params = s.params;
   sp.length = s.length;
   json refinement;
-  if (c.refine) {
+  if (c.refine && s.compensable) {
     const fitting::Trace cal{x, y};
     fitting::RefineOptions ro;
     ro.input = o.input;
@@ -87,6 +90,10 @@ int RunCalibrate(const CalibrateCommand& c, std::ostream& out) {
     os << pj.dump(2) << "\n";
   });
   out << s.BriefReport() << "wrote " << c.output << " (mode " << cmp::ToString(sp.mode) << ")\n";
+  if (!s.compensable) {
+    std::cerr << "xmrsim: " << c.input << ": " << s.verdict << "\n";
+    return kExitNotCompensable;
+  }
   return 0;
 }
 

@@ -10,6 +10,12 @@
 
 namespace xmr::app {
 
+// Exit statuses: 0 ok; 2 an error (bad input or a failed file operation, one `xmrsim: error:`
+// line); 3 the log is not suitable (suitability) or not compensable (calibrate: the identity
+// model was written, see its verdict).
+inline constexpr int kExitNotSuitable = 3;
+inline constexpr int kExitNotCompensable = 3;
+
 // How a log's columns are read.
 struct LogFormat {
   std::string unit = "deg";       // deg | rad | mm | um | m
@@ -30,6 +36,7 @@ struct CalibrateCommand {
   bool refine = false;  // Ceres refinement of phi and w after the paper's calibration
   int max_domains = 0;  // with a holdout: search N = 1..max_domains (0 = --domains)
   std::string holdout;  // held-out log scoring the N/L search (CSV or HDF5 /validation)
+  double min_self_check_gain = 0.15;  // below it on the sweep: "not compensable", identity model
   bool force = false;
   LogFormat format;
 };

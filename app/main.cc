@@ -52,6 +52,10 @@ int main(int argc, char** argv) {
                 "with --holdout: search N = 1..max (default: --domains)");
   c->add_option("--holdout", cal.holdout,
                 "held-out log (CSV or HDF5) that scores the N and L search");
+  c->add_option("--min-self-check-gain", cal.min_self_check_gain,
+                "below this gain on its own sweep the model is refused: the identity model is "
+                "written and the exit status is 3 (negative: never refuse)")
+      ->capture_default_str();
   c->add_flag("--force", cal.force, "replace an existing output file");
   AddFormat(c, &cal.format);
 

@@ -28,6 +28,7 @@ json ReportJson(const Simulation& sim, const RunReport& r) {
          {"hme_before", r.before.hme},
          {"hme_after", r.after.hme},
          {"gain", r.gain},
+         {"status", r.status},
          {"mean_reversal_before", r.before.mean_reversal},
          {"mean_reversal_after", r.after.mean_reversal},
          {"period_length_m", s.period_length_m()},
@@ -84,6 +85,7 @@ int RunScenario(const RunCommand& c, std::ostream& out) {
   PrintHme(out, "before", r.before, "deg");
   if (r.refined) PrintHme(out, "paper ", r.paper_after, "deg");
   PrintHme(out, "after ", r.after, "deg");
+  if (r.status != "ok") out << "status: " << r.status << " (" << r.calibration.verdict << ")\n";
   out << "gain = " << std::setprecision(4) << 100.0 * r.gain << " %\n"
       << "suitability: " << r.suitability.verdict << "\n";
   if (!report.empty()) {

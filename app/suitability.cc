@@ -35,7 +35,7 @@ int RunSuitability(const SuitabilityCommand& c, std::ostream& out) {
   } else {
     out << r.verdict << "\n";
   }
-  return r.suitable ? 0 : 3;
+  return r.suitable ? 0 : kExitNotSuitable;
 }
 
 }  // namespace xmr::app

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "compensator/angle.h"
+#include "compensator/metrics.h"
 
 namespace xmr::compensator {
 namespace {
@@ -141,6 +142,8 @@ bool CalibrationOptions::IsValid(std::string* why) const {
     m = "filter window = " + std::to_string(filter_window) + "; expected >= 0 samples";
   else if (min_samples_per_segment < 3)
     m = "min samples per segment = " + std::to_string(min_samples_per_segment) + "; expected >= 3";
+  else if (std::isnan(min_self_check_gain) || min_self_check_gain >= 1.0)
+    m = "min self-check gain = " + Num(min_self_check_gain) + "; expected below 1";
   else if (period > 0 && length >= period / 1.0)
     m = "length L = " + Num(length) + " is not below the period " + Num(period);
   if (why) *why = m;
@@ -183,6 +186,10 @@ std::string CalibrationSummary::BriefReport() const {
     o << "  domain " << i + 1 << ": phi = " << params.phi[i] << ", w = " << params.w[i]
       << ", slope k = " << slopes[i] << " (" << segment_samples[i] << " samples)\n";
   }
+  if (self_check.valid)
+    o << "  self-check on the sweep: HME " << self_check.hme_before << " -> "
+      << self_check.hme_after << " (" << 100.0 * self_check.gain << "%)\n";
+  if (!compensable) o << "  " << verdict << "\n";
   for (const auto& w : warnings) o << "  warning: " << w << "\n";
   return o.str();
 }
@@ -451,6 +458,9 @@ bool FitWeights(const PostTurnBranch& b, const PiecewiseFit& fit, int n_dom, dou
   return true;
 }
 
+// Positions the self-check needs in both directions to judge.
+constexpr size_t kMinSelfCheckPositions = 10;
+
 // Step 7: the findings a user must see, not silent garbage.
 void CollectWarnings(const PiecewiseFit& fit, int n_dom, const CalibrationOptions& opt,
                      CalibrationSummary& s) {
@@ -476,6 +486,33 @@ void CollectWarnings(const PiecewiseFit& fit, int n_dom, const CalibrationOption
   if (!(s.params.total_weight() < 1.0))
     s.warnings.push_back("total weight " + Num(s.params.total_weight()) +
                          " >= 1: the exact inverse does not exist");
+}
+
+}  // namespace
+
+namespace {
+
+// Step 8: do no harm. The model compensates its own sweep; below the threshold it is refused.
+void GuardAgainstHarm(std::span<const double> x, std::span<const double> y,
+                      const CalibrationOptions& opt, CalibrationSummary& s) {
+  const CompensationMode mode = opt.mode.value_or(DefaultMode(opt.input));
+  const double settle = opt.period > 0 ? opt.period : 2.0 * s.length;
+  s.self_check = RateOnSweep(x, y, s.params, mode, opt.period, settle);
+  if (!s.self_check.valid) {
+    s.warnings.push_back("self-check skipped: " + s.self_check.message);
+    return;
+  }
+  if (s.self_check.gain >= opt.min_self_check_gain) return;
+  s.compensable = false;
+  std::ostringstream v;
+  v.precision(3);
+  v << "not compensable: on its own sweep the model changes HME from " << s.self_check.hme_before
+    << " to " << s.self_check.hme_after << " (gain " << 100.0 * s.self_check.gain << "%, below the "
+    << 100.0 * opt.min_self_check_gain
+    << "% required); the identity model (w = 0) is handed out instead";
+  s.verdict = v.str();
+  s.fitted_w = s.params.w;
+  std::fill(s.params.w.begin(), s.params.w.end(), 0.0);
 }
 
 }  // namespace
@@ -528,7 +565,40 @@ CalibrationSummary Calibrate(std::span<const double> x, std::span<const double> 
   }
   s.success = true;
   s.message = "ok";
+  GuardAgainstHarm(x, y, opt, s);
   return s;
+}
+
+SelfCheck RateOnSweep(std::span<const double> x, std::span<const double> y,
+                      const LaggingDomainParams& params, CompensationMode mode, double period,
+                      double settle_travel) {
+  SelfCheck c;
+  const std::vector<double> xu = Unwrap(x, period);
+  std::vector<double> yc(y.size());
+  CompensateLog(params, mode, y, yc, {});
+  std::vector<double> xs, ys, ycs;
+  for (size_t k = 0; k < xu.size(); ++k) {
+    if (std::abs(xu[k] - xu[0]) < settle_travel) continue;
+    xs.push_back(x[k]);
+    ys.push_back(y[k]);
+    ycs.push_back(yc[k]);
+  }
+  c.samples = xs.size();
+  HmeOptions ho;
+  ho.period = period;
+  const HmeResult before = ComputeHme(xs, ys, ho), after = ComputeHme(xs, ycs, ho);
+  if (!before.valid || !after.valid || before.compared_points < kMinSelfCheckPositions) {
+    c.message = "too little of the sweep is settled to rate the model (" +
+                std::to_string(xs.size()) + " samples beyond a travel of " + Num(settle_travel) +
+                ")";
+    return c;
+  }
+  c.valid = true;
+  c.message = "ok";
+  c.hme_before = before.hme;
+  c.hme_after = after.hme;
+  c.gain = Gain(before.hme, after.hme);
+  return c;
 }
 
 }  // namespace xmr::compensator

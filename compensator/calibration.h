@@ -12,6 +12,7 @@
 // reference position, so they do not leak into the slopes.
 
 #include <cstddef>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -38,8 +39,26 @@ struct CalibrationOptions {
   // Backward reference steps up to this size [input unit] do not count as a reversal of the
   // sweep; < 0 = 1e-9 of the sweep's span.
   double monotonic_tolerance = -1.0;
+  // Do no harm: the calibrated model compensates its own sweep; where the gain on it falls below
+  // this, the calibration hands out the identity model (w = 0) with the verdict "not
+  // compensable". Negative: never refuse (the rating is still reported).
+  double min_self_check_gain = 0.15;
+  // How the model will compensate (the self-check compensates the same way); default: the mode
+  // that matches `input` (DefaultMode).
+  std::optional<CompensationMode> mode;
 
   bool IsValid(std::string* why) const;
+};
+
+// The calibrated model rated on its own sweep: the sweep compensated from its start, as the
+// encoder would run it, and HME before and after compared where the pre-turn branch has
+// travelled at least one period (or 2 L without a period), past its start transient.
+struct SelfCheck {
+  bool valid = false;  // false: too little of the sweep is settled to rate it (no verdict)
+  std::string message;
+  double hme_before = 0.0, hme_after = 0.0;  // [unit]
+  double gain = 0.0;                         // 1 - after / before
+  size_t samples = 0;                        // samples rated
 };
 
 struct CalibrationSummary {
@@ -61,6 +80,12 @@ struct CalibrationSummary {
   double fit_rms = 0.0;        // RMS residual of the piecewise fit incl. the plateau [unit]
   LaggingDomainParams params;  // phi, w, period
   ModelInput input = ModelInput::kOutput;
+  // Do no harm. compensable = false: params carry the fitted lags with w = 0 (the identity),
+  // fitted_w the weights that were refused, verdict says why.
+  SelfCheck self_check;
+  bool compensable = true;
+  std::string verdict;
+  std::vector<double> fitted_w;
 
   std::string BriefReport() const;
 };
@@ -68,6 +93,12 @@ struct CalibrationSummary {
 // x: reference [unit], y: sensor output [unit], one sample each, one sweep.
 CalibrationSummary Calibrate(std::span<const double> x, std::span<const double> y,
                              const CalibrationOptions& options);
+
+// Rates `params` on the sweep (x, y) as Calibrate's self-check does; `settle_travel` [unit] is
+// how far the pre-turn branch must have travelled at a rated sample.
+SelfCheck RateOnSweep(std::span<const double> x, std::span<const double> y,
+                      const LaggingDomainParams& params, CompensationMode mode, double period,
+                      double settle_travel);
 
 // Non-causal Hamming-window smoothing (window normalized; shortened and renormalized at the ends).
 std::vector<double> HammingSmooth(std::span<const double> v, int window);

@@ -35,6 +35,16 @@ std::string ParamsToJson(const StoredParams& p, const cmp::CalibrationSummary* s
     c["segment_samples"] = s->segment_samples;
     c["fit_rms"] = s->fit_rms;
     c["warnings"] = s->warnings;
+    c["compensable"] = s->compensable;
+    if (!s->compensable) {
+      c["verdict"] = s->verdict;
+      c["refused_w"] = s->fitted_w;
+    }
+    if (s->self_check.valid)
+      c["self_check"] = {{"hme_before", s->self_check.hme_before},
+                         {"hme_after", s->self_check.hme_after},
+                         {"gain", s->self_check.gain},
+                         {"samples", s->self_check.samples}};
     j["calibration"] = c;
   }
   return j.dump(2) + "\n";

@@ -323,14 +323,16 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
   co.input = s.model_input;
   co.period = 360.0;
   co.filter_window = s.filter_window;
+  r.mode = cmp::ParseMode(s.mode, s.model_input);
+  co.mode = r.mode;
   r.calibration = cmp::Calibrate(sim->calibration.x_deg, sim->calibration.y_deg, co);
   if (!r.calibration.success)
     throw std::runtime_error("scenario '" + s.name +
                              "': calibration failed: " + r.calibration.message);
-  r.mode = cmp::ParseMode(s.mode, s.model_input);
   cmp::LaggingDomainParams params = r.calibration.params;
   size_t report_from = 0;  // first validation sample rated
-  if (s.refine) {
+  if (!r.calibration.compensable) r.status = "not_compensated";
+  if (s.refine && r.calibration.compensable) {
     const size_t half = sim->validation.x_deg.size() / 2;
     auto part = [&](size_t a, size_t b) {
       return fitting::Trace{{sim->validation.x_deg.begin() + a, sim->validation.x_deg.begin() + b},

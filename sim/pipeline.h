@@ -37,6 +37,9 @@ struct RunReport {
   compensator::CompensationMode mode = compensator::CompensationMode::kFeedOutput;
   compensator::HmeResult before, after;
   double gain = 0.0;
+  // "ok", or "not_compensated": the calibration refused its model (it would not reduce the
+  // hysteresis of its own sweep); the identity model ran, so after == before and gain == 0.
+  std::string status = "ok";
   // The paper's suitability test on the calibration sweep: how constant the hysteresis is.
   compensator::SuitabilityResult suitability;
   // With scenario.refine: before/after are rated on the second half of the validation run;

@@ -42,6 +42,7 @@ std::vector<SweepPoint> RunSweep(const Scenario& base, const std::vector<SweepAx
       const RunReport r = CalibrateAndCompensate(&sim);
       pt.hme_after = r.after.hme;
       pt.gain = r.gain;
+      pt.status = r.status;
     } catch (const std::exception& e) {
       pt.status = std::string("error: ") + e.what();
     }

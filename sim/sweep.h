@@ -21,7 +21,7 @@ struct SweepAxis {
 struct SweepPoint {
   std::vector<double> values;                            // one per axis
   double hme_before = NAN, hme_after = NAN, gain = NAN;  // [deg], [deg], [1]
-  std::string status = "ok";                             // or "error: ..."
+  std::string status = "ok";  // or "not_compensated" (RunReport::status), or "error: ..."
 };
 
 // Points of the grid (the product of the axis sizes); throws std::invalid_argument if an axis

@@ -120,6 +120,31 @@ TEST_F(Cli, CalibrateCompensateHmeEndToEnd) {
   ASSERT_EQ(r.code, 0) << r.err;
 }
 
+TEST_F(Cli, NotCompensableWritesTheIdentityAndExitsThree) {
+  ExampleLogOptions o;
+  o.truth.w = {0.0, 0.0, 0.0, 0.0};  // no hysteresis: common mode and noise only
+  o.harmonic2_deg = 0.05;
+  o.noise_deg = 0.003;
+  const auto log = MakeExampleLog(o);
+  WriteLog("flat.csv", log.cal_x, log.cal_y);
+  const auto r = Run("calibrate " + P("flat.csv") + " --domains 4 --length 14 -o " + P("id.json"));
+  EXPECT_EQ(r.code, 3) << r.out << r.err;
+  EXPECT_NE(r.err.find("not compensable: "), std::string::npos) << r.err;
+  const auto j = nlohmann::json::parse(Slurp(dir_ / "id.json"));
+  for (const auto& w : j["w"]) EXPECT_EQ(w.get<double>(), 0.0);
+  EXPECT_FALSE(j["calibration"]["compensable"].get<bool>());
+  EXPECT_EQ(j["calibration"]["refused_w"].size(), 4u);
+  EXPECT_LT(j["calibration"]["self_check"]["gain"].get<double>(), 0.15);
+  // The same sweep with the guard off: the fitted model, exit 0.
+  const auto k = Run("calibrate " + P("flat.csv") +
+                     " --domains 4 --length 14 --min-self-check-gain -1 -o " + P("kept.json"));
+  EXPECT_EQ(k.code, 0) << k.err;
+  // The real sweep of the fixture passes the self-check.
+  const auto ok = Run("calibrate " + P("cal.csv") + " --domains 5 -o " + P("p.json"));
+  EXPECT_EQ(ok.code, 0) << ok.err;
+  EXPECT_NE(ok.out.find("self-check on the sweep: HME"), std::string::npos) << ok.out;
+}
+
 TEST_F(Cli, SuitabilityAndRun) {
   auto r = Run("suitability " + P("cal.csv"));
   EXPECT_EQ(r.code, 0) << r.err << r.out;

@@ -226,3 +226,63 @@ TEST(CalibrationFailure, NonMonotonicSweepNamesTheSample) {
 
 }  // namespace
 }  // namespace xmr::compensator
+
+namespace xmr::compensator {
+namespace {
+
+// Do no harm: a sweep without hysteresis (common-mode harmonics and noise only) gives no model
+// that reduces its HME, so the calibration hands out the identity and says why.
+TEST(CalibrationGuard, NoHysteresisIsNotCompensable) {
+  xmr::testing::ExampleLogOptions eo;
+  eo.truth.w = {0.0, 0.0, 0.0, 0.0};
+  eo.harmonic2_deg = 0.05;
+  eo.noise_deg = 0.003;
+  const auto log = xmr::testing::MakeExampleLog(eo);
+  CalibrationOptions o;
+  o.num_domains = 4;
+  o.length = 14.0;
+  const auto c = Calibrate(log.cal_x, log.cal_y, o);
+  ASSERT_TRUE(c.success) << c.message;
+  ASSERT_TRUE(c.self_check.valid) << c.self_check.message;
+  EXPECT_LT(c.self_check.gain, 0.15);
+  EXPECT_FALSE(c.compensable);
+  EXPECT_EQ(c.verdict.rfind("not compensable: ", 0), 0u) << c.verdict;
+  for (double w : c.params.w) EXPECT_EQ(w, 0.0);
+  EXPECT_EQ(c.fitted_w.size(), 4u);
+  // The identity model leaves the log as it is: it cannot make the error worse.
+  std::vector<double> yc(log.val_y.size());
+  CompensateLog(c.params, CompensationMode::kFeedOutput, log.val_y, yc, {});
+  EXPECT_EQ(yc, log.val_y);
+  // A threshold below any gain keeps the fitted model (and still reports the rating).
+  o.min_self_check_gain = -1e9;
+  const auto kept = Calibrate(log.cal_x, log.cal_y, o);
+  EXPECT_TRUE(kept.compensable);
+  EXPECT_EQ(kept.params.w, c.fitted_w);
+}
+
+// The self-check rates the model where it matters: a known hysteresis is removed on its sweep,
+// and the rating predicts the validation gain.
+TEST(CalibrationGuard, RealHysteresisPassesTheSelfCheck) {
+  xmr::testing::ExampleLogOptions eo;
+  eo.harmonic2_deg = 0.3;
+  eo.noise_deg = 0.002;
+  const auto log = xmr::testing::MakeExampleLog(eo);
+  CalibrationOptions o;
+  o.num_domains = 8;
+  const auto c = Calibrate(log.cal_x, log.cal_y, o);
+  ASSERT_TRUE(c.success) << c.message;
+  ASSERT_TRUE(c.self_check.valid) << c.self_check.message;
+  EXPECT_TRUE(c.compensable) << c.verdict;
+  EXPECT_GT(c.self_check.gain, 0.8);
+  EXPECT_NEAR(c.self_check.hme_before, testing::TypicalTruth().loop_width(), 0.05);
+  std::vector<double> yc(log.val_y.size());
+  CompensateLog(c.params, CompensationMode::kFeedOutput, log.val_y, yc, {});
+  const double val_gain =
+      Gain(ComputeHme(log.val_x, log.val_y, {}).hme, ComputeHme(log.val_x, yc, {}).hme);
+  std::printf("[ measured ] self-check gain %.3f, validation gain %.3f\n", c.self_check.gain,
+              val_gain);
+  EXPECT_NEAR(c.self_check.gain, val_gain, 0.1);
+}
+
+}  // namespace
+}  // namespace xmr::compensator
