@@ -4,10 +4,10 @@
 #include <cstdio>
 #include <vector>
 
+#include "common/version.h"
 #include "compensator/calibration.h"
 #include "compensator/lagging_domain.h"
 #include "compensator/metrics.h"
-#include "common/version.h"
 
 int main() {
   namespace cmp = xmr::compensator;
