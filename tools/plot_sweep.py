@@ -18,15 +18,20 @@ def main(csv_path, out_dir):
         sys.exit(f"{csv_path}: no rows")
     key = list(rows[0].keys())[0]
     ok = [r for r in rows if r["status"] == "ok"]
-    x = [float(r[key]) for r in ok]
+    refused = [r for r in rows if r["status"] == "not_compensated"]
+    rated = [r for r in rows if r["hme_before"] not in ("", "nan")]
     fig, a = plt.subplots(figsize=(7, 4))
-    a.plot(x, [float(r["hme_before"]) for r in ok], "o-", label="before")
-    a.plot(x, [float(r["hme_after"]) for r in ok], "s-", label="after")
+    a.plot([float(r[key]) for r in rated], [float(r["hme_before"]) for r in rated], "o-",
+           label="before")
+    a.plot([float(r[key]) for r in ok], [float(r["hme_after"]) for r in ok], "s-", label="after")
+    if refused:  # the calibration refused its model: the output was left as it was
+        a.plot([float(r[key]) for r in refused], [float(r["hme_before"]) for r in refused], "x",
+               color="red", markersize=10, label="not compensated (identity)")
     a.set_xlabel(key)
     a.set_ylabel("HME [electrical deg]")
     a.set_yscale("log")
     a.legend()
-    a.set_title(f"{len(ok)} of {len(rows)} points calibrated")
+    a.set_title(f"{len(ok)} of {len(rows)} points compensated, {len(refused)} refused")
     fig.tight_layout()
     fig.savefig(f"{out_dir}/hme_vs_{key.replace('.', '_')}.png", dpi=120)
 
