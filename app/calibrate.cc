@@ -58,7 +58,7 @@ int RunCalibrate(const CalibrateCommand& c, std::ostream& out) {
       so.refine = ro;
       const fitting::SelectionSummary sel = fitting::SelectAndRefine(cal, hold, o, so);
       if (!sel.success) throw std::invalid_argument(c.input + ": " + sel.message);
-      sp.params = sel.refined.params;
+      sp.params = sel.chosen;
       sp.length = sel.length;
       out << sel.BriefReport();
       refinement = {{"initial_objective", sel.refined.initial_cost},
@@ -68,7 +68,8 @@ int RunCalibrate(const CalibrateCommand& c, std::ostream& out) {
                     {"holdout", c.holdout},
                     {"holdout_hme_before", sel.holdout_hme_before},
                     {"holdout_hme_paper", sel.holdout_hme_paper},
-                    {"holdout_hme_refined", sel.holdout_hme_refined}};
+                    {"holdout_hme_refined", sel.holdout_hme_refined},
+                    {"chose", fitting::ToString(sel.choice)}};
     } else {
       const fitting::Trace traces[] = {cal};
       const fitting::RefineSummary r = fitting::Refine(s.params, traces, ro);

@@ -51,6 +51,7 @@ json ReportJson(const Simulation& sim, const RunReport& r) {
         {"length", r.refined_length},
         {"initial_objective", r.initial_objective},
         {"refined_objective", r.refined_objective},
+        {"chose", r.refinement_choice},
         {"paper_hme_after", r.paper_after.hme},
         {"paper_gain", cmp::Gain(r.before.hme, r.paper_after.hme)},
         {"rated_on", "second half of the validation run (the first half chose N and L)"}};

@@ -3,6 +3,7 @@
 #include <ceres/ceres.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -232,6 +233,7 @@ SelectionSummary SelectAndRefine(const Trace& cal, const Trace& hold,
       cmp::CalibrationOptions co = po;
       co.num_domains = n;
       co.length = s.paper.length * f;
+      co.min_self_check_gain = -HUGE_VAL;  // a raw fit: the held-out data judges the candidates
       if (po.period > 0 && co.length >= po.period) continue;
       const auto c = cmp::Calibrate(cal.x, cal.y, co);
       if (!c.success) continue;
@@ -255,9 +257,37 @@ SelectionSummary SelectAndRefine(const Trace& cal, const Trace& hold,
     return s;
   }
   s.holdout_hme_refined = best;
+  // The three candidates on held-out data; a tie goes to the simpler model.
+  cmp::LaggingDomainParams none = s.paper.params;
+  std::fill(none.w.begin(), none.w.end(), 0.0);
+  s.choice = Choice::kNone;
+  s.chosen = none;
+  s.holdout_hme_chosen = s.holdout_hme_before;
+  if (s.holdout_hme_paper < s.holdout_hme_chosen) {
+    s.choice = Choice::kPaper;
+    s.chosen = s.paper.params;
+    s.holdout_hme_chosen = s.holdout_hme_paper;
+  }
+  if (s.holdout_hme_refined < s.holdout_hme_chosen) {
+    s.choice = Choice::kRefined;
+    s.chosen = s.refined.params;
+    s.holdout_hme_chosen = s.holdout_hme_refined;
+  }
   s.success = true;
   s.message = "ok";
   return s;
+}
+
+const char* ToString(Choice c) {
+  switch (c) {
+    case Choice::kRefined:
+      return "refined";
+    case Choice::kPaper:
+      return "paper";
+    case Choice::kNone:
+      return "none";
+  }
+  return "?";
 }
 
 std::string SelectionSummary::BriefReport() const {
@@ -269,7 +299,8 @@ std::string SelectionSummary::BriefReport() const {
   r << "  held-out HME: before " << holdout_hme_before << ", paper calibration "
     << holdout_hme_paper << " (gain " << 100 * cmp::Gain(holdout_hme_before, holdout_hme_paper)
     << " %), refined " << holdout_hme_refined << " (gain "
-    << 100 * cmp::Gain(holdout_hme_before, holdout_hme_refined) << " %)\n";
+    << 100 * cmp::Gain(holdout_hme_before, holdout_hme_refined) << " %); chose " << ToString(choice)
+    << (choice == Choice::kNone ? " (no compensation)" : "") << "\n";
   return r.str();
 }
 

@@ -60,14 +60,23 @@ struct SelectionOptions {
   RefineOptions refine;
 };
 
+// What the held-out data chose: the refined model, the paper's calibration, or no compensation
+// (the identity model: the paper's lags with w = 0). Never a model worse on held-out data than
+// the other two.
+enum class Choice { kRefined, kPaper, kNone };
+const char* ToString(Choice c);  // "refined" | "paper" | "none"
+
 struct SelectionSummary {
   bool success = false;
   std::string message;
-  int domains = 0;
+  Choice choice = Choice::kRefined;
+  compensator::LaggingDomainParams chosen;  // the parameters to compensate with
+  int domains = 0;                          // of the best refined candidate
   double length = 0;
-  RefineSummary refined;                  // of the chosen N and L
+  RefineSummary refined;                  // of the best refined candidate (N and L)
   compensator::CalibrationSummary paper;  // the paper's calibration (N and L as given)
   double holdout_hme_before = 0, holdout_hme_paper = 0, holdout_hme_refined = 0;
+  double holdout_hme_chosen = 0;
   int candidates = 0;
   std::string BriefReport() const;
 };

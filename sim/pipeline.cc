@@ -345,10 +345,11 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
         {sim->calibration.x_deg, sim->calibration.y_deg}, part(0, half), co, so);
     if (!sel.success)
       throw std::runtime_error("scenario '" + s.name + "': refinement failed: " + sel.message);
-    params = sel.refined.params;
+    params = sel.chosen;
     report_from = half;
     r.refined = true;
     r.refinement = sel.BriefReport();
+    r.refinement_choice = fitting::ToString(sel.choice);
     r.refined_domains = sel.domains;
     r.refined_length = sel.length;
     r.initial_objective = sel.refined.initial_cost;

@@ -48,6 +48,7 @@ struct RunReport {
   compensator::LaggingDomainParams final_params;  // the parameters that compensated
   compensator::HmeResult paper_after;
   std::string refinement;
+  std::string refinement_choice;  // "refined" | "paper" | "none", picked on held-out data
   int refined_domains = 0;
   double refined_length = 0;
   double initial_objective = 0, refined_objective = 0;

@@ -86,6 +86,10 @@ void CompareOnOtherHysteresis(const char* what, const Trace& cal, const Trace& s
   so.max_domains = 6;
   const SelectionSummary s = SelectAndRefine(cal, select, po, so);
   ASSERT_TRUE(s.success) << s.message;
+  // The choice is never worse on held-out data than the paper's model or no compensation.
+  EXPECT_LE(s.holdout_hme_chosen, s.holdout_hme_paper);
+  EXPECT_LE(s.holdout_hme_chosen, s.holdout_hme_before);
+  EXPECT_LE(s.holdout_hme_chosen, s.holdout_hme_refined);
   cmp::HmeOptions ho;
   auto gain = [&](const cmp::LaggingDomainParams& p) {
     std::vector<double> yc(report.y.size());
@@ -155,6 +159,36 @@ TEST(Refine, ImprovesOnTheSimulatedTmrScenario) {
   double paper = 0, refined = 0;
   CompareOnOtherHysteresis("tmr_default", cal, sel, rep, &paper, &refined);
   EXPECT_GT(refined, paper);
+}
+
+// Held out on a log without hysteresis, every model only adds error: the selection chooses no
+// compensation (the identity), not the least bad of the fitted models.
+TEST(Selection, ChoosesNoCompensationWhenEveryModelHurtsOnHeldOutData) {
+  xmr::testing::ExampleLogOptions eo;
+  eo.harmonic2_deg = 0.2;
+  eo.noise_deg = 0.002;
+  const auto log = xmr::testing::MakeExampleLog(eo);
+  xmr::testing::ExampleLogOptions flat = eo;
+  flat.truth.w = {0.0, 0.0, 0.0, 0.0};
+  flat.seed = 9;
+  const auto held = xmr::testing::MakeExampleLog(flat);
+  cmp::CalibrationOptions po;
+  po.num_domains = 4;
+  SelectionOptions so;
+  so.max_domains = 2;
+  const SelectionSummary s =
+      SelectAndRefine({log.cal_x, log.cal_y}, {held.val_x, held.val_y}, po, so);
+  ASSERT_TRUE(s.success) << s.message;
+  EXPECT_GT(s.holdout_hme_paper, s.holdout_hme_before);
+  EXPECT_EQ(s.choice, Choice::kNone) << s.BriefReport();
+  for (double w : s.chosen.w) EXPECT_EQ(w, 0.0);
+  EXPECT_EQ(s.holdout_hme_chosen, s.holdout_hme_before);
+  // Held out on the same hysteresis, a model is chosen.
+  const SelectionSummary t =
+      SelectAndRefine({log.cal_x, log.cal_y}, {log.val_x, log.val_y}, po, so);
+  ASSERT_TRUE(t.success) << t.message;
+  EXPECT_NE(t.choice, Choice::kNone) << t.BriefReport();
+  EXPECT_LT(t.holdout_hme_chosen, 0.2 * t.holdout_hme_before);
 }
 
 TEST(Refine, RejectsBadInputWithAMessage) {
