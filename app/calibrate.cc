@@ -32,6 +32,8 @@ int RunCalibrate(const CalibrateCommand& c, std::ostream& out) {
   sp.model_input = o.input;
   sp.mode = cmp::ParseMode(c.mode, o.input);
   o.mode = sp.mode;
+  o.method = cmp::ParseCalibrationMethod(c.method);
+  o.common_mode_periods = c.common_mode_periods;
   o.min_self_check_gain = c.min_self_check_gain;
   if (!o.IsValid(&why)) throw std::invalid_argument("--min-self-check-gain: " + why);
   CheckOutputPath(c.output, c.force);

@@ -36,7 +36,9 @@ struct CalibrateCommand {
   bool refine = false;  // Ceres refinement of phi and w after the paper's calibration
   int max_domains = 0;  // with a holdout: search N = 1..max_domains (0 = --domains)
   std::string holdout;  // held-out log scoring the N/L search (CSV or HDF5 /validation)
-  double min_self_check_gain = 0.15;  // below it on the sweep: "not compensable", identity model
+  std::string method = "whole_sweep";  // whole_sweep | paper
+  int common_mode_periods = 1;         // whole sweep: span of the common mode [periods]
+  double min_self_check_gain = 0.15;   // below it on the sweep: "not compensable", identity model
   bool force = false;
   LogFormat format;
 };

@@ -52,6 +52,15 @@ int main(int argc, char** argv) {
                 "with --holdout: search N = 1..max (default: --domains)");
   c->add_option("--holdout", cal.holdout,
                 "held-out log (CSV or HDF5) that scores the N and L search");
+  c->add_option("--method", cal.method,
+                "whole_sweep (the whole sweep fitted, w >= 0) or paper (segment slopes)")
+      ->check(CLI::IsMember({"whole_sweep", "paper"}))
+      ->capture_default_str();
+  c->add_option("--common-mode-period", cal.common_mode_periods,
+                "span of the common-mode error in periods (2 for AMR logs: it repeats every "
+                "pole pair)")
+      ->check(CLI::Range(1, 8))
+      ->capture_default_str();
   c->add_option("--min-self-check-gain", cal.min_self_check_gain,
                 "below this gain on its own sweep the model is refused: the identity model is "
                 "written and the exit status is 3 (negative: never refuse)")

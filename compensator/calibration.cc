@@ -4,9 +4,11 @@
 #include <cmath>
 #include <numbers>
 #include <sstream>
+#include <stdexcept>
 
 #include "compensator/angle.h"
 #include "compensator/metrics.h"
+#include "compensator/whole_sweep_fit.h"
 
 namespace xmr::compensator {
 namespace {
@@ -142,6 +144,8 @@ bool CalibrationOptions::IsValid(std::string* why) const {
     m = "filter window = " + std::to_string(filter_window) + "; expected >= 0 samples";
   else if (min_samples_per_segment < 3)
     m = "min samples per segment = " + std::to_string(min_samples_per_segment) + "; expected >= 3";
+  else if (common_mode_periods < 1 || common_mode_periods > 8)
+    m = "common-mode periods = " + std::to_string(common_mode_periods) + "; expected 1 to 8";
   else if (std::isnan(min_self_check_gain) || min_self_check_gain >= 1.0)
     m = "min self-check gain = " + Num(min_self_check_gain) + "; expected below 1";
   else if (period > 0 && length >= period / 1.0)
@@ -171,6 +175,16 @@ std::vector<double> HammingSmooth(std::span<const double> v, int window) {
   return out;
 }
 
+const char* ToString(CalibrationMethod m) {
+  return m == CalibrationMethod::kWholeSweep ? "whole_sweep" : "paper";
+}
+
+CalibrationMethod ParseCalibrationMethod(const std::string& s) {
+  if (s == "whole_sweep" || s == "whole-sweep") return CalibrationMethod::kWholeSweep;
+  if (s == "paper") return CalibrationMethod::kPaper;
+  throw std::invalid_argument("method '" + s + "'; expected 'whole_sweep' or 'paper'");
+}
+
 std::string CalibrationSummary::BriefReport() const {
   std::ostringstream o;
   o.precision(6);
@@ -181,7 +195,7 @@ std::string CalibrationSummary::BriefReport() const {
   o << "calibration: " << (direction < 0 ? "down-turn-up" : "up-turn-down")
     << " sweep, turn t1 = " << turn_index << ", saturation t2 = " << saturation_index
     << ", L = " << length << (length_detected ? " (detected)" : " (given)") << ", model input "
-    << ToString(input) << ", fit rms " << fit_rms << "\n";
+    << ToString(input) << ", method " << ToString(method) << ", fit rms " << fit_rms << "\n";
   for (int i = 0; i < params.num_domains(); ++i) {
     o << "  domain " << i + 1 << ": phi = " << params.phi[i] << ", w = " << params.w[i]
       << ", slope k = " << slopes[i] << " (" << segment_samples[i] << " samples)\n";
@@ -200,6 +214,8 @@ namespace {
 // L search: a coarse grid between the shortest and longest admissible L, then golden-section
 // refinement between the best grid point's neighbours.
 constexpr int kLengthGridPoints = 240;
+// The whole-sweep residual is smooth in L (every sample moves with it), so a coarser grid does.
+constexpr int kWholeSweepGridPoints = 60;
 constexpr int kGoldenSectionIterations = 80;
 constexpr double kGoldenSectionTolerance = 1e-12;  // of l_max
 // The shortest L gives each of the N segments this many median sampling steps.
@@ -410,6 +426,149 @@ bool DetectLength(const PostTurnBranch& b, int n_dom, double period, Calibration
   return true;
 }
 
+// Saturated at L: a plateau of at least kMinPlateauSamples after L that drifts less than
+// kMaxPlateauDrift of the loop over the whole plateau the sweep shows (and at least over a
+// further L, the test of CheckPlateau). Over the whole plateau, because a short L would
+// otherwise pass on a sweep that is still changing.
+bool Saturates(const PostTurnBranch& b, int n_dom, double length) {
+  const PiecewiseFit f = FitSegments(b.s, b.d, b.pre_travel, n_dom, length);
+  if (f.plateau_count < kMinPlateauSamples) return false;
+  const double drop = std::abs(f.plateau_level - b.d.front());
+  const double extent = std::max(length, b.s_max - length);
+  return std::abs(f.plateau_slope) * extent <= kMaxPlateauDrift * drop + 1e-12;
+}
+
+// Step 3-6 of the whole-sweep method: L by the least residual of the whole-sweep fit over a grid
+// and golden sections (or L as given), then lags, weights and the summary.
+bool FitWholeSweepModel(const std::vector<double>& xu, const std::vector<double>& e,
+                        const std::vector<double>& u, const PostTurnBranch& branch,
+                        const CalibrationOptions& opt, CalibrationSummary& s) {
+  const size_t n = xu.size(), t1 = s.turn_index;
+  const int n_dom = opt.num_domains;
+  WholeSweepFitOptions fo;
+  fo.num_domains = n_dom;
+  fo.period = opt.remove_common_mode ? opt.period : 0.0;
+  fo.common_mode_periods = opt.common_mode_periods;
+  // Travel of the model input after the turn, and its median step.
+  double s_max = 0;
+  std::vector<double> steps;
+  for (size_t k = t1 + 1; k < n; ++k) {
+    s_max = std::max(s_max, std::abs(u[k] - u[t1]));
+    const double ds = std::abs(u[k] - u[k - 1]);
+    if (ds > 0) steps.push_back(ds);
+  }
+  s.post_turn_travel = s_max;
+  if (steps.empty()) return Fail(s, "the model input does not move after the turn", t1);
+  std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
+  const double step = steps[steps.size() / 2];
+  auto fit_at = [&](double l) { return FitWholeSweepAtLength(xu, e, u, l, fo); };
+  double length = opt.length;
+  WholeSweepFit fit;
+  if (length > 0) {
+    if (s_max < length * (1.0 - 1e-9))
+      return Fail(s,
+                  "the sweep is too short to saturate: after the turn the model input travels " +
+                      Num(s_max) + ", less than L = " + Num(length),
+                  n - 1);
+    fit = fit_at(length);
+  } else {
+    s.length_detected = true;
+    const double l_min = kSamplesPerSegmentAtShortestL * n_dom * step;
+    const double l_max =
+        opt.period > 0 ? std::min(s_max / 2.0, kLongestLOfPeriod * opt.period) : s_max / 2.0;
+    if (!(l_max > l_min))
+      return Fail(s,
+                  "N = " + std::to_string(n_dom) + " is too large for this sweep: " +
+                      std::to_string(n_dom) + " segments of " + Num(kSamplesPerSegmentAtShortestL) +
+                      " samples and a plateau as long need a travel above " + Num(2.0 * l_min) +
+                      " after the turn (and L below " + Num(kLongestLOfPeriod) +
+                      " of the period), the model input travels " + Num(s_max),
+                  n - 1);
+    // An L after which the post-turn error is not flat does not saturate the sweep: such L are
+    // not candidates (a long L can lower the residual by following the ripple of a hysteresis
+    // width that varies over the period).
+    auto sse = [&](double l) {
+      if (!Saturates(branch, n_dom, l)) return HUGE_VAL;
+      const WholeSweepFit f = fit_at(l);
+      return f.ok && f.used > 0 ? f.sse / static_cast<double>(f.used) : HUGE_VAL;
+    };
+    std::vector<double> grid(kWholeSweepGridPoints), cost(kWholeSweepGridPoints);
+    size_t best = 0;
+    for (int g = 0; g < kWholeSweepGridPoints; ++g) {
+      grid[g] = l_min + (l_max - l_min) * g / (kWholeSweepGridPoints - 1);
+      cost[g] = sse(grid[g]);
+      if (cost[g] < cost[best]) best = g;
+    }
+    double lo = grid[best > 0 ? best - 1 : 0];
+    double hi = grid[best + 1 < static_cast<size_t>(kWholeSweepGridPoints) ? best + 1 : best];
+    const double gr = (std::sqrt(5.0) - 1.0) / 2.0;
+    double c = hi - gr * (hi - lo), d = lo + gr * (hi - lo);
+    double fc = sse(c), fd = sse(d);
+    for (int it = 0; it < kGoldenSectionIterations && (hi - lo) > kGoldenSectionTolerance * l_max;
+         ++it) {
+      if (fc <= fd) {
+        hi = d, d = c, fd = fc;
+        c = hi - gr * (hi - lo);
+        fc = sse(c);
+      } else {
+        lo = c, c = d, fc = fd;
+        d = lo + gr * (hi - lo);
+        fd = sse(d);
+      }
+    }
+    if (!(cost[best] < HUGE_VAL))
+      return Fail(s,
+                  "the sweep is too short to saturate: for no L up to " + Num(l_max) +
+                      " is the error flat after L (post-turn travel " + Num(branch.s_max) +
+                      branch.limit_note + ")",
+                  n - 1);
+    length = fc <= fd ? c : d;
+    if (cost[best] < std::min(fc, fd)) length = grid[best];
+    fit = fit_at(length);
+  }
+  if (!fit.ok)
+    return Fail(s, "the whole-sweep fit failed at L = " + Num(length) +
+                       ": too few samples beyond the first L of travel");
+  s.length = length;
+  s.params.period = opt.period;
+  s.params.phi.resize(n_dom);
+  s.params.w = fit.w;
+  for (int i = 0; i < n_dom; ++i) s.params.phi[i] = (i + 1) * length / (2.0 * n_dom);
+  // Slopes of the post-turn error the weights imply (the paper's k_j), and the samples of each
+  // segment of the post-turn travel.
+  s.slopes.assign(n_dom, 0.0);
+  for (int j = n_dom; j-- > 0;) s.slopes[j] = (j + 1 < n_dom ? s.slopes[j + 1] : 0.0) - fit.w[j];
+  s.segment_samples.assign(n_dom, 0);
+  s.saturation_index = n - 1;
+  bool saturated = false;
+  for (size_t k = t1; k < n; ++k) {
+    const double travel = std::abs(u[k] - u[t1]);
+    if (travel >= length) {
+      if (!saturated) s.saturation_index = k;
+      saturated = true;
+      continue;
+    }
+    const size_t j = std::min<size_t>(n_dom - 1, static_cast<size_t>(travel / (length / n_dom)));
+    s.segment_samples[j] += 1;
+  }
+  for (int j = 0; j < n_dom; ++j)
+    if (s.segment_samples[j] < kMinSegmentSamples)
+      return Fail(s, "N = " + std::to_string(n_dom) + " is too large for this sweep: segment " +
+                         std::to_string(j + 1) + " of L/N = " + Num(length / n_dom) + " has " +
+                         std::to_string(s.segment_samples[j]) +
+                         " samples (expected >= " + std::to_string(kMinSegmentSamples) +
+                         "); use fewer domains or a denser sweep");
+  s.fit_rms = std::sqrt(fit.sse / static_cast<double>(std::max<size_t>(1, fit.used)));
+  if (s.pre_turn_travel < 2.0 * length)
+    s.warnings.push_back("the sweep travels " + Num(s.pre_turn_travel) +
+                         " before the turn, less than 2L = " + Num(2.0 * length) +
+                         ": little of it is fitted");
+  if (!(s.params.total_weight() < 1.0))
+    s.warnings.push_back("total weight " + Num(s.params.total_weight()) +
+                         " >= 1: the exact inverse does not exist");
+  return true;
+}
+
 // Step 5: the error has stopped changing after L (the sweep saturated).
 bool CheckPlateau(const PostTurnBranch& b, const PiecewiseFit& fit, double length,
                   CalibrationSummary& s) {
@@ -497,7 +656,16 @@ void GuardAgainstHarm(std::span<const double> x, std::span<const double> y,
                       const CalibrationOptions& opt, CalibrationSummary& s) {
   const CompensationMode mode = opt.mode.value_or(DefaultMode(opt.input));
   const double settle = opt.period > 0 ? opt.period : 2.0 * s.length;
-  s.self_check = RateOnSweep(x, y, s.params, mode, opt.period, settle);
+  try {
+    s.self_check = RateOnSweep(x, y, s.params, mode, opt.period, settle);
+  } catch (const std::invalid_argument& e) {  // the model cannot run in this mode
+    s.compensable = false;
+    s.verdict = std::string("not compensable: the model cannot compensate in mode ") +
+                ToString(mode) + " (" + e.what() + "); the identity model (w = 0) is handed out";
+    s.fitted_w = s.params.w;
+    std::fill(s.params.w.begin(), s.params.w.end(), 0.0);
+    return;
+  }
   if (!s.self_check.valid) {
     s.warnings.push_back("self-check skipped: " + s.self_check.message);
     return;
@@ -539,6 +707,33 @@ CalibrationSummary Calibrate(std::span<const double> x, std::span<const double> 
   }
   double tol = 0.0;
   if (!FindTurn(xu, opt.monotonic_tolerance, s, &tol)) return s;
+  s.method = opt.method;
+  s.common_mode_periods = opt.common_mode_periods;
+  if (opt.method == CalibrationMethod::kWholeSweep) {
+    // Saturated means flat: the same evidence as the paper's method asks for, on the post-turn
+    // error less the pre-turn branch's, after L.
+    PostTurnBranch branch;
+    if (!RemoveCommonMode(xu, e, u, tol, opt, s, &branch)) return s;
+    if (!FitWholeSweepModel(xu, e, u, branch, opt, s)) return s;
+    const PiecewiseFit flat =
+        FitSegments(branch.s, branch.d, branch.pre_travel, opt.num_domains, s.length);
+    if (flat.plateau_count < kMinPlateauSamples) {
+      Fail(s,
+           "the sweep is too short to saturate: no plateau after L = " + Num(s.length) +
+               " (post-turn travel " + Num(branch.s_max) + branch.limit_note + ")",
+           branch.index.back());
+      return s;
+    }
+    if (!CheckPlateau(branch, flat, s.length, s)) return s;
+    if (!s.params.IsValid(&why)) {
+      Fail(s, "calibrated parameters are unusable: " + why);
+      return s;
+    }
+    s.success = true;
+    s.message = "ok";
+    GuardAgainstHarm(x, y, opt, s);
+    return s;
+  }
   PostTurnBranch branch;
   if (!RemoveCommonMode(xu, e, u, tol, opt, s, &branch)) return s;
   double length = opt.length;

@@ -21,7 +21,17 @@
 
 namespace xmr::compensator {
 
+// kWholeSweep (default): the whole sweep fitted at once, e = h(x) + sum w_i d_i(u) with w >= 0
+//   and the common mode h a periodic spline (compensator/whole_sweep_fit.h); L by least residual.
+// kPaper: the paper's segment-wise line fit of the post-turn error (section 2.1, above).
+enum class CalibrationMethod { kWholeSweep, kPaper };
+const char* ToString(CalibrationMethod m);
+CalibrationMethod ParseCalibrationMethod(const std::string& s);  // "whole_sweep" | "paper"
+
 struct CalibrationOptions {
+  CalibrationMethod method = CalibrationMethod::kWholeSweep;
+  // Whole sweep: the common mode's span in periods (an AMR bridge's repeats every pole pair: 2).
+  int common_mode_periods = 1;
   // Number of domains N (>= 1).
   int num_domains = 5;
   // Saturation length L [input unit]; 0 = detect it from the sweep.
@@ -68,6 +78,8 @@ struct CalibrationSummary {
   // Sample index of a failure's cause, when there is one (else npos); the CLI maps it to a line.
   size_t failure_index = static_cast<size_t>(-1);
 
+  CalibrationMethod method = CalibrationMethod::kWholeSweep;
+  int common_mode_periods = 1;
   int direction = 0;              // -1: down-turn-up, +1: up-turn-down (first pass)
   size_t turn_index = 0;          // t1
   size_t saturation_index = 0;    // t2, first post-turn sample with travel >= L

@@ -35,6 +35,8 @@ std::string ParamsToJson(const StoredParams& p, const cmp::CalibrationSummary* s
     c["segment_samples"] = s->segment_samples;
     c["fit_rms"] = s->fit_rms;
     c["warnings"] = s->warnings;
+    c["method"] = cmp::ToString(s->method);
+    c["common_mode_periods"] = s->common_mode_periods;
     c["compensable"] = s->compensable;
     if (!s->compensable) {
       c["verdict"] = s->verdict;

@@ -323,6 +323,8 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
   co.input = s.model_input;
   co.period = 360.0;
   co.filter_window = s.filter_window;
+  co.method = s.calibration_method;
+  co.common_mode_periods = s.CommonModePeriods();
   r.mode = cmp::ParseMode(s.mode, s.model_input);
   co.mode = r.mode;
   r.calibration = cmp::Calibrate(sim->calibration.x_deg, sim->calibration.y_deg, co);

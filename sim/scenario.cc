@@ -352,6 +352,14 @@ const std::vector<Key>& Keys() {
     k.push_back(Enum<std::string>(
         "compensator.mode", [](S& s) -> std::string& { return s.mode; },
         {{"auto", "auto"}, {"feed_output", "feed_output"}, {"inverse", "inverse"}}));
+    k.push_back(Enum<compensator::CalibrationMethod>(
+        "compensator.method",
+        [](S& s) -> compensator::CalibrationMethod& { return s.calibration_method; },
+        {{"whole_sweep", compensator::CalibrationMethod::kWholeSweep},
+         {"paper", compensator::CalibrationMethod::kPaper}}));
+    k.push_back(Int(
+        "compensator.common_mode_periods", [](S& s) -> int& { return s.common_mode_periods; }, 0,
+        8));
     k.push_back(Int(
         "compensator.filter", [](S& s) -> int& { return s.filter_window; }, 0, 100001));
     k.push_back(Bool("compensator.refine", [](S& s) -> bool& { return s.refine; }));
@@ -418,6 +426,11 @@ void ValidateModules(const Scenario& s, const std::string& src) {
 }
 
 }  // namespace
+
+int Scenario::CommonModePeriods() const {
+  if (common_mode_periods > 0) return common_mode_periods;
+  return sensor == sensor::BridgeKind::kAmr ? 2 : 1;
+}
 
 double Scenario::period_length_m() const {
   if (field_source != FieldSourceKind::kScale) return 0.0;

@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "compensator/calibration.h"
 #include "compensator/lagging_domain.h"
 #include "scale/multipole_scale.h"
 #include "scale/read_head.h"
@@ -69,6 +70,11 @@ struct Scenario {
   compensator::ModelInput model_input = compensator::ModelInput::kOutput;
   std::string mode = "auto";
   int filter_window = 0;
+  // Calibration method; the whole-sweep fit's common-mode span in electrical periods (0 = 2 for
+  // AMR, whose bridge error repeats every pole pair, 1 otherwise).
+  compensator::CalibrationMethod calibration_method = compensator::CalibrationMethod::kWholeSweep;
+  int common_mode_periods = 0;
+  int CommonModePeriods() const;
   // Ceres refinement: N (1..max_domains) and L chosen on the first half of the validation run,
   // HME reported on the second half only (for both the paper's and the refined parameters).
   bool refine = false;

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "common/constants.h"
+#include "common/random.h"
 #include "compensator/angle.h"
 #include "compensator/metrics.h"
 #include "sim/motion.h"
@@ -45,6 +47,7 @@ TEST_P(RoundTrip, RecoversWeightsWithLengthGiven) {
   o.length = 30.0;
   o.input = ModelInput::kReference;
   o.period = 0;
+  o.method = CalibrationMethod::kPaper;
   const auto c = Calibrate(s.x, s.y, o);
   ASSERT_TRUE(c.success) << c.message;
   EXPECT_EQ(c.direction, GetParam() ? -1 : +1);
@@ -52,6 +55,15 @@ TEST_P(RoundTrip, RecoversWeightsWithLengthGiven) {
   EXPECT_LT(MaxRelError(c.params.phi, truth.phi), 1e-12);
   EXPECT_EQ(c.turn_index, 20000u);
   EXPECT_TRUE(c.warnings.empty()) << c.warnings.front();
+  // The whole-sweep fit solves normal equations of nearly collinear lag columns (saturated lags
+  // are constant multiples of one another): the weights come back to ~1e-8, not 1e-13.
+  o.method = CalibrationMethod::kWholeSweep;
+  const auto w = Calibrate(s.x, s.y, o);
+  ASSERT_TRUE(w.success) << w.message;
+  EXPECT_LT(MaxRelError(w.params.w, truth.w), 1e-7);
+  EXPECT_LT(MaxRelError(w.params.phi, truth.phi), 1e-12);
+  EXPECT_EQ(w.turn_index, 20000u);
+  EXPECT_TRUE(w.compensable);
 }
 
 TEST_P(RoundTrip, RecoversWeightsAndLengthDetected) {
@@ -152,6 +164,7 @@ TEST(Calibration, WarnsAboutNegativeWeights) {
   const LaggingDomainParams truth{{3, 6, 9}, {0.05, -0.02, 0.04}, 0};
   const auto s = KnownSweep(truth, true);
   CalibrationOptions o;
+  o.method = CalibrationMethod::kPaper;  // the segment slopes can imply w < 0
   o.num_domains = 3;
   o.length = 18;
   o.input = ModelInput::kReference;
@@ -161,6 +174,12 @@ TEST(Calibration, WarnsAboutNegativeWeights) {
   ASSERT_FALSE(c.warnings.empty());
   EXPECT_NE(c.warnings.front().find("negative weights at domains 2"), std::string::npos)
       << c.warnings.front();
+  // The whole-sweep fit keeps every weight >= 0 (non-negative least squares).
+  o.method = CalibrationMethod::kWholeSweep;
+  o.min_self_check_gain = -1e9;
+  const auto w = Calibrate(s.x, s.y, o);
+  ASSERT_TRUE(w.success) << w.message;
+  for (double wi : w.params.w) EXPECT_GE(wi, 0.0);
 }
 
 // ---- failures: a summary that says what is wrong, never silent garbage ----
@@ -282,6 +301,59 @@ TEST(CalibrationGuard, RealHysteresisPassesTheSelfCheck) {
   std::printf("[ measured ] self-check gain %.3f, validation gain %.3f\n", c.self_check.gain,
               val_gain);
   EXPECT_NEAR(c.self_check.gain, val_gain, 0.1);
+}
+
+}  // namespace
+}  // namespace xmr::compensator
+
+namespace xmr::compensator {
+namespace {
+
+// Issue 13's known-answer test: a Lagging-domain truth under common-mode harmonics that repeat
+// every period (360 deg) and every two periods (720 deg, an AMR bridge over a pole pair), five
+// times the hysteresis, plus noise. The whole-sweep fit over two periods recovers the weights
+// and L; the paper's segment method, for comparison, is reported.
+TEST(WholeSweepFit, RecoversAKnownModelUnderHarmonicsOfOneAndTwoPeriods) {
+  const LaggingDomainParams truth = testing::EquidistantTruth(4, 24.0, 360.0);
+  const double loop = truth.loop_width();  // 2 sum w phi [deg]
+  const std::vector<double> xu = sim::CalibrationSweep(360.0 * 7, 360.0, 360.0 * 7, 0.25);
+  LaggingDomainModel<double> m(truth);
+  m.ResetNeutral(xu.front());
+  const std::vector<double> forward = ApplyForward(m, xu);
+  xmr::GaussianSource noise(11);
+  std::vector<double> x(xu.size()), y(xu.size());
+  const double a360 = 2.5 * loop, a720 = 2.5 * loop;  // together five times the loop
+  for (size_t k = 0; k < xu.size(); ++k) {
+    const double r = xu[k] * kDegToRad;
+    const double h = a360 * std::sin(r + 0.4) + a720 * std::sin(0.5 * r + 1.1);
+    x[k] = WrapPositive(xu[k], 360.0);
+    y[k] = WrapPositive(forward[k] + h + 0.002 * noise.Next(), 360.0);
+  }
+  CalibrationOptions o;
+  o.num_domains = 4;
+  o.input = ModelInput::kReference;
+  o.common_mode_periods = 2;
+  const auto c = Calibrate(x, y, o);
+  ASSERT_TRUE(c.success) << c.message;
+  EXPECT_TRUE(c.compensable) << c.verdict;
+  EXPECT_NEAR(c.length, 24.0, 0.5);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(c.params.w[i], truth.w[i], 0.1 * truth.w[i]) << i;
+  std::printf(
+      "[ measured ] whole sweep, 720-deg common mode: L = %.3f (24), w = %.4f %.4f %.4f "
+      "%.4f (truth %.4f %.4f %.4f %.4f), self-check %.1f%%\n",
+      c.length, c.params.w[0], c.params.w[1], c.params.w[2], c.params.w[3], truth.w[0], truth.w[1],
+      truth.w[2], truth.w[3], 100 * c.self_check.gain);
+  // One period of common mode cannot follow the 720-deg harmonic: a worse fit.
+  o.common_mode_periods = 1;
+  const auto one = Calibrate(x, y, o);
+  if (one.success) EXPECT_GT(one.fit_rms, 3 * c.fit_rms);
+  o.method = CalibrationMethod::kPaper;
+  const auto paper = Calibrate(x, y, o);
+  std::printf(
+      "[ measured ] same log: one-period common mode %s (rms %.4g vs %.4g); paper method "
+      "%s, L = %.3f\n",
+      one.success ? "fits" : "fails", one.fit_rms, c.fit_rms,
+      paper.success ? "succeeds" : paper.message.c_str(), paper.length);
 }
 
 }  // namespace
