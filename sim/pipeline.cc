@@ -37,8 +37,11 @@ std::unique_ptr<scale::FieldSource> MakeScale(const Scenario& s) {
 // unwrapped], the paper's profiles.
 void Motion(const Scenario& s, std::vector<double>* cal, std::vector<double>* val) {
   const double top = 360.0 * (s.calibration.span_periods + 1.0);
-  *cal =
-      CalibrationSweep(top, top - 360.0 * s.calibration.span_periods, top, s.calibration.step_deg);
+  *cal = CalibrationSweep(
+      top,
+      top - 360.0 * s.calibration.span_periods +
+          (s.field_source == FieldSourceKind::kLinear ? 0.0 : s.calibration.turn_deg),
+      top, s.calibration.step_deg);  // the linear source's sweep spans -A..+A
   const MotionSegment& v = s.validation;
   const double lo = top - 360.0 * v.span_periods, mid = 0.5 * (lo + top), step = v.step_deg;
   std::vector<double> run;

@@ -320,6 +320,9 @@ const std::vector<Key>& Keys() {
         "motion.calibration.step_deg", [](S& s) -> double& { return s.calibration.step_deg; }, 1, 0,
         90, true));
     k.push_back(Num(
+        "motion.calibration.turn_deg", [](S& s) -> double& { return s.calibration.turn_deg; }, 1, 0,
+        359.999));
+    k.push_back(Num(
         "motion.validation.span_periods", [](S& s) -> double& { return s.validation.span_periods; },
         1, 0, 1e4, true));
     k.push_back(Num(
@@ -420,6 +423,11 @@ void ValidateModules(const Scenario& s, const std::string& src) {
     throw std::invalid_argument(src +
                                 ": key 'motion.validation.profile' = csv needs "
                                 "'motion.validation.csv' (a file with column x_deg)");
+  if (!(360.0 * s.calibration.span_periods - s.calibration.turn_deg > 0.0))
+    throw std::invalid_argument(src +
+                                ": keys 'motion.calibration.span_periods' and "
+                                "'motion.calibration.turn_deg': no travel before the turn; "
+                                "expected turn_deg < span_periods * 360");
   if (s.validation.min_move_deg > 0.5 * 360.0 * s.validation.span_periods)
     throw std::invalid_argument(
         src + ": key 'motion.validation.min_move_deg' exceeds half the validation span");

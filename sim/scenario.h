@@ -35,6 +35,10 @@ struct MotionSegment {
   std::string csv;  // validation (csv): trajectory file, relative to the scenario
   // validation (csv): the file's x_deg column, loaded by the scenario reader [electrical deg]
   std::vector<double> trajectory_deg;
+  // calibration: electrical angle of the sweep's turn [deg, 0..360). Not 0 by default: the
+  // simulated hysteresis is smallest at 0 mod 360, so a turn there shows the calibration the
+  // least of it. The linear field source ignores it: its sweep spans the whole amplitude.
+  double turn_deg = 90.0;
 };
 
 struct Scenario {

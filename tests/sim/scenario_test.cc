@@ -105,9 +105,11 @@ namespace xmr::sim {
 using namespace xmr::io;
 namespace {
 
+// One period of sweep that covers the whole period (turn at 0): the film and field checks below
+// need every field angle, and the linear source its whole amplitude range.
 const char* kSmall =
     "film:\n  grains: 4\n  hard_grains: 16\n  damping: 0.5\nmotion:\n  speed_mm_per_s: 100\n  "
-    "calibration:\n    span_periods: 1\n"
+    "calibration:\n    span_periods: 1\n    turn_deg: 0\n"
     "    step_deg: 6\n  validation:\n    span_periods: 1\n    step_deg: 6\n    moves: 2\n    "
     "min_move_deg: 30\n";
 
