@@ -216,6 +216,9 @@ namespace {
 constexpr int kLengthGridPoints = 240;
 // The whole-sweep residual is smooth in L (every sample moves with it), so a coarser grid does.
 constexpr int kWholeSweepGridPoints = 60;
+// Each of its evaluations fits the whole sweep: L to 1e-6 of its range is finer than any sweep
+// resolves (a micro-degree on a 360-degree period).
+constexpr double kWholeSweepGoldenTolerance = 1e-6;
 constexpr int kGoldenSectionIterations = 80;
 constexpr double kGoldenSectionTolerance = 1e-12;  // of l_max
 // The shortest L gives each of the N segments this many median sampling steps.
@@ -504,8 +507,8 @@ bool FitWholeSweepModel(const std::vector<double>& xu, const std::vector<double>
     const double gr = (std::sqrt(5.0) - 1.0) / 2.0;
     double c = hi - gr * (hi - lo), d = lo + gr * (hi - lo);
     double fc = sse(c), fd = sse(d);
-    for (int it = 0; it < kGoldenSectionIterations && (hi - lo) > kGoldenSectionTolerance * l_max;
-         ++it) {
+    for (int it = 0;
+         it < kGoldenSectionIterations && (hi - lo) > kWholeSweepGoldenTolerance * l_max; ++it) {
       if (fc <= fd) {
         hi = d, d = c, fd = fc;
         c = hi - gr * (hi - lo);
