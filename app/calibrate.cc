@@ -1,3 +1,4 @@
+#include <cmath>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -45,7 +46,40 @@ int RunCalibrate(const CalibrateCommand& c, std::ostream& out) {
     throw std::invalid_argument(LineOf(t, s.failure_index) + ": calibration failed: " + s.message);
   sp.params = s.params;
   sp.length = s.length;
-  json refinement;
+  json refinement, model_selection;
+  if (c.model == "position") {
+    if (c.holdout.empty())
+      throw std::invalid_argument(
+          "--model position needs --holdout LOG: the position model is kept only when it beats "
+          "the plain model on held-out data");
+    if (c.refine) throw std::invalid_argument("--model position and --refine cannot be combined");
+    cmp::CalibrationOptions op = o;
+    op.position_model = true;
+    const cmp::CalibrationSummary ps = cmp::Calibrate(x, y, op);
+    const CsvTable h = LoadTable(c.holdout, "validation");
+    const auto hx = h.Numeric(c.format.x_column), hy = h.Numeric(c.format.y_column);
+    cmp::HmeOptions ho;
+    ho.period = period;
+    auto hme_after = [&](const cmp::LaggingDomainParams& p) {
+      std::vector<double> yc(hy.size());
+      cmp::CompensateLog(p, sp.mode, hy, yc, {});
+      const auto r = cmp::ComputeHme(hx, yc, ho);
+      if (!r.valid) throw std::invalid_argument(c.holdout + ": " + r.message);
+      return r.hme;
+    };
+    const double h_plain = hme_after(s.params);
+    const double h_pos = ps.success && ps.compensable ? hme_after(ps.params) : HUGE_VAL;
+    const bool keep = h_pos < h_plain;
+    if (keep) sp.params = ps.params;
+    model_selection = {{"holdout", c.holdout},
+                       {"holdout_hme_plain", h_plain},
+                       {"chose", keep ? "position" : "plain"}};
+    if (std::isfinite(h_pos)) model_selection["holdout_hme_position"] = h_pos;
+    if (!ps.success) model_selection["position_failed"] = ps.message;
+    out << "position model: held-out HME plain " << h_plain << ", position "
+        << (std::isfinite(h_pos) ? std::to_string(h_pos) : std::string("(not fitted)"))
+        << "; chose " << (keep ? "position" : "plain") << "\n";
+  }
   if (c.refine && s.compensable) {
     const fitting::Trace cal{x, y};
     fitting::RefineOptions ro;
@@ -90,6 +124,7 @@ int RunCalibrate(const CalibrateCommand& c, std::ostream& out) {
   WriteAtomically(c.output, c.force, [&](std::ostream& os) {
     json pj = json::parse(ParamsToJson(sp, &s));
     if (!refinement.is_null()) pj["refinement"] = refinement;
+    if (!model_selection.is_null()) pj["model_selection"] = model_selection;
     os << pj.dump(2) << "\n";
   });
   out << s.BriefReport() << "wrote " << c.output << " (mode " << cmp::ToString(sp.mode) << ")\n";

@@ -37,6 +37,7 @@ struct CalibrateCommand {
   int max_domains = 0;  // with a holdout: search N = 1..max_domains (0 = --domains)
   std::string holdout;  // held-out log scoring the N/L search (CSV or HDF5 /validation)
   std::string method = "whole_sweep";  // whole_sweep | paper
+  std::string model = "plain";         // plain | position (needs a holdout)
   int common_mode_periods = 1;         // whole sweep: span of the common mode [periods]
   double min_self_check_gain = 0.15;   // below it on the sweep: "not compensable", identity model
   bool force = false;

@@ -56,6 +56,11 @@ int main(int argc, char** argv) {
                 "whole_sweep (the whole sweep fitted, w >= 0) or paper (segment slopes)")
       ->check(CLI::IsMember({"whole_sweep", "paper"}))
       ->capture_default_str();
+  c->add_option("--model", cal.model,
+                "plain, or position (weights scaled by a Fourier series in the measured angle; "
+                "kept only when it beats plain on --holdout)")
+      ->check(CLI::IsMember({"plain", "position"}))
+      ->capture_default_str();
   c->add_option("--common-mode-period", cal.common_mode_periods,
                 "span of the common-mode error in periods (2 for AMR logs: it repeats every "
                 "pole pair)")

@@ -29,6 +29,7 @@ json ReportJson(const Simulation& sim, const RunReport& r) {
          {"hme_after", r.after.hme},
          {"gain", r.gain},
          {"status", r.status},
+         {"model", r.model_chosen},
          {"mean_reversal_before", r.before.mean_reversal},
          {"mean_reversal_after", r.after.mean_reversal},
          {"period_length_m", s.period_length_m()},
@@ -58,6 +59,17 @@ json ReportJson(const Simulation& sim, const RunReport& r) {
     j["params"]["phi"] = r.final_params.phi;
     j["params"]["w"] = r.final_params.w;
     j["params"]["domains"] = r.final_params.num_domains();
+  }
+  if (sim.scenario.model == "position") {
+    j["model_selection"] = {
+        {"hme_plain", r.selection_hme_plain},
+        {"hme_position", r.selection_hme_position},
+        {"chose", r.model_chosen},
+        {"rated_on", "second half of the validation run (the first half chose the model)"}};
+    if (r.model_chosen == "position") {
+      j["params"]["w"] = r.final_params.w;
+      j["params"]["modulation"] = r.final_params.modulation;
+    }
   }
   j["resolved_scenario"] = ScenarioToYaml(s);
   return j;

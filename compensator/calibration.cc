@@ -144,6 +144,14 @@ bool CalibrationOptions::IsValid(std::string* why) const {
     m = "filter window = " + std::to_string(filter_window) + "; expected >= 0 samples";
   else if (min_samples_per_segment < 3)
     m = "min samples per segment = " + std::to_string(min_samples_per_segment) + "; expected >= 3";
+  else if (position_model && (modulation_order < 1 || modulation_order > 16))
+    m = "modulation order = " + std::to_string(modulation_order) + "; expected 1 to 16";
+  else if (position_model && (modulation_cells < 2 || modulation_cells > 4096 ||
+                              (modulation_cells & (modulation_cells - 1)) != 0))
+    m = "modulation cells = " + std::to_string(modulation_cells) +
+        "; expected a power of two, 2..4096";
+  else if (position_model && method != CalibrationMethod::kWholeSweep)
+    m = "the position model needs the whole-sweep method";
   else if (common_mode_periods < 1 || common_mode_periods > 8)
     m = "common-mode periods = " + std::to_string(common_mode_periods) + "; expected 1 to 8";
   else if (std::isnan(min_self_check_gain) || min_self_check_gain >= 1.0)
@@ -572,6 +580,41 @@ bool FitWholeSweepModel(const std::vector<double>& xu, const std::vector<double>
   return true;
 }
 
+// The position model on the plain whole-sweep fit: g(u) fitted with h, c0 folded into the
+// weights, g / c0 tabulated at the cell centres.
+bool FitPositionModel(const std::vector<double>& xu, const std::vector<double>& e,
+                      const std::vector<double>& u, const CalibrationOptions& opt,
+                      CalibrationSummary& s) {
+  if (!(opt.period > 0)) return Fail(s, "the position model needs a period");
+  if (opt.mode.value_or(DefaultMode(opt.input)) != CompensationMode::kFeedOutput)
+    return Fail(s, "the position model runs in feed_output mode only (it has no exact inverse)");
+  WholeSweepFitOptions fo;
+  fo.num_domains = opt.num_domains;
+  fo.period = opt.period;
+  fo.common_mode_periods = opt.common_mode_periods;
+  const ModulationFit mf =
+      FitModulationAtLength(xu, e, u, s.length, s.params.w, opt.modulation_order, fo);
+  if (!mf.ok || !(mf.coefficients[0] > 0))
+    return Fail(s, "the position model could not be fitted (c0 = " +
+                       Num(mf.ok ? mf.coefficients[0] : NAN) + "; expected > 0)");
+  const double c0 = mf.coefficients[0];
+  for (double& w : s.params.w) w *= c0;
+  s.modulation_coefficients.assign(mf.coefficients.begin() + 1, mf.coefficients.end());
+  for (double& c : s.modulation_coefficients) c /= c0;
+  const size_t m = static_cast<size_t>(opt.modulation_cells);
+  s.params.modulation.resize(m);
+  for (size_t j = 0; j < m; ++j) {
+    const double th = 2.0 * std::numbers::pi * (static_cast<double>(j) + 0.5) / m;
+    double g = 1.0;
+    for (int k = 1; k <= opt.modulation_order; ++k)
+      g += s.modulation_coefficients[2 * k - 2] * std::cos(k * th) +
+           s.modulation_coefficients[2 * k - 1] * std::sin(k * th);
+    s.params.modulation[j] = std::clamp(g, 0.0, 16.0);
+  }
+  s.fit_rms = std::sqrt(mf.sse / static_cast<double>(std::max<size_t>(1, mf.used)));
+  return true;
+}
+
 // Step 5: the error has stopped changing after L (the sweep saturated).
 bool CheckPlateau(const PostTurnBranch& b, const PiecewiseFit& fit, double length,
                   CalibrationSummary& s) {
@@ -728,6 +771,7 @@ CalibrationSummary Calibrate(std::span<const double> x, std::span<const double> 
       return s;
     }
     if (!CheckPlateau(branch, flat, s.length, s)) return s;
+    if (opt.position_model && !FitPositionModel(xu, e, u, opt, s)) return s;
     if (!s.params.IsValid(&why)) {
       Fail(s, "calibrated parameters are unusable: " + why);
       return s;

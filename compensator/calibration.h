@@ -32,6 +32,13 @@ struct CalibrationOptions {
   CalibrationMethod method = CalibrationMethod::kWholeSweep;
   // Whole sweep: the common mode's span in periods (an AMR bridge's repeats every pole pair: 2).
   int common_mode_periods = 1;
+  // Whole sweep: the position model, the weights scaled by a Fourier series of this order in the
+  // model input u mod period (the measured angle), tabulated in `modulation_cells` cells
+  // (LaggingDomainParams::modulation). Feed-output mode only. Fragile from one sweep: callers
+  // keep it only when it beats the plain model on held-out data.
+  bool position_model = false;
+  int modulation_order = 2;
+  int modulation_cells = 64;
   // Number of domains N (>= 1).
   int num_domains = 5;
   // Saturation length L [input unit]; 0 = detect it from the sweep.
@@ -80,14 +87,16 @@ struct CalibrationSummary {
 
   CalibrationMethod method = CalibrationMethod::kWholeSweep;
   int common_mode_periods = 1;
-  int direction = 0;              // -1: down-turn-up, +1: up-turn-down (first pass)
-  size_t turn_index = 0;          // t1
-  size_t saturation_index = 0;    // t2, first post-turn sample with travel >= L
-  double length = 0.0;            // L [input unit]
-  bool length_detected = false;   // L found automatically
-  double pre_turn_travel = 0.0;   // reference travel before the turn [input unit]
-  double post_turn_travel = 0.0;  // model-input travel after the turn [input unit]
-  std::vector<double> slopes;     // k_j, j = 1..N [1]
+  // Position model: g(u) = 1 + sum (a_k cos + b_k sin) after c0 was folded into w.
+  std::vector<double> modulation_coefficients;  // a_1, b_1, ..., relative to c0
+  int direction = 0;                            // -1: down-turn-up, +1: up-turn-down (first pass)
+  size_t turn_index = 0;                        // t1
+  size_t saturation_index = 0;                  // t2, first post-turn sample with travel >= L
+  double length = 0.0;                          // L [input unit]
+  bool length_detected = false;                 // L found automatically
+  double pre_turn_travel = 0.0;                 // reference travel before the turn [input unit]
+  double post_turn_travel = 0.0;                // model-input travel after the turn [input unit]
+  std::vector<double> slopes;                   // k_j, j = 1..N [1]
   std::vector<size_t> segment_samples;
   double fit_rms = 0.0;        // RMS residual of the piecewise fit incl. the plateau [unit]
   LaggingDomainParams params;  // phi, w, period

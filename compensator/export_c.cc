@@ -47,6 +47,10 @@ const char* ToString(CFormat f) {
 }
 
 std::string ExportCHeader(const LaggingDomainParams& p, const ExportCOptions& o) {
+  if (!p.modulation.empty())
+    throw std::invalid_argument(o.params_file +
+                                ": a position model (modulation table); the freestanding core "
+                                "runs the plain model only, so export-c does not write it");
   const bool fixed = o.format != CFormat::kFloat;
   if (fixed && !(p.period > 0))
     throw std::invalid_argument(o.params_file +

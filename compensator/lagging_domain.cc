@@ -75,6 +75,19 @@ bool LaggingDomainParams::IsValid(std::string* why) const {
         break;
       }
     }
+    const size_t m = modulation.size();
+    if (msg.str().empty() && m > 0) {
+      if (!(period > 0.0))
+        msg << "a position model (modulation table) needs a period; this model has period 0";
+      else if (m < 2 || m > 4096 || (m & (m - 1)) != 0)
+        msg << "the modulation table has " << m << " cells; expected a power of two, 2..4096";
+      else
+        for (size_t j = 0; j < m; ++j)
+          if (!std::isfinite(modulation[j]) || !(modulation[j] >= 0.0) || modulation[j] > 16.0) {
+            msg << "modulation[" << j << "] = " << modulation[j] << "; expected 0..16";
+            break;
+          }
+    }
   }
   const std::string s = msg.str();
   if (why) *why = s;
@@ -84,6 +97,9 @@ bool LaggingDomainParams::IsValid(std::string* why) const {
 LaggingDomainParams InverseOf(const LaggingDomainParams& f) {
   std::string why;
   if (!f.IsValid(&why)) throw std::invalid_argument("InverseOf: " + why);
+  if (!f.modulation.empty())
+    throw std::invalid_argument(
+        "InverseOf: a position model (modulation table) has no exact inverse; use feed_output");
   const size_t n = f.phi.size();
   // S[i] = p0 + sum_{j<=i} w_j with p0 = 1 - W; S[0..n], S[n] = 1.
   std::vector<double> s(n + 1);
@@ -133,6 +149,8 @@ LaggingDomainModel<T>::LaggingDomainModel(const LaggingDomainParams& p) {
   d_.assign(p.phi.size(), T(0));
   period_ = static_cast<T>(p.period);
   half_period_ = period_ / T(2);
+  mod_.assign(p.modulation.begin(), p.modulation.end());
+  cells_ = static_cast<T>(mod_.size());
 }
 
 template <typename T>

@@ -47,6 +47,10 @@ struct LaggingDomainParams {
   std::vector<double> phi;  // lags [input unit], strictly ascending, > 0; size N
   std::vector<double> w;    // weights [1]; size N
   double period = 360.0;    // input period [input unit]; 0 = the input does not wrap
+  // Position model (optional): the estimate is scaled by g(u), a table of M cells over the
+  // period (M a power of two, 2..4096; cell j covers [j, j+1) P / M), e = g[cell(u)] sum w_i d_i.
+  // Empty: g = 1, the paper's model. Needs a period.
+  std::vector<double> modulation;
 
   int num_domains() const { return static_cast<int>(phi.size()); }
   double total_weight() const;
@@ -100,7 +104,18 @@ class LaggingDomainModel {
       d[i] = di;
       e += w[i] * di;
     }
+    if (!mod_.empty()) e *= mod_[ModulationCell(u)];
     return e;
+  }
+  // The modulation cell of input u: floor(u / period * M) within [0, M). The same float
+  // expression as the freestanding core's, so that host and firmware pick the same cell.
+  size_t ModulationCell(T u) const {
+    const T t = u / period_ * cells_;
+    long j = static_cast<long>(t);
+    if (t < T(0) && static_cast<T>(j) != t) --j;  // floor
+    const long m = static_cast<long>(mod_.size());
+    j %= m;
+    return static_cast<size_t>(j < 0 ? j + m : j);
   }
 
   // Current error estimate sum_i w_i d_i [input unit].
@@ -111,8 +126,8 @@ class LaggingDomainModel {
   T period() const { return period_; }
 
  private:
-  std::vector<T> phi_, w_, d_;
-  T period_, half_period_;
+  std::vector<T> phi_, w_, d_, mod_;
+  T period_, half_period_, cells_ = T(0);
   T u_prev_ = T(0);
 };
 

@@ -111,96 +111,179 @@ std::vector<double> NonNegativeLeastSquares(const std::vector<double>& q,
   return w;
 }
 
+namespace {
+
+// The normal equations of e ~ A_h c + A_f v (h the common-mode spline, f the fitted features),
+// accumulated row by row, and h eliminated: the reduced system Qr v = rr and the residual of h
+// alone, sse0. Qr, rr and sse0 give the residual of any v: sse0 - 2 v'rr + v'Qr v.
+struct NormalEquations {
+  size_t m, nf;
+  std::vector<double> H, C, Q, bh, bf;
+  double bb = 0;
+  size_t rows = 0;
+  NormalEquations(size_t m_, size_t nf_)
+      : m(m_), nf(nf_), H(m_ * m_), C(m_ * nf_), Q(nf_ * nf_), bh(m_), bf(nf_) {}
+  void Add(const size_t* cols, const double* vals, size_t nb, const double* f, double e) {
+    for (size_t a = 0; a < nb; ++a) {
+      for (size_t b = 0; b < nb; ++b) H[cols[a] * m + cols[b]] += vals[a] * vals[b];
+      for (size_t i = 0; i < nf; ++i) C[cols[a] * nf + i] += vals[a] * f[i];
+      bh[cols[a]] += vals[a] * e;
+    }
+    for (size_t i = 0; i < nf; ++i) {
+      for (size_t j = 0; j < nf; ++j) Q[i * nf + j] += f[i] * f[j];
+      bf[i] += f[i] * e;
+    }
+    bb += e * e;
+    ++rows;
+  }
+  bool Reduce(std::vector<double>* qr, std::vector<double>* rr, double* sse0) {
+    double trace = 0;
+    for (size_t a = 0; a < m; ++a) trace += H[a * m + a];
+    for (size_t a = 0; a < m; ++a)
+      H[a * m + a] += kCommonModeRidge * trace / static_cast<double>(m);
+    std::vector<double> X(m * (nf + 1));  // H^-1 [C | bh]
+    for (size_t a = 0; a < m; ++a) {
+      for (size_t i = 0; i < nf; ++i) X[a * (nf + 1) + i] = C[a * nf + i];
+      X[a * (nf + 1) + nf] = bh[a];
+    }
+    if (!CholeskySolve(H, m, X, nf + 1)) return false;
+    qr->assign(nf * nf, 0.0);
+    rr->assign(nf, 0.0);
+    *sse0 = bb;
+    for (size_t a = 0; a < m; ++a) *sse0 -= bh[a] * X[a * (nf + 1) + nf];
+    for (size_t i = 0; i < nf; ++i) {
+      double ri = bf[i];
+      for (size_t a = 0; a < m; ++a) ri -= C[a * nf + i] * X[a * (nf + 1) + nf];
+      (*rr)[i] = ri;
+      for (size_t j = 0; j < nf; ++j) {
+        double q = Q[i * nf + j];
+        for (size_t a = 0; a < m; ++a) q -= C[a * nf + i] * X[a * (nf + 1) + j];
+        (*qr)[i * nf + j] = q;
+      }
+    }
+    return true;
+  }
+};
+
+// The common-mode span [unit] and its number of spline coefficients (1: a constant only).
+void CommonModeBasis(const WholeSweepFitOptions& o, double* span, size_t* m) {
+  const int periods = std::max(1, o.common_mode_periods);
+  *span = o.period > 0 ? o.period * periods : o.common_mode_span;
+  *m = *span > 0
+           ? static_cast<size_t>(std::max(4, o.knots_per_period * (o.period > 0 ? periods : 1)))
+           : 1;
+}
+
+// The spline bases of position x: four (uniform periodic cubic B-spline) or the constant.
+size_t SplineRow(double x, double span, size_t m, size_t* cols, double* vals) {
+  if (m == 1) {
+    cols[0] = 0, vals[0] = 1.0;
+    return 1;
+  }
+  double t = std::fmod(x, span);
+  if (t < 0) t += span;
+  t = t / span * static_cast<double>(m);
+  const double jf = std::floor(t), fr = t - jf;
+  const size_t j = static_cast<size_t>(jf) % m;
+  const double f2 = fr * fr, f3 = f2 * fr;
+  vals[0] = (1 - fr) * (1 - fr) * (1 - fr) / 6.0;
+  vals[1] = (3 * f3 - 6 * f2 + 4) / 6.0;
+  vals[2] = (-3 * f3 + 3 * f2 + 3 * fr + 1) / 6.0;
+  vals[3] = f3 / 6.0;
+  for (size_t b = 0; b < 4; ++b) cols[b] = (j + m - 1 + b) % m;
+  return 4;
+}
+
+// Runs the play operators of lags phi_i = i L / (2N) along u from a neutral start and calls
+// sample(k, d) at every sample past the first L of travel (the start state forgotten).
+template <typename F>
+void ForEachSettledSample(std::span<const double> u, size_t nd, double length, F&& sample) {
+  std::vector<double> phi(nd), d(nd, 0.0);
+  for (size_t i = 0; i < nd; ++i) phi[i] = static_cast<double>(i + 1) * length / (2.0 * nd);
+  double travel = 0;
+  for (size_t k = 0; k < u.size(); ++k) {
+    if (k > 0) {
+      const double delta = u[k] - u[k - 1];
+      for (size_t i = 0; i < nd; ++i) d[i] = std::min(std::max(d[i] - delta, -phi[i]), phi[i]);
+    }
+    travel = std::max(travel, std::abs(u[k] - u[0]));
+    if (travel >= length) sample(k, d);
+  }
+}
+
+}  // namespace
+
 WholeSweepFit FitWholeSweepAtLength(std::span<const double> xu, std::span<const double> e,
                                     std::span<const double> u, double length,
                                     const WholeSweepFitOptions& o) {
   WholeSweepFit f;
   const size_t n = xu.size(), nd = static_cast<size_t>(o.num_domains);
   if (n < 2 || nd == 0 || !(length > 0) || e.size() != n || u.size() != n) return f;
-  const double span =
-      o.period > 0 ? o.period * std::max(1, o.common_mode_periods) : o.common_mode_span;
-  const size_t m =
-      span > 0
-          ? static_cast<size_t>(std::max(
-                4, o.knots_per_period * (o.period > 0 ? std::max(1, o.common_mode_periods) : 1)))
-          : 1;  // without a span: a constant offset only
-  std::vector<double> phi(nd), d(nd, 0.0);
-  for (size_t i = 0; i < nd; ++i) phi[i] = static_cast<double>(i + 1) * length / (2.0 * nd);
-  // Normal equations of [A_h A_w]: H = A_h'A_h (m x m), C = A_h'A_w (m x nd), Q = A_w'A_w,
-  // bh = A_h'e, bw = A_w'e, bb = e'e.
-  std::vector<double> H(m * m, 0.0), C(m * nd, 0.0), Q(nd * nd, 0.0), bh(m, 0.0), bw(nd, 0.0);
-  double bb = 0;
-  double travel = 0;  // largest distance of u from its start so far
+  double span;
+  size_t m;
+  CommonModeBasis(o, &span, &m);
+  NormalEquations ne(m, nd);
   size_t cols[4];
   double vals[4];
-  for (size_t k = 0; k < n; ++k) {
-    if (k > 0) {
-      const double delta = u[k] - u[k - 1];
-      for (size_t i = 0; i < nd; ++i) d[i] = std::min(std::max(d[i] - delta, -phi[i]), phi[i]);
-    }
-    travel = std::max(travel, std::abs(u[k] - u[0]));
-    if (travel < length) continue;  // the start state has not yet been forgotten
-    size_t nb = 1;
-    if (m == 1) {
-      cols[0] = 0, vals[0] = 1.0;
-    } else {  // uniform periodic cubic B-spline: four bases per position
-      double t = std::fmod(xu[k], span);
-      if (t < 0) t += span;
-      t = t / span * static_cast<double>(m);
-      const double jf = std::floor(t), fr = t - jf;
-      const size_t j = static_cast<size_t>(jf) % m;
-      const double f2 = fr * fr, f3 = f2 * fr;
-      vals[0] = (1 - fr) * (1 - fr) * (1 - fr) / 6.0;
-      vals[1] = (3 * f3 - 6 * f2 + 4) / 6.0;
-      vals[2] = (-3 * f3 + 3 * f2 + 3 * fr + 1) / 6.0;
-      vals[3] = f3 / 6.0;
-      for (size_t b = 0; b < 4; ++b) cols[b] = (j + m - 1 + b) % m;
-      nb = 4;
-    }
-    const double ek = e[k];
-    for (size_t a = 0; a < nb; ++a) {
-      for (size_t b = 0; b < nb; ++b) H[cols[a] * m + cols[b]] += vals[a] * vals[b];
-      for (size_t i = 0; i < nd; ++i) C[cols[a] * nd + i] += vals[a] * d[i];
-      bh[cols[a]] += vals[a] * ek;
-    }
-    for (size_t i = 0; i < nd; ++i) {
-      for (size_t j2 = 0; j2 < nd; ++j2) Q[i * nd + j2] += d[i] * d[j2];
-      bw[i] += d[i] * ek;
-    }
-    bb += ek * ek;
-    ++f.used;
-  }
-  if (f.used < nd + m) return f;
-  double trace = 0;
-  for (size_t a = 0; a < m; ++a) trace += H[a * m + a];
-  for (size_t a = 0; a < m; ++a) H[a * m + a] += kCommonModeRidge * trace / static_cast<double>(m);
-  // Eliminate h: X = H^-1 [C | bh].
-  std::vector<double> X(m * (nd + 1));
-  for (size_t a = 0; a < m; ++a) {
-    for (size_t i = 0; i < nd; ++i) X[a * (nd + 1) + i] = C[a * nd + i];
-    X[a * (nd + 1) + nd] = bh[a];
-  }
-  if (!CholeskySolve(H, m, X, nd + 1)) return f;
-  std::vector<double> Qr(nd * nd), rr(nd);
-  double sse0 = bb;
-  for (size_t a = 0; a < m; ++a) sse0 -= bh[a] * X[a * (nd + 1) + nd];
-  for (size_t i = 0; i < nd; ++i) {
-    double ri = bw[i];
-    for (size_t a = 0; a < m; ++a) ri -= C[a * nd + i] * X[a * (nd + 1) + nd];
-    rr[i] = ri;
-    for (size_t j2 = 0; j2 < nd; ++j2) {
-      double qij = Q[i * nd + j2];
-      for (size_t a = 0; a < m; ++a) qij -= C[a * nd + i] * X[a * (nd + 1) + j2];
-      Qr[i * nd + j2] = qij;
-    }
-  }
-  f.w = NonNegativeLeastSquares(Qr, rr, nd);
+  ForEachSettledSample(u, nd, length, [&](size_t k, const std::vector<double>& d) {
+    const size_t nb = SplineRow(xu[k], span, m, cols, vals);
+    ne.Add(cols, vals, nb, d.data(), e[k]);
+  });
+  f.used = ne.rows;
+  std::vector<double> qr, rr;
+  double sse0 = 0;
+  if (f.used < nd + m || !ne.Reduce(&qr, &rr, &sse0)) return f;
+  f.w = NonNegativeLeastSquares(qr, rr, nd);
   double sse = sse0;
   for (size_t i = 0; i < nd; ++i) {
     sse -= 2.0 * f.w[i] * rr[i];
-    for (size_t j2 = 0; j2 < nd; ++j2) sse += f.w[i] * Qr[i * nd + j2] * f.w[j2];
+    for (size_t j = 0; j < nd; ++j) sse += f.w[i] * qr[i * nd + j] * f.w[j];
   }
   f.sse = std::max(0.0, sse);
+  f.ok = true;
+  return f;
+}
+
+ModulationFit FitModulationAtLength(std::span<const double> xu, std::span<const double> e,
+                                    std::span<const double> u, double length,
+                                    std::span<const double> w, int order,
+                                    const WholeSweepFitOptions& o) {
+  ModulationFit f;
+  const size_t n = xu.size(), nd = w.size(), nf = 1 + 2 * static_cast<size_t>(std::max(0, order));
+  if (n < 2 || nd == 0 || !(o.period > 0) || e.size() != n || u.size() != n) return f;
+  double span;
+  size_t m;
+  CommonModeBasis(o, &span, &m);
+  NormalEquations ne(m, nf);
+  size_t cols[4];
+  double vals[4];
+  std::vector<double> feat(nf);
+  const double k_angle = 2.0 * 3.14159265358979323846 / o.period;
+  ForEachSettledSample(u, nd, length, [&](size_t k, const std::vector<double>& d) {
+    double est = 0;  // the plain model's estimate sum w_i d_i
+    for (size_t i = 0; i < nd; ++i) est += w[i] * d[i];
+    const double th = k_angle * u[k];
+    feat[0] = est;
+    for (int h = 1; h <= order; ++h) {
+      feat[2 * h - 1] = est * std::cos(h * th);
+      feat[2 * h] = est * std::sin(h * th);
+    }
+    const size_t nb = SplineRow(xu[k], span, m, cols, vals);
+    ne.Add(cols, vals, nb, feat.data(), e[k]);
+  });
+  std::vector<double> qr, rr;
+  double sse0 = 0;
+  if (ne.rows < nf + m || !ne.Reduce(&qr, &rr, &sse0)) return f;
+  std::vector<double> c = rr;  // unconstrained: Qr c = rr
+  if (!CholeskySolve(qr, nf, c, 1)) return f;
+  double sse = sse0;
+  for (size_t i = 0; i < nf; ++i) {
+    sse -= 2.0 * c[i] * rr[i];
+    for (size_t j = 0; j < nf; ++j) sse += c[i] * qr[i * nf + j] * c[j];
+  }
+  f.sse = std::max(0.0, sse);
+  f.used = ne.rows;
+  f.coefficients = c;
   f.ok = true;
   return f;
 }

@@ -39,6 +39,20 @@ WholeSweepFit FitWholeSweepAtLength(std::span<const double> xu, std::span<const 
                                     std::span<const double> u, double length,
                                     const WholeSweepFitOptions& options);
 
+// The position model on top of a plain fit (weights w at L): e = h(x) + g(u) sum w_i d_i with
+// g(u) = c0 + sum_{k=1..order} (a_k cos(k 2 pi u / P) + b_k sin(k 2 pi u / P)), u the model input
+// (the measured angle when the output feeds the model). Linear in h and c; c unconstrained.
+struct ModulationFit {
+  bool ok = false;
+  double sse = 0.0;
+  size_t used = 0;
+  std::vector<double> coefficients;  // c0, a_1, b_1, ..., a_order, b_order
+};
+ModulationFit FitModulationAtLength(std::span<const double> xu, std::span<const double> e,
+                                    std::span<const double> u, double length,
+                                    std::span<const double> w, int order,
+                                    const WholeSweepFitOptions& options);
+
 // Non-negative least squares on normal equations: minimises w'Qw/2 - r'w subject to w >= 0
 // (Q symmetric positive semi-definite, n x n row-major). Lawson-Hanson active set.
 std::vector<double> NonNegativeLeastSquares(const std::vector<double>& q,

@@ -19,6 +19,7 @@ std::string ParamsToJson(const StoredParams& p, const cmp::CalibrationSummary* s
   j["domains"] = p.params.num_domains();
   j["phi"] = p.params.phi;
   j["w"] = p.params.w;
+  if (!p.params.modulation.empty()) j["modulation"] = p.params.modulation;
   j["length"] = p.length;
   j["period"] = p.params.period;
   j["unit"] = p.unit;
@@ -73,6 +74,7 @@ StoredParams ReadParamsJson(const std::string& path) {
                                   "'; expected 'xmrsim-lagging-domain'");
     p.params.phi = need("phi").get<std::vector<double>>();
     p.params.w = need("w").get<std::vector<double>>();
+    if (j.contains("modulation")) p.params.modulation = j["modulation"].get<std::vector<double>>();
     p.params.period = need("period").get<double>();
     p.length = j.value("length", 0.0);
     p.unit = need("unit").get<std::string>();

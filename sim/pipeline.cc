@@ -336,7 +336,38 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
                              "': calibration failed: " + r.calibration.message);
   cmp::LaggingDomainParams params = r.calibration.params;
   size_t report_from = 0;  // first validation sample rated
-  if (!r.calibration.compensable) r.status = "not_compensated";
+  if (s.model == "position") {
+    if (s.refine)
+      throw std::invalid_argument("scenario '" + s.name +
+                                  "': keys 'compensator.model' = position and "
+                                  "'compensator.refine' = true cannot be combined");
+    cmp::CalibrationOptions cp = co;
+    cp.position_model = true;
+    const cmp::CalibrationSummary pos =
+        cmp::Calibrate(sim->calibration.x_deg, sim->calibration.y_deg, cp);
+    // Both candidates compensate the whole log, as the encoder would; the first half of the
+    // validation run chooses, the second half is reported.
+    const size_t ncal = sim->calibration.y_deg.size(), half = sim->validation.x_deg.size() / 2;
+    std::vector<double> yall = sim->calibration.y_deg;
+    yall.insert(yall.end(), sim->validation.y_deg.begin(), sim->validation.y_deg.end());
+    const std::vector<double> xsel(sim->validation.x_deg.begin(),
+                                   sim->validation.x_deg.begin() + half);
+    cmp::HmeOptions hs;
+    auto hme_first_half = [&](const cmp::LaggingDomainParams& p) {
+      std::vector<double> yc(yall.size());
+      cmp::CompensateLog(p, r.mode, yall, yc, {});
+      const std::vector<double> ysel(yc.begin() + ncal, yc.begin() + ncal + half);
+      return cmp::ComputeHme(xsel, ysel, hs).hme;
+    };
+    r.selection_hme_plain = hme_first_half(params);
+    r.selection_hme_position =
+        pos.success && pos.compensable ? hme_first_half(pos.params) : HUGE_VAL;
+    if (r.selection_hme_position < r.selection_hme_plain) {
+      params = pos.params;
+      r.model_chosen = "position";
+    }
+    report_from = half;
+  }
   if (s.refine && r.calibration.compensable) {
     const size_t half = sim->validation.x_deg.size() / 2;
     auto part = [&](size_t a, size_t b) {
@@ -360,6 +391,10 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
     r.initial_objective = sel.refined.initial_cost;
     r.refined_objective = sel.refined.final_cost;
   }
+  // The identity ran (refused by the guard, or chosen on held-out data): nothing compensated.
+  bool identity = true;
+  for (double w : params.w) identity = identity && w == 0.0;
+  if (identity) r.status = "not_compensated";
   r.final_params = params;
   // The compensator runs through the whole log, as it would in the encoder.
   std::vector<double> y = sim->calibration.y_deg;

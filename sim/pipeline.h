@@ -48,7 +48,12 @@ struct RunReport {
   compensator::LaggingDomainParams final_params;  // the parameters that compensated
   compensator::HmeResult paper_after;
   std::string refinement;
-  std::string refinement_choice;  // "refined" | "paper" | "none", picked on held-out data
+  std::string refinement_choice;
+  // With compensator.model: position: the model kept ("plain" or "position") and both
+  // candidates' HME on the first half of the validation run, which chose.
+  std::string model_chosen = "plain";
+  double selection_hme_plain = 0,
+         selection_hme_position = 0;  // "refined" | "paper" | "none", picked on held-out data
   int refined_domains = 0;
   double refined_length = 0;
   double initial_objective = 0, refined_objective = 0;

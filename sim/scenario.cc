@@ -360,6 +360,8 @@ const std::vector<Key>& Keys() {
         [](S& s) -> compensator::CalibrationMethod& { return s.calibration_method; },
         {{"whole_sweep", compensator::CalibrationMethod::kWholeSweep},
          {"paper", compensator::CalibrationMethod::kPaper}}));
+    k.push_back(Enum<std::string>("compensator.model", [](S& s) -> std::string& { return s.model; },
+                                  {{"plain", "plain"}, {"position", "position"}}));
     k.push_back(Int(
         "compensator.common_mode_periods", [](S& s) -> int& { return s.common_mode_periods; }, 0,
         8));

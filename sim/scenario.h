@@ -78,6 +78,9 @@ struct Scenario {
   // AMR, whose bridge error repeats every pole pair, 1 otherwise).
   compensator::CalibrationMethod calibration_method = compensator::CalibrationMethod::kWholeSweep;
   int common_mode_periods = 0;
+  // "plain", or "position": the position model as a candidate, kept when it beats the plain
+  // model on the first half of the validation run (HME is then reported on the second half).
+  std::string model = "plain";
   int CommonModePeriods() const;
   // Ceres refinement: N (1..max_domains) and L chosen on the first half of the validation run,
   // HME reported on the second half only (for both the paper's and the refined parameters).

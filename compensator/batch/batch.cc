@@ -535,6 +535,10 @@ void CompensateLogBlocked(const LaggingDomainParams& params, CompensationMode mo
                           size_t block, LaneKernels kernels) {
   XMR_ASSERT(y_comp.size() == y.size());  // the caller sizes the output
   if (y.empty()) return;
+  if (!params.modulation.empty()) {  // the lane kernels have no position model: per sample
+    CompensateLog(params, mode, y, y_comp, {});
+    return;
+  }
   const LaggingDomainParams p = Checked(params, mode);
   const Model m(p);
   const Kernels kernel = Pick(kernels);
@@ -599,6 +603,15 @@ void CompensateChannels(const LaggingDomainParams& params, CompensationMode mode
         "CompensateChannels: y must hold a whole number of samples of every channel");
   XMR_ASSERT(y_comp.size() == y.size());  // the caller sizes the output
   if (channels == 1) return CompensateLogBlocked(params, mode, y, y_comp, threads, 0, kernels);
+  if (!params.modulation.empty()) {  // the lane kernels have no position model: per channel
+    std::vector<double> in(y.size() / channels), out(in.size());
+    for (size_t c = 0; c < channels; ++c) {
+      for (size_t k = 0; k < in.size(); ++k) in[k] = y[k * channels + c];
+      CompensateLog(params, mode, in, out, {});
+      for (size_t k = 0; k < in.size(); ++k) y_comp[k * channels + c] = out[k];
+    }
+    return;
+  }
   const LaggingDomainParams p = Checked(params, mode);
   const Model m(p);
   const Kernels kernel = Pick(kernels);

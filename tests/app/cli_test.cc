@@ -145,6 +145,23 @@ TEST_F(Cli, NotCompensableWritesTheIdentityAndExitsThree) {
   EXPECT_NE(ok.out.find("self-check on the sweep: HME"), std::string::npos) << ok.out;
 }
 
+TEST_F(Cli, PositionModelIsKeptOnlyOnHeldOutEvidence) {
+  ExpectError("calibrate " + P("cal.csv") + " --model position -o " + P("pm.json"),
+              "--model position needs --holdout", P("pm.json"));
+  const auto r = Run("calibrate " + P("cal.csv") + " --model position --holdout " + P("val.csv") +
+                     " -o " + P("pm.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("position model: held-out HME plain"), std::string::npos) << r.out;
+  const auto j = nlohmann::json::parse(Slurp(dir_ / "pm.json"));
+  const std::string chose = j["model_selection"]["chose"];
+  // The fixture's hysteresis has a constant width: whichever wins, the file says which, and a
+  // position model carries its table.
+  EXPECT_EQ(j.contains("modulation"), chose == "position") << chose;
+  const double plain = j["model_selection"]["holdout_hme_plain"];
+  const double position = j["model_selection"].value("holdout_hme_position", HUGE_VAL);
+  EXPECT_EQ(chose == "position", position < plain) << plain << " vs " << position;
+}
+
 TEST_F(Cli, SuitabilityAndRun) {
   auto r = Run("suitability " + P("cal.csv"));
   EXPECT_EQ(r.code, 0) << r.err << r.out;

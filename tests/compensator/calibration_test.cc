@@ -358,3 +358,59 @@ TEST(WholeSweepFit, RecoversAKnownModelUnderHarmonicsOfOneAndTwoPeriods) {
 
 }  // namespace
 }  // namespace xmr::compensator
+
+namespace xmr::compensator {
+namespace {
+
+// A hysteresis whose width varies +-35% over the period (as TMR's does): automatic L succeeds
+// with the plain model, and the position model recovers the modulation and compensates better.
+TEST(PositionModel, RecoversAWidthThatVariesOverThePeriod) {
+  LaggingDomainParams truth = testing::EquidistantTruth(4, 24.0, 360.0);
+  truth.modulation.resize(64);
+  for (size_t j = 0; j < 64; ++j)
+    truth.modulation[j] = 1.0 + 0.35 * std::cos(2.0 * kPi * (static_cast<double>(j) + 0.5) / 64);
+  auto make = [&](const std::vector<double>& xu, uint64_t seed) {
+    LaggingDomainModel<double> m(truth);
+    m.ResetNeutral(WrapPositive(xu.front(), 360.0));
+    xmr::GaussianSource noise(seed);
+    std::vector<double> x, y;
+    for (size_t k = 0; k < xu.size(); ++k) {
+      const double xw = WrapPositive(xu[k], 360.0);
+      const double err = k ? m.Update(xw) : 0.0;
+      x.push_back(xw);
+      y.push_back(WrapPositive(
+          xw + err + 0.3 * std::sin(2 * xu[k] * kDegToRad) + 0.002 * noise.Next(), 360.0));
+    }
+    return std::make_pair(x, y);
+  };
+  const auto [cx, cy] = make(sim::CalibrationSweep(360.0 * 7, 360.0 + 90.0, 360.0 * 7, 0.25), 1);
+  const auto [vx, vy] = make(sim::ValidationRun(360.0, 360.0 * 7, 0.25, 100, 30, 4), 2);
+  CalibrationOptions o;
+  o.num_domains = 4;
+  const auto plain = Calibrate(cx, cy, o);
+  ASSERT_TRUE(plain.success) << plain.message;
+  o.position_model = true;
+  const auto pos = Calibrate(cx, cy, o);
+  ASSERT_TRUE(pos.success) << pos.message;
+  ASSERT_EQ(pos.params.modulation.size(), 64u);
+  ASSERT_EQ(pos.modulation_coefficients.size(), 4u);
+  EXPECT_NEAR(pos.modulation_coefficients[0], 0.35, 0.07);  // a_1
+  EXPECT_NEAR(pos.modulation_coefficients[1], 0.0, 0.07);   // b_1
+  auto gain = [&](const LaggingDomainParams& p) {
+    std::vector<double> yc(vy.size());
+    CompensateLog(p, CompensationMode::kFeedOutput, vy, yc, {});
+    return Gain(ComputeHme(vx, vy, {}).hme, ComputeHme(vx, yc, {}).hme);
+  };
+  const double g_plain = gain(plain.params), g_pos = gain(pos.params);
+  std::printf(
+      "[ measured ] +-35%% width: L plain %.2f; a1 = %.3f b1 = %.3f; validation gain plain "
+      "%.1f%%, position %.1f%%\n",
+      plain.length, pos.modulation_coefficients[0], pos.modulation_coefficients[1], 100 * g_plain,
+      100 * g_pos);
+  EXPECT_GT(g_pos, g_plain + 0.1);
+  // The position model has no exact inverse.
+  EXPECT_THROW(InverseOf(pos.params), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace xmr::compensator

@@ -44,6 +44,10 @@ TEST(ExportC, RefusesWhatTheFormatCannotHold) {
   o.name = "9lives";
   EXPECT_THROW(ExportCHeader(testing::TypicalTruth(), o), std::invalid_argument);
   EXPECT_THROW(ParseCFormat("q8"), std::invalid_argument);
+  // A position model would run as the plain one in firmware: refused, not silently dropped.
+  LaggingDomainParams pos = testing::TypicalTruth();
+  pos.modulation.assign(64, 1.1);
+  EXPECT_THROW(ExportCHeader(pos, ExportCOptions{}), std::invalid_argument);
 }
 
 }  // namespace
