@@ -1,5 +1,6 @@
 #include "compensator/export_c.h"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <sstream>
@@ -47,11 +48,12 @@ const char* ToString(CFormat f) {
 }
 
 std::string ExportCHeader(const LaggingDomainParams& p, const ExportCOptions& o) {
-  if (!p.modulation.empty())
-    throw std::invalid_argument(o.params_file +
-                                ": a position model (modulation table); the freestanding core "
-                                "runs the plain model only, so export-c does not write it");
   const bool fixed = o.format != CFormat::kFloat;
+  const size_t cells = p.modulation.size();
+  if (cells > 0 && o.format == CFormat::kQ16)
+    throw std::invalid_argument(o.params_file +
+                                ": a position model (modulation table) runs in float or q32; "
+                                "q16 has no room for it");
   if (fixed && !(p.period > 0))
     throw std::invalid_argument(o.params_file +
                                 ": fixed point needs a period (binary angles); this model has "
@@ -82,6 +84,13 @@ std::string ExportCHeader(const LaggingDomainParams& p, const ExportCOptions& o)
     h << "#define " << macro << "_PERIOD " << CFloat(p.period) << " /* [" << o.unit << "] */\n";
     list("float", "_phi", [&](int i) { return CFloat(p.phi[i]); });
     list("float", "_w", [&](int i) { return CFloat(p.w[i]); });
+    if (cells > 0) {
+      h << "/* position model: xmr_ld_f32_set_modulation(&m, " << o.name << "_mod, " << macro
+        << "_MOD_CELLS) */\n#define " << macro << "_MOD_CELLS " << cells << "\n"
+        << "static const float " << o.name << "_mod[" << cells << "] = {";
+      for (size_t j = 0; j < cells; ++j) h << (j ? ", " : "") << CFloat(p.modulation[j]);
+      h << "};\n";
+    }
   } else {
     const int bits = o.format == CFormat::kQ32 ? 32 : 16;
     const double full = std::ldexp(1.0, bits), wscale = std::ldexp(1.0, bits - 1);
@@ -97,6 +106,15 @@ std::string ExportCHeader(const LaggingDomainParams& p, const ExportCOptions& o)
          [&](int i) { return std::to_string(std::llround(p.phi[i] / p.period * full)); });
     list("int32_t", bits == 32 ? "_w_q31" : "_w_q15",
          [&](int i) { return std::to_string(std::llround(p.w[i] * wscale)); });
+    if (cells > 0) {  // g < 16 (LaggingDomainParams::IsValid), so g 2^27 fits an int32
+      h << "/* position model: xmr_ld_q32_set_modulation(&m, " << o.name << "_mod_q27, " << macro
+        << "_MOD_CELLS) */\n#define " << macro << "_MOD_CELLS " << cells << "\n"
+        << "static const int32_t " << o.name << "_mod_q27[" << cells << "] = {";
+      for (size_t j = 0; j < cells; ++j)
+        h << (j ? ", " : "")
+          << std::min<long long>(std::llround(std::ldexp(p.modulation[j], 27)), 2147483647LL);
+      h << "};\n";
+    }
   }
   h << "#endif\n";
   return h.str();

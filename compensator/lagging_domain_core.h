@@ -32,6 +32,8 @@ typedef struct {
   float period, half_period; /* [unit]; 0 = no wrapping */
   float phi[XMR_LD_MAX_DOMAINS], w[XMR_LD_MAX_DOMAINS], d[XMR_LD_MAX_DOMAINS];
   float prev;
+  const float* mod; /* position model: g over mod_cells cells of the period, or 0 */
+  int32_t mod_cells;
 } xmr_ld_f32;
 
 /* Returns 0, or -1 when n is outside 1..XMR_LD_MAX_DOMAINS. The state starts neutral at 0. */
@@ -48,6 +50,18 @@ static inline int xmr_ld_f32_init(xmr_ld_f32* m, int32_t n, const float* phi, co
     m->d[i] = 0.0f;
   }
   m->prev = 0.0f;
+  m->mod = 0;
+  m->mod_cells = 0;
+  return 0;
+}
+
+/* Position model: e is scaled by table[cell(u)], cell = floor(u / period * cells) within the
+ * period. `cells` is a power of two, 2..4096; the table stays owned by the caller. Returns 0, or
+ * -1 for a bad size or a model without a period. */
+static inline int xmr_ld_f32_set_modulation(xmr_ld_f32* m, const float* table, int32_t cells) {
+  if (!(m->period > 0.0f) || cells < 2 || cells > 4096 || (cells & (cells - 1)) != 0) return -1;
+  m->mod = table;
+  m->mod_cells = cells;
   return 0;
 }
 
@@ -76,6 +90,14 @@ static inline float xmr_ld_f32_update(xmr_ld_f32* m, float u) {
     m->d[i] = di;
     e += m->w[i] * di;
   }
+  if (m->mod) { /* the host's expression, so that the same cell is picked */
+    const float t = u / m->period * (float)m->mod_cells;
+    int32_t j = (int32_t)t;
+    if (t < 0.0f && (float)j != t) --j;
+    j %= m->mod_cells;
+    if (j < 0) j += m->mod_cells;
+    e *= m->mod[j];
+  }
   return e;
 }
 
@@ -98,6 +120,8 @@ typedef struct {
   int32_t w_q31[XMR_LD_MAX_DOMAINS]; /* w * 2^31 */
   int32_t d[XMR_LD_MAX_DOMAINS];
   uint32_t prev;
+  const int32_t* mod_q27; /* position model: g * 2^27 per cell, or 0 */
+  int32_t mod_shift;      /* cell = y >> mod_shift (32 - log2 cells) */
 } xmr_ld_q32;
 
 static inline int xmr_ld_q32_init(xmr_ld_q32* m, int32_t n, const int32_t* phi,
@@ -111,6 +135,20 @@ static inline int xmr_ld_q32_init(xmr_ld_q32* m, int32_t n, const int32_t* phi,
     m->d[i] = 0;
   }
   m->prev = 0u;
+  m->mod_q27 = 0;
+  m->mod_shift = 32;
+  return 0;
+}
+
+/* Position model: the correction is scaled by table_q27[y >> (32 - log2 cells)] / 2^27 (g < 16).
+ * `cells` a power of two, 2..4096; returns 0, or -1 for a bad size. */
+static inline int xmr_ld_q32_set_modulation(xmr_ld_q32* m, const int32_t* table_q27,
+                                            int32_t cells) {
+  int32_t bits = 0;
+  if (cells < 2 || cells > 4096 || (cells & (cells - 1)) != 0) return -1;
+  while ((1 << bits) < cells) ++bits;
+  m->mod_q27 = table_q27;
+  m->mod_shift = 32 - bits;
   return 0;
 }
 
@@ -132,7 +170,12 @@ static inline uint32_t xmr_ld_q32_compensate(xmr_ld_q32* m, uint32_t y) {
     m->d[i] = (int32_t)di;
     acc += (int64_t)m->w_q31[i] * di;
   }
-  return y - (uint32_t)(int32_t)((acc + ((int64_t)1 << 30)) >> 31); /* rounded Q31 product */
+  {
+    int32_t e = (int32_t)((acc + ((int64_t)1 << 30)) >> 31); /* rounded Q31 product */
+    if (m->mod_q27)
+      e = (int32_t)(((int64_t)e * m->mod_q27[y >> m->mod_shift] + ((int64_t)1 << 26)) >> 27);
+    return y - (uint32_t)e;
+  }
 }
 
 /* ---- q16: binary angles, period 2^16 ---------------------------------------------------- */

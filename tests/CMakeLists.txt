@@ -65,14 +65,21 @@ target_include_directories(make_vectors PRIVATE ${PROJECT_SOURCE_DIR})
 set(XMR_FW_DIR ${PROJECT_SOURCE_DIR}/tests/firmware)
 set(XMR_FW_GEN ${CMAKE_CURRENT_BINARY_DIR}/firmware_gen)
 set(XMR_FW_HEADERS ${XMR_FW_GEN}/lagging_domain_params.h ${XMR_FW_GEN}/lagging_domain_params_q32.h
-    ${XMR_FW_GEN}/firmware_vectors.h)
+    ${XMR_FW_GEN}/firmware_vectors.h ${XMR_FW_GEN}/lagging_domain_params_pos.h
+    ${XMR_FW_GEN}/lagging_domain_params_pos_q32.h ${XMR_FW_GEN}/firmware_vectors_pos.h)
 add_custom_command(OUTPUT ${XMR_FW_HEADERS}
   COMMAND ${CMAKE_COMMAND} -E make_directory ${XMR_FW_GEN}
   COMMAND xmrsim export-c ${XMR_FW_DIR}/params.json -o ${XMR_FW_GEN}/lagging_domain_params.h --force
   COMMAND xmrsim export-c ${XMR_FW_DIR}/params.json --format q32 --name xmr_ld_params_q32
           -o ${XMR_FW_GEN}/lagging_domain_params_q32.h --force
   COMMAND make_vectors ${XMR_FW_DIR}/params.json ${XMR_FW_GEN}/firmware_vectors.h
-  DEPENDS xmrsim make_vectors ${XMR_FW_DIR}/params.json
+  COMMAND xmrsim export-c ${XMR_FW_DIR}/params_position.json --name xmr_ld_pos
+          -o ${XMR_FW_GEN}/lagging_domain_params_pos.h --force
+  COMMAND xmrsim export-c ${XMR_FW_DIR}/params_position.json --format q32 --name xmr_ld_pos_q32
+          -o ${XMR_FW_GEN}/lagging_domain_params_pos_q32.h --force
+  COMMAND make_vectors ${XMR_FW_DIR}/params_position.json ${XMR_FW_GEN}/firmware_vectors_pos.h
+          xmr_fwp
+  DEPENDS xmrsim make_vectors ${XMR_FW_DIR}/params.json ${XMR_FW_DIR}/params_position.json
   COMMENT "firmware: export-c headers and recorded vectors")
 add_executable(firmware_host firmware/firmware_main.c ${XMR_FW_HEADERS})
 set_target_properties(firmware_host PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
@@ -99,7 +106,7 @@ if(XMR_ARM_GCC)
     add_test(NAME Firmware.CortexM4UnderQemuReproducesTheHostLibrary
              COMMAND ${XMR_QEMU_ARM} -M mps2-an386 -nographic -semihosting -kernel ${XMR_FW_ELF})
     set_tests_properties(Firmware.CortexM4UnderQemuReproducesTheHostLibrary PROPERTIES TIMEOUT 120
-                         PASS_REGULAR_EXPRESSION "differing from the host: 0;")
+                         PASS_REGULAR_EXPRESSION "firmware: both models reproduce the host library")
   endif()
 else()
   message(STATUS "xmrsim: arm-none-eabi-gcc not found; the Cortex-M4 firmware test is skipped")

@@ -44,10 +44,19 @@ TEST(ExportC, RefusesWhatTheFormatCannotHold) {
   o.name = "9lives";
   EXPECT_THROW(ExportCHeader(testing::TypicalTruth(), o), std::invalid_argument);
   EXPECT_THROW(ParseCFormat("q8"), std::invalid_argument);
-  // A position model would run as the plain one in firmware: refused, not silently dropped.
+  // A position model: its table in float and q32; q16 has no room for it and refuses.
   LaggingDomainParams pos = testing::TypicalTruth();
-  pos.modulation.assign(64, 1.1);
-  EXPECT_THROW(ExportCHeader(pos, ExportCOptions{}), std::invalid_argument);
+  pos.modulation.assign(64, 1.25);
+  const std::string hf = ExportCHeader(pos, ExportCOptions{});
+  EXPECT_NE(hf.find("#define XMR_LD_PARAMS_MOD_CELLS 64\n"), std::string::npos) << hf;
+  EXPECT_NE(hf.find("xmr_ld_params_mod[64] = {1.25f, "), std::string::npos) << hf;
+  ExportCOptions q32;
+  q32.format = CFormat::kQ32;
+  EXPECT_NE(ExportCHeader(pos, q32).find("xmr_ld_params_mod_q27[64] = {167772160, "),
+            std::string::npos);  // 1.25 * 2^27
+  ExportCOptions q16;
+  q16.format = CFormat::kQ16;
+  EXPECT_THROW(ExportCHeader(pos, q16), std::invalid_argument);
 }
 
 }  // namespace

@@ -7,6 +7,9 @@
 #include "firmware_vectors.h"
 #include "lagging_domain_params.h"     /* float */
 #include "lagging_domain_params_q32.h" /* q32, prefixed */
+#include "firmware_vectors_pos.h"
+#include "lagging_domain_params_pos.h"     /* the position model, float */
+#include "lagging_domain_params_pos_q32.h" /* the position model, q32 */
 
 #ifdef XMR_FW_SEMIHOSTING
 static int semihost(int op, const void* arg) {
@@ -44,46 +47,59 @@ static char* put_u32(char* p, uint32_t v) {
 __attribute__((noinline)) float xmr_fw_step(xmr_ld_f32* m, float y) { return xmr_ld_f32_compensate(m, y); }
 __attribute__((noinline)) uint32_t xmr_fw_step_q32(xmr_ld_q32* m, uint32_t y) { return xmr_ld_q32_compensate(m, y); }
 
-int main(void) {
-  static xmr_ld_f32 mf;
-  static xmr_ld_q32 mq;
+static char* put_text(char* p, const char* s) {
+  while (*s) *p++ = *s++;
+  return p;
+}
+
+/* Runs a recorded trajectory through both formats; prints one line; returns 1 when float is the
+ * host's bit for bit and q32 within 1e-4 of the period. */
+static int check(const char* label, xmr_ld_f32* mf, xmr_ld_q32* mq, uint32_t n, const float* y,
+                 const float* expected_f32, const uint32_t* y_q32, const uint32_t* expected_q32) {
   uint32_t k, float_mismatch = 0, q32_worst = 0;
-  char line[96], *p;
+  char line[128], *p;
+  xmr_ld_f32_reset(mf, y[0]);
+  xmr_ld_q32_reset(mq, y_q32[0]);
+  for (k = 0; k < n; ++k) {
+    const float out = xmr_fw_step(mf, y[k]);
+    const uint32_t oq = xmr_fw_step_q32(mq, y_q32[k]);
+    const int32_t dq = (int32_t)(oq - expected_q32[k]);
+    const uint32_t adq = (uint32_t)(dq < 0 ? -dq : dq);
+    if (out != expected_f32[k]) ++float_mismatch;
+    if (adq > q32_worst) q32_worst = adq;
+  }
+  p = put_text(line, label);
+  p = put_u32(p, n);
+  p = put_text(p, " samples; float results differing from the host: ");
+  p = put_u32(p, float_mismatch);
+  p = put_text(p, "; q32 worst error ");
+  p = put_u32(p, q32_worst);
+  p = put_text(p, " / 2^32 period\n");
+  *p = 0;
+  emit(line);
+  return float_mismatch == 0 && q32_worst < 429497u;
+}
+
+int main(void) {
+  static xmr_ld_f32 mf, pf;
+  static xmr_ld_q32 mq, pq;
+  int ok;
   if (xmr_ld_f32_init(&mf, XMR_LD_PARAMS_N, xmr_ld_params_phi, xmr_ld_params_w, XMR_LD_PARAMS_PERIOD) != 0 ||
-      xmr_ld_q32_init(&mq, XMR_LD_PARAMS_Q32_N, xmr_ld_params_q32_phi, xmr_ld_params_q32_w_q31) != 0) {
+      xmr_ld_q32_init(&mq, XMR_LD_PARAMS_Q32_N, xmr_ld_params_q32_phi, xmr_ld_params_q32_w_q31) != 0 ||
+      xmr_ld_f32_init(&pf, XMR_LD_POS_N, xmr_ld_pos_phi, xmr_ld_pos_w, XMR_LD_POS_PERIOD) != 0 ||
+      xmr_ld_f32_set_modulation(&pf, xmr_ld_pos_mod, XMR_LD_POS_MOD_CELLS) != 0 ||
+      xmr_ld_q32_init(&pq, XMR_LD_POS_Q32_N, xmr_ld_pos_q32_phi, xmr_ld_pos_q32_w_q31) != 0 ||
+      xmr_ld_q32_set_modulation(&pq, xmr_ld_pos_q32_mod_q27, XMR_LD_POS_Q32_MOD_CELLS) != 0) {
     emit("firmware: bad parameters\n");
     finish(0);
   }
-  xmr_ld_f32_reset(&mf, xmr_fw_y[0]);
-  xmr_ld_q32_reset(&mq, xmr_fw_y_q32[0]);
-  for (k = 0; k < XMR_FW_SAMPLES; ++k) {
-    const float out = xmr_fw_step(&mf, xmr_fw_y[k]);
-    const uint32_t oq = xmr_fw_step_q32(&mq, xmr_fw_y_q32[k]);
-    const int32_t dq = (int32_t)(oq - xmr_fw_expected_q32[k]);
-    const uint32_t adq = (uint32_t)(dq < 0 ? -dq : dq);
-    if (out != xmr_fw_expected_f32[k]) ++float_mismatch;
-    if (adq > q32_worst) q32_worst = adq;
-  }
-  p = line;
-  p = put_u32(p, XMR_FW_SAMPLES);
-  {
-    const char* s = " samples; float results differing from the host: ";
-    while (*s) *p++ = *s++;
-  }
-  p = put_u32(p, float_mismatch);
-  {
-    const char* s = "; q32 worst error ";
-    while (*s) *p++ = *s++;
-  }
-  p = put_u32(p, q32_worst);
-  {
-    const char* s = " / 2^32 period\n";
-    while (*s) *p++ = *s++;
-  }
-  *p = 0;
-  emit("firmware: ");
-  emit(line);
+  ok = check("firmware: ", &mf, &mq, XMR_FW_SAMPLES, xmr_fw_y, xmr_fw_expected_f32, xmr_fw_y_q32,
+             xmr_fw_expected_q32);
+  ok = check("firmware, position model: ", &pf, &pq, XMR_FWP_SAMPLES, xmr_fwp_y,
+             xmr_fwp_expected_f32, xmr_fwp_y_q32, xmr_fwp_expected_q32) &&
+       ok;
   /* float: the host's float results bit for bit; q32 within 1e-4 of the period. */
-  finish(float_mismatch == 0 && q32_worst < 429497u);
+  if (ok) emit("firmware: both models reproduce the host library\n");
+  finish(ok);
   return 0;
 }
