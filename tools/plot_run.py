@@ -58,7 +58,17 @@ def main(h5_path, report_path, out_dir):
     travel = np.abs(cx[post] - cx[t1])
     diff = ce[post] - np.interp(cx[post], pre_x[order], pre_e[order])
     keep = travel <= 3 * length
-    b.plot(travel[keep], diff[keep], ".", ms=2)
+    b.plot(travel[keep], diff[keep], ".", ms=2, label="measured")
+    # The calibrated model's own post-turn curve: each lag moves 2 phi_i from one saturation to
+    # the other, -sum w_i min(s, 2 phi_i) after a down-turn-up sweep (the sign flips for up-turn-down).
+    phi = np.asarray(report["params"]["phi"])
+    w = np.asarray(report["params"]["w"])
+    sign = -1.0 if c["direction"] == "down-turn-up" else 1.0
+    s = np.linspace(0, travel[keep].max() if keep.any() else length, 400)
+    model = sign * (w[None, :] * np.minimum(s[:, None], 2 * phi[None, :])).sum(axis=1)
+    b.plot(s, model - model[0] + diff[0], "-", color="C3", lw=1.5,
+           label=f"calibrated model ({c.get('method', 'paper')})")
+    b.legend(loc="best")
     for j in range(1, n_dom + 1):
         b.axvline(j * length / n_dom, color="0.6" if j < n_dom else "k", ls=":" if j < n_dom else "--", lw=0.8)
     b.set_xlabel("travel after the turn [electrical deg]")
