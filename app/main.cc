@@ -62,9 +62,9 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"plain", "position"}))
       ->capture_default_str();
   c->add_option("--common-mode-period", cal.common_mode_periods,
-                "span of the common-mode error in periods (2 for AMR logs: it repeats every "
-                "pole pair)")
-      ->check(CLI::Range(1, 8))
+                "span of the common-mode error in periods (0 = auto: 2 when it cuts the fit "
+                "residual by over 10%, as an AMR log's pole-pair error does; else 1)")
+      ->check(CLI::Range(0, 8))
       ->capture_default_str();
   c->add_option("--min-self-check-gain", cal.min_self_check_gain,
                 "below this gain on its own sweep the model is refused: the identity model is "

@@ -3,11 +3,13 @@
 #include <sys/stat.h>
 #include <sys/wait.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "compensator/angle.h"
 #include "io/files.h"
 #include "tests/support/example_log.h"
 
@@ -160,6 +162,30 @@ TEST_F(Cli, PositionModelIsKeptOnlyOnHeldOutEvidence) {
   const double plain = j["model_selection"]["holdout_hme_plain"];
   const double position = j["model_selection"].value("holdout_hme_position", HUGE_VAL);
   EXPECT_EQ(chose == "position", position < plain) << plain << " vs " << position;
+}
+
+TEST_F(Cli, CommonModePeriodAutoTakesTwoForAPolePairError) {
+  // The fixture's common mode repeats every period: one period.
+  auto r = Run("calibrate " + P("cal.csv") + " --domains 4 -o " + P("one.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(Slurp(dir_ / "one.json"))["calibration"]["common_mode_periods"],
+            1);
+  // An error that repeats every two periods (an AMR bridge over a pole pair): two.
+  ExampleLogOptions o;
+  o.harmonic2_deg = 0.0;
+  o.noise_deg = 0.001;
+  o.step_deg = 0.1;
+  const auto log = MakeExampleLog(o);
+  std::vector<double> y = log.cal_y;
+  const std::vector<double> xu = compensator::Unwrap(log.cal_x, 360.0);
+  for (size_t k = 0; k < y.size(); ++k)
+    y[k] = compensator::WrapPositive(y[k] + 0.4 * std::sin(0.5 * xu[k] * 3.14159265358979 / 180),
+                                     360.0);
+  WriteLog("pair.csv", log.cal_x, y);
+  r = Run("calibrate " + P("pair.csv") + " --domains 4 -o " + P("two.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(Slurp(dir_ / "two.json"))["calibration"]["common_mode_periods"],
+            2);
 }
 
 TEST_F(Cli, SuitabilityAndRun) {
