@@ -22,5 +22,11 @@ function(xmr_add_library name)
   target_include_directories(xmr_${name} ${_scope} $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
                              $<INSTALL_INTERFACE:${XMR_INSTALL_INCLUDEDIR}>)
   target_compile_features(xmr_${name} ${_scope} cxx_std_20)
+  # A sanitized static library needs the sanitizer runtime wherever it is linked: the installed
+  # package says so, so that a consumer of a sanitizer build links.
+  if(XMR_SANITIZERS)
+    string(REPLACE ";" "," _san "${XMR_SANITIZERS}")
+    target_link_options(xmr_${name} INTERFACE $<INSTALL_INTERFACE:-fsanitize=${_san}>)
+  endif()
   xmr_install_target(xmr_${name})
 endfunction()

@@ -8,8 +8,10 @@ set -euo pipefail
 build=$1 src=$2 sim=${3:-1}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
+# Runs a step quietly; on failure prints what it said.
+step() { "$@" >"$work/step.log" 2>&1 || { echo "FAIL: $*"; cat "$work/step.log"; exit 1; }; }
 prefix=$work/prefix
-cmake --install "$build" --prefix "$prefix" >/dev/null
+step cmake --install "$build" --prefix "$prefix"
 # One project prefix: nothing but xmrsim/ under include/.
 extra=$(ls "$prefix/include" | grep -v '^xmrsim$' || true)
 [ -z "$extra" ] || { echo "FAIL: include/ holds more than xmrsim/: $extra"; exit 1; }
@@ -30,12 +32,12 @@ if [ "$sim" = 1 ]; then
 fi
 gen=()
 command -v ninja >/dev/null && gen=(-G Ninja)
-cmake -S "$src/tests/packaging/consumer" -B "$work/consumer" "${gen[@]}" \
-      -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_BUILD_TYPE=Release >/dev/null
-cmake --build "$work/consumer" >/dev/null
+step cmake -S "$src/tests/packaging/consumer" -B "$work/consumer" "${gen[@]}" \
+     -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_BUILD_TYPE=Release
+step cmake --build "$work/consumer"
 "$work/consumer/app"
-cmake -S "$src/tests/packaging/core_consumer" -B "$work/core" "${gen[@]}" \
-      -DXMRSIM_INCLUDE_DIR="$prefix/include/xmrsim" >/dev/null
-cmake --build "$work/core" >/dev/null
+step cmake -S "$src/tests/packaging/core_consumer" -B "$work/core" "${gen[@]}" \
+     -DXMRSIM_INCLUDE_DIR="$prefix/include/xmrsim"
+step cmake --build "$work/core"
 "$work/core/core"
 echo "install and consumers: ok"
