@@ -2,6 +2,7 @@
 // the quasi-static solver against LLG through CVODE, in the same run.
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <cmath>
 
 #include "common/constants.h"
@@ -60,26 +61,78 @@ void BM_Llg(benchmark::State& state) {
 }
 
 // The typical AMR sensor's film (amr_default: 16 soft grains and 1024 hard ones) in the scale's
-// field at 1.3 mm (about 11 mT), quasi-static.
-void BM_QuasiStaticAmrSensorFilm(benchmark::State& state) {
-  const auto sensor = xmr::testing::TypicalAmrSensor();
-  const sensor::SwFilm film(sensor.film);
-  sensor::QuasiStaticSolver qs(film);
-  const double h = 11e-3 / kMu0;
-  for (auto _ : state) {
-    qs.Reset(0.0);
-    for (int k = 0; k < kSteps; ++k) {
-      const double phi = 2 * M_PI * 10.0 * k / kSteps;
-      benchmark::DoNotOptimize(qs.Step(h * Eigen::Vector2d(std::cos(phi), std::sin(phi))));
-    }
-  }
+// field at 1.3 mm (about 11 mT), quasi-static: the fast solver at each kernel level (range(0):
+// 0 baseline, 1 AVX2, 2 AVX-512) and the reference solver it replaced.
+Eigen::Vector2d SensorField(int k) {
+  const double h = 11e-3 / kMu0, phi = 2 * M_PI * 10.0 * k / kSteps;
+  return h * Eigen::Vector2d(std::cos(phi), std::sin(phi));
+}
+
+template <class Solver>
+void RunSensorFilm(Solver& qs) {
+  qs.Reset(0.0);
+  for (int k = 0; k < kSteps; ++k) benchmark::DoNotOptimize(qs.Step(SensorField(k)));
+}
+
+void GrainRate(benchmark::State& state, int grains) {
   state.counters["grain_steps_per_s"] = benchmark::Counter(
-      static_cast<double>(film.size()) * kSteps * static_cast<double>(state.iterations()),
+      static_cast<double>(grains) * kSteps * static_cast<double>(state.iterations()),
       benchmark::Counter::kIsRate);
 }
 
+void BM_QuasiStaticAmrSensorFilm(benchmark::State& state) {
+  const auto sensor = xmr::testing::TypicalAmrSensor();
+  const sensor::SwFilm film(sensor.film);
+  const auto level = static_cast<xmr::SimdLevel>(state.range(0));
+  if (xmr::SupportedSimd(level) != level) {
+    state.SkipWithError("kernel level not supported on this processor");
+    return;
+  }
+  sensor::QuasiStaticSolver qs(film, level);
+  for (auto _ : state) RunSensorFilm(qs);
+  GrainRate(state, film.size());
+}
+
+void BM_ReferenceQuasiStaticAmrSensorFilm(benchmark::State& state) {
+  const auto sensor = xmr::testing::TypicalAmrSensor();
+  const sensor::SwFilm film(sensor.film);
+  sensor::ReferenceQuasiStaticSolver qs(film);
+  for (auto _ : state) RunSensorFilm(qs);
+  GrainRate(state, film.size());
+}
+
+// The ratio itself, robust to the drift of a shared machine: every iteration times the reference
+// and the fast solver (widest kernels, one core) back to back on the same film and fields.
+void BM_FastOverReference(benchmark::State& state) {
+  const auto sensor = xmr::testing::TypicalAmrSensor();
+  const sensor::SwFilm film(sensor.film);
+  sensor::QuasiStaticSolver fast(film);
+  sensor::ReferenceQuasiStaticSolver ref(film);
+  using Clock = std::chrono::steady_clock;
+  double t_fast = 0, t_ref = 0;
+  for (auto _ : state) {
+    const auto t0 = Clock::now();
+    RunSensorFilm(ref);
+    const auto t1 = Clock::now();
+    RunSensorFilm(fast);
+    const auto t2 = Clock::now();
+    t_ref += std::chrono::duration<double>(t1 - t0).count();
+    t_fast += std::chrono::duration<double>(t2 - t1).count();
+    state.SetIterationTime(std::chrono::duration<double>(t2 - t1).count());
+  }
+  state.counters["reference_over_fast"] = t_ref / t_fast;
+  state.counters["kernels"] = static_cast<double>(fast.level());
+}
+
 BENCHMARK(BM_QuasiStatic)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_QuasiStaticAmrSensorFilm)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_QuasiStaticAmrSensorFilm)
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("kernels")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ReferenceQuasiStaticAmrSensorFilm)->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(BM_FastOverReference)->Unit(benchmark::kMillisecond)->Iterations(3)->UseManualTime();
 BENCHMARK(BM_Llg)->Unit(benchmark::kMillisecond)->Iterations(2);
 
 }  // namespace

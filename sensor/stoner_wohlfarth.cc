@@ -1,11 +1,13 @@
 #include "sensor/stoner_wohlfarth.h"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <sstream>
 #include <stdexcept>
 
 #include "common/constants.h"
+#include "common/parallel.h"
 #include "common/random.h"
 #include "sensor/demag.h"
 
@@ -184,24 +186,151 @@ double FollowMinimum(const SwFilm& film, int i, double th, const Eigen::Vector2d
   return th;
 }
 
-QuasiStaticSolver::QuasiStaticSolver(const SwFilm& film) : film_(film), theta_(film.size(), 0.0) {}
+QuasiStaticSolver::QuasiStaticSolver(const SwFilm& film, SimdLevel level)
+    : film_(film), level_(SupportedSimd(level)) {
+  const size_t n = static_cast<size_t>(film.size()), padded = (n + 7) / 8 * 8;
+  g_.n = n;
+  g_.hk.assign(padded, 0.0);
+  g_.cpsi.assign(padded, 1.0);
+  g_.spsi.assign(padded, 0.0);
+  g_.weight.assign(padded, 0.0);
+  for (size_t i = 0; i < n; ++i) {
+    const SwGrain& gr = film.grains()[i];
+    g_.hk[i] = gr.hk_A_per_m;
+    g_.cpsi[i] = std::cos(gr.easy_axis_rad);
+    g_.spsi[i] = std::sin(gr.easy_axis_rad);
+    g_.weight[i] = gr.weight;
+  }
+  Reset(0.0);
+}
 
-void QuasiStaticSolver::Reset(double theta0) { theta_.assign(film_.size(), theta0); }
+void QuasiStaticSolver::Reset(double theta0) {
+  const size_t padded = g_.hk.size();
+  st_.c.assign(padded, std::cos(theta0));
+  st_.s.assign(padded, std::sin(theta0));
+  st_.theta.assign(padded, theta0);
+}
 
 void QuasiStaticSolver::Reset(std::vector<double> theta) {
+  if (theta.size() != g_.n)
+    throw std::invalid_argument("quasi-static reset: one angle per grain expected");
+  Reset(0.0);
+  for (size_t i = 0; i < g_.n; ++i) {
+    st_.c[i] = std::cos(theta[i]);
+    st_.s[i] = std::sin(theta[i]);
+    st_.theta[i] = theta[i];
+  }
+}
+
+std::vector<double> QuasiStaticSolver::theta() const {
+  return std::vector<double>(st_.theta.begin(), st_.theta.begin() + g_.n);
+}
+
+FilmMoments QuasiStaticSolver::BlockMoments(size_t b) const {
+  FilmMoments m;
+  const size_t end = std::min(g_.n, (b + 1) * kMomentBlock);
+  for (size_t i = b * kMomentBlock; i < end; ++i) {
+    const double w = g_.weight[i], c = st_.c[i], s = st_.s[i];
+    m.mx += w * c;
+    m.my += w * s;
+    m.mxx += w * (c * c);
+    m.mxy += w * (c * s);
+    m.myy += w * (s * s);
+  }
+  return m;
+}
+
+namespace {
+void Accumulate(FilmMoments& to, const FilmMoments& b) {
+  to.mx += b.mx;
+  to.my += b.my;
+  to.mz += b.mz;
+  to.mxx += b.mxx;
+  to.mxy += b.mxy;
+  to.myy += b.myy;
+}
+}  // namespace
+
+FilmMoments QuasiStaticSolver::Moments() const {
+  FilmMoments m;
+  const size_t blocks = (g_.n + kMomentBlock - 1) / kMomentBlock;
+  for (size_t b = 0; b < blocks; ++b) Accumulate(m, BlockMoments(b));
+  return m;
+}
+
+Eigen::Vector2d QuasiStaticSolver::MeanM() const {
+  const FilmMoments m = Moments();
+  return {m.mx, m.my};
+}
+
+int QuasiStaticSolver::Step(const Eigen::Vector2d& h) {
+  const double j = film_.options().coupling_A_per_m, hs = film_.shape_field_A_per_m();
+  if (j == 0) return RelaxGrains(g_, hs, h.x(), h.y(), st_, st_, 0, g_.n, level_);
+  start_ = st_;
+  int jumps = 0;
+  Eigen::Vector2d mean = MeanM();
+  // Mean-field coupling: iterate the grains against the ensemble mean to a fixed point.
+  for (int iter = 0; iter < 100; ++iter) {
+    const Eigen::Vector2d hi = h + j * mean;
+    jumps = RelaxGrains(g_, hs, hi.x(), hi.y(), start_, st_, 0, g_.n, level_);
+    const Eigen::Vector2d next = MeanM();
+    if ((next - mean).norm() < 1e-13) break;
+    mean = next;
+  }
+  return jumps;
+}
+
+int QuasiStaticSolver::Run(const Eigen::Vector2d* h, size_t n, FilmMoments* out, int threads) {
+  const size_t blocks = (g_.n + kMomentBlock - 1) / kMomentBlock;
+  if (film_.options().coupling_A_per_m != 0 || threads <= 1 || blocks <= 1 || n == 0) {
+    int jumps = 0;
+    for (size_t k = 0; k < n; ++k) {
+      jumps += Step(h[k]);
+      out[k] = Moments();
+    }
+    return jumps;
+  }
+  // Grains are independent without coupling: each block runs through all n fields on its own.
+  const double hs = film_.shape_field_A_per_m();
+  std::vector<FilmMoments> partial(blocks * n);
+  std::vector<int> jumps(blocks, 0);
+  ParallelFor(blocks, threads, [&](size_t b0, size_t b1) {
+    for (size_t b = b0; b < b1; ++b) {
+      const size_t begin = b * kMomentBlock, end = std::min(g_.n, begin + kMomentBlock);
+      for (size_t k = 0; k < n; ++k) {
+        jumps[b] += RelaxGrains(g_, hs, h[k].x(), h[k].y(), st_, st_, begin, end, level_);
+        partial[b * n + k] = BlockMoments(b);
+      }
+    }
+  });
+  int total = 0;
+  for (size_t k = 0; k < n; ++k) {
+    out[k] = FilmMoments{};
+    for (size_t b = 0; b < blocks; ++b) Accumulate(out[k], partial[b * n + k]);
+  }
+  for (int jb : jumps) total += jb;
+  return total;
+}
+
+ReferenceQuasiStaticSolver::ReferenceQuasiStaticSolver(const SwFilm& film)
+    : film_(film), theta_(film.size(), 0.0) {}
+
+void ReferenceQuasiStaticSolver::Reset(double theta0) { theta_.assign(film_.size(), theta0); }
+
+void ReferenceQuasiStaticSolver::Reset(std::vector<double> theta) {
   if (theta.size() != theta_.size())
     throw std::invalid_argument("quasi-static reset: one angle per grain expected");
   theta_ = std::move(theta);
 }
 
-Eigen::Vector2d QuasiStaticSolver::MeanM() const {
+Eigen::Vector2d ReferenceQuasiStaticSolver::MeanM() const {
   Eigen::Vector2d m = Eigen::Vector2d::Zero();
   for (int i = 0; i < film_.size(); ++i)
     m += film_.grains()[i].weight * Eigen::Vector2d(std::cos(theta_[i]), std::sin(theta_[i]));
   return m;
 }
 
-int QuasiStaticSolver::Step(const Eigen::Vector2d& h) {
+int ReferenceQuasiStaticSolver::Step(const Eigen::Vector2d& h) {
   const double j = film_.options().coupling_A_per_m;
   const std::vector<double> start = theta_;
   int jumps = 0;

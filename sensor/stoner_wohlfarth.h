@@ -16,6 +16,9 @@
 #include <string>
 #include <vector>
 
+#include "common/simd.h"
+#include "sensor/sw_relax.h"
+
 namespace xmr::sensor {
 
 struct SwGrain {
@@ -86,16 +89,53 @@ double AstroidSwitchingField(double psi_rad);
 double FollowMinimum(const SwFilm& film, int i, double theta0, const Eigen::Vector2d& h,
                      bool* jumped);
 
-// Quasi-static solver: each grain follows its local energy minimum as the field changes.
+// Film moments: the weighted in-plane averages a bridge reads, <m_x>, <m_y>, <m_x^2>,
+// <m_x m_y>, <m_y^2> (and <m_z> for out-of-plane states). Sums run over blocks of kMomentBlock
+// grains in index order and then over the blocks in order, whatever the threads.
+struct FilmMoments {
+  double mx = 0, my = 0, mz = 0, mxx = 0, mxy = 0, myy = 0;
+};
+constexpr size_t kMomentBlock = 64;
+
+// Quasi-static solver: each grain follows its local energy minimum as the field changes. The
+// fast relaxation of sw_relax.h (structure of arrays, SIMD across grains at `level`, the same
+// bits on every level), warm-started from the previous field.
 class QuasiStaticSolver {
  public:
-  explicit QuasiStaticSolver(const SwFilm& film);
+  explicit QuasiStaticSolver(const SwFilm& film, SimdLevel level = SimdLevel::kAvx512);
   void Reset(double theta0_rad);  // every grain at theta0
   void Reset(std::vector<double> theta);
   // Moves to the in-plane field h [A/m]; returns how many grains jumped irreversibly.
   int Step(const Eigen::Vector2d& h);
-  const std::vector<double>& theta() const { return theta_; }
+  // Steps through h[0..n) and writes the film's moments after each step to out[0..n); returns
+  // the jumps. Without coupling the grain blocks run on `threads` threads; the result is the
+  // same bits as n calls of Step whatever the thread count.
+  int Run(const Eigen::Vector2d* h, size_t n, FilmMoments* out, int threads = 1);
+  std::vector<double> theta() const;  // unwrapped angles [rad]
+  const GrainStates& states() const { return st_; }
+  FilmMoments Moments() const;
   Eigen::Vector2d MeanM() const;  // weighted <m> (in-plane)
+  const SwFilm& film() const { return film_; }
+  SimdLevel level() const { return level_; }
+
+ private:
+  FilmMoments BlockMoments(size_t block) const;
+  const SwFilm& film_;
+  SimdLevel level_;
+  GrainArrays g_;
+  GrainStates st_, start_;
+};
+
+// The solver before the fast relaxation, kept as the reference it is checked and benchmarked
+// against: FollowMinimum on every grain, with the trigonometry of SwFilm's energy functions.
+class ReferenceQuasiStaticSolver {
+ public:
+  explicit ReferenceQuasiStaticSolver(const SwFilm& film);
+  void Reset(double theta0_rad);
+  void Reset(std::vector<double> theta);
+  int Step(const Eigen::Vector2d& h);
+  const std::vector<double>& theta() const { return theta_; }
+  Eigen::Vector2d MeanM() const;
   const SwFilm& film() const { return film_; }
 
  private:

@@ -11,17 +11,11 @@
 
 #include "common/errors.h"
 #include "common/parallel.h"
+#include "common/simd.h"
 #include "compensator/angle.h"
 
-// On x86-64 the lane kernels are also built for AVX2 and AVX-512 and picked at run time. Every
-// build evaluates the same operations in the same order (this file is compiled with
-// -ffp-contract=off), so the results do not depend on the machine.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define XMR_X86_KERNELS 1
-#else
-#define XMR_X86_KERNELS 0
-#endif
-#define XMR_ALWAYS_INLINE inline __attribute__((always_inline))
+// On x86-64 the lane kernels are also built for AVX2 and AVX-512 and picked at run time (see
+// common/simd.h: same operations in the same order on every level).
 // The vector helpers are always inlined, so no vector crosses a call boundary.
 #pragma GCC diagnostic ignored "-Wpsabi"
 
@@ -171,38 +165,14 @@ constexpr size_t kMaxLaneDomains = 64;
 // chains side by side hide the latency of subtract-max-min, and wider vectors need fewer
 // instructions.
 
-typedef double V2 __attribute__((vector_size(16)));  // the baseline build's registers (SSE2)
-typedef double V4 __attribute__((vector_size(32)));
-typedef double V8 __attribute__((vector_size(64)));
-
-template <class V>
-XMR_ALWAYS_INLINE V Load(const double* p) {
-  V v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-template <class V>
-XMR_ALWAYS_INLINE void Store(double* p, V v) {
-  std::memcpy(p, &v, sizeof v);
-}
-template <class V>
-XMR_ALWAYS_INLINE V Splat(double x) {
-  if constexpr (sizeof(V) == sizeof(V8))
-    return V{x, x, x, x, x, x, x, x};
-  else if constexpr (sizeof(V) == sizeof(V4))
-    return V{x, x, x, x};
-  else
-    return V{x, x};
-}
-// Same selects as std::max / std::min (and as the scalar path).
-template <class V>
-XMR_ALWAYS_INLINE V Max(V a, V b) {
-  return a < b ? b : a;
-}
-template <class V>
-XMR_ALWAYS_INLINE V Min(V a, V b) {
-  return b < a ? b : a;
-}
+using simd::V2;
+using simd::V4;
+using simd::V8;
+using simd::Load;
+using simd::Max;
+using simd::Min;
+using simd::Splat;
+using simd::Store;
 
 // clamp(x, -f, f) for f > 0. On 8 lanes (used only by the AVX-512 kernels) this is one VRANGEPD
 // (imm 2: the smaller magnitude of x and f, with the sign of x), the same value bit for bit. It
@@ -488,18 +458,7 @@ __attribute__((target("arch=x86-64-v4"))) void ChannelAvx512(const Model& m, int
 }
 #endif
 
-LaneKernels Supported(LaneKernels want) {  // the widest the processor has, at most `want`
-#if XMR_X86_KERNELS
-  if (want == LaneKernels::kAvx512 && !__builtin_cpu_supports("x86-64-v4"))
-    want = LaneKernels::kAvx2;
-  if (want == LaneKernels::kAvx2 && !__builtin_cpu_supports("x86-64-v3"))
-    want = LaneKernels::kBaseline;
-  return want;
-#else
-  (void)want;
-  return LaneKernels::kBaseline;
-#endif
-}
+LaneKernels Supported(LaneKernels want) { return SupportedSimd(want); }
 
 struct Kernels {
   void (*block)(const Model&, BlockLanes&, size_t);

@@ -13,14 +13,14 @@
 #include <cstddef>
 #include <span>
 
+#include "common/simd.h"
 #include "compensator/lagging_domain.h"
 
 namespace xmr::compensator {
 
-// The instruction set of the SIMD lane kernels: at most the one asked for, else the widest the
-// processor has below it (AVX-512, then AVX2, then the portable baseline build, SSE2 on x86-64).
-// Every choice gives bit-identical results; the narrower ones exist for comparison and tests.
-enum class LaneKernels { kBaseline, kAvx2, kAvx512 };
+// The instruction set of the SIMD lane kernels (common/simd.h): every choice gives bit-identical
+// results; the narrower ones exist for comparison and tests.
+using LaneKernels = SimdLevel;
 
 // What `want` resolves to on this processor.
 LaneKernels SupportedLaneKernels(LaneKernels want);

@@ -202,5 +202,106 @@ TEST(StonerWohlfarth, BadParametersAreRejected) {
   EXPECT_THROW(SwFilm{o}, std::invalid_argument);
 }
 
+// The film of amr_default (a soft bulk and 1024 hard grains on isotropic axes) in the field a
+// head sees near the scale: a rotating field whose magnitude swings through the hard grains'
+// switching window, forwards and back.
+FilmOptions HardFilm(int hard_grains) {
+  FilmOptions o;
+  o.grains = 16;
+  o.hk_median_A_per_m = 400;
+  o.hard_fraction = 0.1;
+  o.hard_grains = hard_grains;
+  o.hard_hk_median_A_per_m = 16e3;
+  o.hard_hk_sigma = 0.7;
+  o.length_m = 2e-3;
+  o.width_m = 1e-3;
+  return o;
+}
+std::vector<Eigen::Vector2d> ScaleLikeField(int n) {
+  std::vector<Eigen::Vector2d> h;
+  for (int k = 0; k < n; ++k) {
+    const double u = 4.0 * kPi * k / n;
+    const double phi = k < n / 2 ? u : 4.0 * kPi - u + 2.0 * kPi;  // forwards, then back
+    const double mag = 12e3 * (1.0 + 0.3 * std::cos(2 * phi));
+    h.emplace_back(mag * std::cos(phi), mag * std::sin(phi));
+  }
+  return h;
+}
+
+TEST(StonerWohlfarth, FastSolverFollowsTheReferenceAndJumpsAtTheSameSteps) {
+  const SwFilm film(HardFilm(256));
+  QuasiStaticSolver fast(film);
+  ReferenceQuasiStaticSolver ref(film);
+  fast.Reset(0.0);
+  ref.Reset(0.0);
+  double worst = 0;
+  int jumps = 0, differ = 0;
+  for (const auto& h : ScaleLikeField(2000)) {
+    const int jf = fast.Step(h), jr = ref.Step(h);
+    jumps += jr;
+    differ += jf != jr ? 1 : 0;
+    const std::vector<double> tf = fast.theta();
+    for (int i = 0; i < film.size(); ++i) worst = std::max(worst, std::abs(tf[i] - ref.theta()[i]));
+  }
+  std::printf("[ measured ] %d jumps; largest angle difference %.3g rad\n", jumps, worst);
+  EXPECT_GT(jumps, 100);  // the trajectory does switch hard grains
+  EXPECT_EQ(differ, 0);
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_NEAR((fast.MeanM() - ref.MeanM()).norm(), 0.0, 1e-10);
+}
+
+TEST(StonerWohlfarth, FastSolverGivesTheSameBitsOnEveryKernelAndThreadCount) {
+  const SwFilm film(HardFilm(300));  // 316 grains: the last lanes and blocks are partial
+  const std::vector<Eigen::Vector2d> h = ScaleLikeField(600);
+  std::vector<std::vector<FilmMoments>> runs;
+  std::vector<std::vector<double>> thetas;
+  for (SimdLevel level : {SimdLevel::kBaseline, SimdLevel::kAvx2, SimdLevel::kAvx512}) {
+    for (int threads : {1, 2, 3}) {
+      QuasiStaticSolver qs(film, level);
+      qs.Reset(0.3);
+      std::vector<FilmMoments> m(h.size());
+      if (threads == 1) {
+        for (size_t k = 0; k < h.size(); ++k) {
+          qs.Step(h[k]);
+          m[k] = qs.Moments();
+        }
+      } else {
+        qs.Run(h.data(), h.size(), m.data(), threads);
+      }
+      runs.push_back(m);
+      thetas.push_back(qs.theta());
+    }
+  }
+  for (size_t r = 1; r < runs.size(); ++r) {
+    EXPECT_EQ(thetas[r], thetas[0]) << "run " << r;
+    for (size_t k = 0; k < h.size(); ++k) {
+      ASSERT_EQ(runs[r][k].mx, runs[0][k].mx) << "run " << r << ", step " << k;
+      ASSERT_EQ(runs[r][k].my, runs[0][k].my) << "run " << r << ", step " << k;
+      ASSERT_EQ(runs[r][k].mxx, runs[0][k].mxx) << "run " << r << ", step " << k;
+      ASSERT_EQ(runs[r][k].mxy, runs[0][k].mxy) << "run " << r << ", step " << k;
+    }
+  }
+}
+
+TEST(StonerWohlfarth, MomentsAreTheWeightedAveragesOfTheGrains) {
+  const SwFilm film(HardFilm(100));
+  QuasiStaticSolver qs(film);
+  qs.Reset(0.0);
+  for (const auto& h : ScaleLikeField(300)) qs.Step(h);
+  const FilmMoments m = qs.Moments();
+  double mx = 0, mxy = 0, myy = 0;
+  const std::vector<double> th = qs.theta();
+  for (int i = 0; i < film.size(); ++i) {
+    const double w = film.grains()[i].weight;
+    mx += w * std::cos(th[i]);
+    mxy += w * std::cos(th[i]) * std::sin(th[i]);
+    myy += w * std::sin(th[i]) * std::sin(th[i]);
+  }
+  EXPECT_NEAR(m.mx, mx, 1e-12);
+  EXPECT_NEAR(m.mxy, mxy, 1e-12);
+  EXPECT_NEAR(m.myy, myy, 1e-12);
+  EXPECT_NEAR(m.mxx + m.myy, 1.0, 1e-12);  // unit vectors
+}
+
 }  // namespace
 }  // namespace xmr::sensor

@@ -1,0 +1,44 @@
+#pragma once
+// The fast quasi-static relaxation of Stoner-Wohlfarth grains, structure of arrays and SIMD
+// across grains (common/simd.h: AVX-512, AVX2 or the portable build, picked at run time, the same
+// bits on every level).
+//
+// Each grain carries its magnetization as a unit vector (c, s) = (cos theta, sin theta) and its
+// unwrapped angle theta. In that form the energy, torque and stiffness of SwFilm are polynomials
+// in c, s and the precomputed (cos psi, sin psi): no trigonometric call per iterate. A step of
+// d rad rotates (c, s) by d with sin d and cos d from their Taylor series (|d| <= 0.02 rad: the
+// truncation is below 1e-18). The iteration is FollowMinimum's (stoner_wohlfarth.h), with the
+// same jump rule: Newton inside a convex basin clamped to 0.02 rad, bounded downhill steps
+// elsewhere, halving a Newton step that climbs; a grain that left its start's convex region and
+// moved by more than 0.05 rad jumped. It stops when a Newton step is below kRelaxTolerance_rad.
+
+#include <cstddef>
+#include <vector>
+
+#include "common/simd.h"
+
+namespace xmr::sensor {
+
+// Stop when a Newton step is below this [rad]. The Newton iteration converges quadratically:
+// the angle left after such a step is ~1e-20 rad, far below the output's resolution.
+constexpr double kRelaxTolerance_rad = 1e-7;
+
+// Grain parameters as arrays, padded to a multiple of 8 lanes (the padding never runs).
+struct GrainArrays {
+  size_t n = 0;                          // grains
+  std::vector<double> hk, cpsi, spsi;    // H_K [A/m]; cos, sin of the easy axis
+  std::vector<double> weight;            // volume share [1] (0 in the padding)
+};
+
+// Grain states, the same padding.
+struct GrainStates {
+  std::vector<double> c, s, theta;  // unit vector and unwrapped angle [rad]
+};
+
+// Relaxes grains [begin, end) (begin a multiple of 8) in the in-plane field (hx, hy) [A/m] with
+// shape field hs [A/m], starting from `from` and writing to `to` (they may be the same).
+// Returns how many grains jumped irreversibly.
+int RelaxGrains(const GrainArrays& g, double hs, double hx, double hy, const GrainStates& from,
+                GrainStates& to, size_t begin, size_t end, SimdLevel level);
+
+}  // namespace xmr::sensor
