@@ -79,39 +79,76 @@ void FieldSchedule::Validate() const {
   }
 }
 
-LlgTrajectory IntegrateLlg(const sensor::SwFilm& film, const FieldSchedule& s,
-                           const std::vector<Eigen::Vector3d>& m0,
-                           const IntegratorOptions& options) {
-  s.Validate();
-  if (m0.size() != static_cast<size_t>(film.size()))
+struct LlgStepper::Impl {
+  Impl(const sensor::SwFilm& film, const IntegratorOptions& o)
+      : ode(film), integ(ode, o), y(static_cast<size_t>(ode.size())), grains(film.size()) {}
+  LlgOde ode;
+  CvodeIntegrator integ;
+  std::vector<double> y;
+  int grains;
+};
+
+LlgStepper::LlgStepper(const sensor::SwFilm& film, const IntegratorOptions& options)
+    : impl_(std::make_unique<Impl>(film, options)) {}
+LlgStepper::~LlgStepper() = default;
+LlgStepper::LlgStepper(LlgStepper&&) noexcept = default;
+
+void LlgStepper::Reset(double t0, const Eigen::Vector3d& h0,
+                       const std::vector<Eigen::Vector3d>& m0) {
+  if (m0.size() != static_cast<size_t>(impl_->grains))
     throw std::invalid_argument("LLG: one start direction per grain expected");
-  LlgOde ode(film);
-  CvodeIntegrator integ(ode, options);
-  std::vector<double> y(ode.size());
-  for (int i = 0; i < film.size(); ++i) {
+  if (!std::isfinite(t0) || !h0.allFinite())
+    throw std::invalid_argument("LLG: the start time and field must be finite");
+  for (int i = 0; i < impl_->grains; ++i) {
     if (!(m0[i].norm() > 0))
       throw std::invalid_argument("LLG: start direction of grain " + std::to_string(i) +
                                   " is zero");
     const Eigen::Vector3d u = m0[i].normalized();
-    y[3 * i] = u.x();
-    y[3 * i + 1] = u.y();
-    y[3 * i + 2] = u.z();
+    impl_->y[3 * i] = u.x();
+    impl_->y[3 * i + 1] = u.y();
+    impl_->y[3 * i + 2] = u.z();
   }
+  impl_->integ.Reset(t0, impl_->y.data());
+  t_ = t0;
+  h_ = h0;
+}
+
+void LlgStepper::Advance(double t1, const Eigen::Vector3d& h1) {
+  if (!std::isfinite(t1) || !h1.allFinite())
+    throw std::invalid_argument("LLG: a sample's time or field is not finite");
+  if (!(t1 > t_)) throw std::invalid_argument("LLG: the time of a sample does not increase");
+  Segment& seg = impl_->ode.seg;
+  seg.t0 = t_;
+  seg.t1 = t1;
+  seg.h0 = h_;
+  seg.rate = (h1 - h_) / (t1 - t_);
+  impl_->integ.AdvanceTo(t1, impl_->y.data());
+  t_ = t1;
+  h_ = h1;
+}
+
+std::vector<Eigen::Vector3d> LlgStepper::m() const {
+  std::vector<Eigen::Vector3d> ms(static_cast<size_t>(impl_->grains));
+  for (int i = 0; i < impl_->grains; ++i)
+    ms[i] = Eigen::Vector3d(impl_->y[3 * i], impl_->y[3 * i + 1], impl_->y[3 * i + 2]).normalized();
+  return ms;
+}
+
+IntegratorStats LlgStepper::stats() const { return impl_->integ.stats(); }
+
+LlgTrajectory IntegrateLlg(const sensor::SwFilm& film, const FieldSchedule& s,
+                           const std::vector<Eigen::Vector3d>& m0,
+                           const IntegratorOptions& options) {
+  s.Validate();
+  LlgStepper stepper(film, options);
+  stepper.Reset(s.t_s[0], s.h_A_per_m[0], m0);
   LlgTrajectory out;
-  auto record = [&] {
-    std::vector<Eigen::Vector3d> ms(film.size());
-    for (int i = 0; i < film.size(); ++i)
-      ms[i] = Eigen::Vector3d(y[3 * i], y[3 * i + 1], y[3 * i + 2]).normalized();
-    out.m.push_back(std::move(ms));
-  };
-  integ.Reset(s.t_s[0], y.data());
-  record();
+  out.m.push_back(stepper.m());
   for (size_t k = 0; k + 1 < s.t_s.size(); ++k) {
-    ode.seg.Set(s, k);
-    integ.AdvanceTo(s.t_s[k + 1], y.data());
-    record();
+    stepper.Advance(s.t_s[k + 1], s.h_A_per_m[k + 1]);
+    out.m.push_back(stepper.m());
   }
-  out.stats = integ.stats();
+  out.stats = stepper.stats();
   return out;
 }
 

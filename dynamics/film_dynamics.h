@@ -3,6 +3,7 @@
 // the LLG grain ensemble (rate effects of a fast encoder) and the Jiles-Atherton magnetization.
 
 #include <Eigen/Core>
+#include <memory>
 #include <vector>
 
 #include "dynamics/ode_integrator.h"
@@ -21,6 +22,28 @@ struct FieldSchedule {
 struct LlgTrajectory {
   std::vector<std::vector<Eigen::Vector3d>> m;  // [sample][grain], unit vectors
   IntegratorStats stats;
+};
+
+// The LLG grain ensemble advanced sample by sample (the streaming encoder's dynamic film): the
+// field is linear in time between the samples given, and the integrator stops at each one.
+class LlgStepper {
+ public:
+  LlgStepper(const sensor::SwFilm& film, const IntegratorOptions& options);
+  ~LlgStepper();
+  LlgStepper(LlgStepper&&) noexcept;
+  // m0: one start direction per grain (normalized here), at time t0 in field h0 [A/m].
+  void Reset(double t0_s, const Eigen::Vector3d& h0, const std::vector<Eigen::Vector3d>& m0);
+  // Integrates to t1 > time() with the field going linearly to h1; throws on failure.
+  void Advance(double t1_s, const Eigen::Vector3d& h1);
+  double time() const { return t_; }
+  std::vector<Eigen::Vector3d> m() const;  // unit vectors [grain]
+  IntegratorStats stats() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  double t_ = 0;
+  Eigen::Vector3d h_ = Eigen::Vector3d::Zero();
 };
 
 // m0: one start direction per grain (normalized here).

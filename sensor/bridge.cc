@@ -69,45 +69,57 @@ Bridges::Bridges(const BridgeOptions& o) : o_(o) {
       }
       if (!o.element_offsets_m.empty()) e.offset_m = o.element_offsets_m[elements_.size()];
       elements_.push_back(e);
+      const double dir = o.kind == BridgeKind::kAmr ? e.axis_rad + e.barber_rad : e.axis_rad;
+      read_dir_.emplace_back(std::cos(dir), std::sin(dir));
     }
   }
 }
 
-double Bridges::Resistance(int idx, const FilmState& film, const Eigen::Vector2d& h) const {
-  const BridgeElement& e = elements_[idx];
-  if (o_.kind == BridgeKind::kAmr) {
-    const double ti = e.axis_rad + e.barber_rad;
-    const Eigen::Vector3d i(std::cos(ti), std::sin(ti), 0.0);
-    double c2 = 0;
-    for (size_t g = 0; g < film.m.size(); ++g) {
-      const double c = film.m[g].dot(i);
-      c2 += film.weight[g] * c * c;
-    }
+double Bridges::Resistance(int idx, const FilmMoments& f, const Eigen::Vector2d& h) const {
+  const Eigen::Vector2d& d = read_dir_[idx];
+  if (o_.kind == BridgeKind::kAmr) {  // <(m.i)^2> = i_x^2 <mx^2> + 2 i_x i_y <mx my> + i_y^2 <my^2>
+    const double c2 = d.x() * d.x() * f.mxx + 2.0 * (d.x() * d.y()) * f.mxy + d.y() * d.y() * f.myy;
     return o_.r0_ohm * (1.0 + o_.dr_over_r0 * c2);
   }
-  Eigen::Vector3d r(std::cos(e.axis_rad), std::sin(e.axis_rad), 0.0);
+  Eigen::Vector2d r = d;
   if (o_.exchange_bias_A_per_m > 0) {
-    const Eigen::Vector3d tot = o_.exchange_bias_A_per_m * r + Eigen::Vector3d(h.x(), h.y(), 0.0);
+    const Eigen::Vector2d tot = o_.exchange_bias_A_per_m * r + h;
     if (tot.norm() > 0) r = tot.normalized();
   }
-  double cosine = 0;
-  for (size_t g = 0; g < film.m.size(); ++g) cosine += film.weight[g] * film.m[g].dot(r);
+  const double cosine = r.x() * f.mx + r.y() * f.my;
   const double gap = 1.0 / (o_.rp_ohm * (1.0 + o_.tmr_ratio));  // Rap = Rp (1 + TMR)
   const double gp = 1.0 / o_.rp_ohm;
   return 1.0 / (0.5 * (gp + gap) + 0.5 * (gp - gap) * cosine);
+}
+
+double Bridges::Resistance(int idx, const FilmState& film, const Eigen::Vector2d& h) const {
+  return Resistance(idx, MomentsOf(film), h);
+}
+
+Eigen::Vector2d Bridges::Output(const FilmMoments* const* films,
+                                const Eigen::Vector2d* const* fields) const {
+  double r[2][4];
+  for (size_t e = 0; e < elements_.size(); ++e)
+    r[elements_[e].channel][elements_[e].slot] =
+        Resistance(static_cast<int>(e), *films[e], *fields[e]);
+  Eigen::Vector2d v;
+  for (int c = 0; c < 2; ++c) v(c) = r[c][1] / (r[c][0] + r[c][1]) - r[c][3] / (r[c][2] + r[c][3]);
+  return v;
 }
 
 Eigen::Vector2d Bridges::Output(const std::vector<FilmState>& films,
                                 const std::vector<Eigen::Vector2d>& fields) const {
   if (films.size() != elements_.size() || fields.size() != elements_.size())
     throw std::invalid_argument("bridges: one film state and one field per element expected (8)");
-  double r[2][4];
-  for (size_t e = 0; e < elements_.size(); ++e)
-    r[elements_[e].channel][elements_[e].slot] =
-        Resistance(static_cast<int>(e), films[e], fields[e]);
-  Eigen::Vector2d v;
-  for (int c = 0; c < 2; ++c) v(c) = r[c][1] / (r[c][0] + r[c][1]) - r[c][3] / (r[c][2] + r[c][3]);
-  return v;
+  std::vector<FilmMoments> m(films.size());
+  std::vector<const FilmMoments*> pm(films.size());
+  std::vector<const Eigen::Vector2d*> ph(films.size());
+  for (size_t e = 0; e < films.size(); ++e) {
+    m[e] = MomentsOf(films[e]);
+    pm[e] = &m[e];
+    ph[e] = &fields[e];
+  }
+  return Output(pm.data(), ph.data());
 }
 
 double Bridges::IdealAmplitude() const {

@@ -53,9 +53,13 @@ class Bridges {
   explicit Bridges(const BridgeOptions& options);  // throws on invalid options
   const std::vector<BridgeElement>& elements() const { return elements_; }
   const BridgeOptions& options() const { return o_; }
-  // Resistance of element e [ohm] for its film state and in-plane field h (film frame) [A/m].
+  // Resistance of element e [ohm] for its film's moments and in-plane field h (film frame)
+  // [A/m]. An element reads only the film's moments: AMR <(m.i)^2> from the second moments, TMR
+  // <m.r> from the mean.
+  double Resistance(int e, const FilmMoments& film, const Eigen::Vector2d& h) const;
   double Resistance(int e, const FilmState& film, const Eigen::Vector2d& h) const;
-  // (V_A, V_B) / Vcc for one film state (and in-plane field) per element.
+  // (V_A, V_B) / Vcc for one film (and in-plane field) per element, in layout order.
+  Eigen::Vector2d Output(const FilmMoments* const* films, const Eigen::Vector2d* const* fields) const;
   Eigen::Vector2d Output(const std::vector<FilmState>& films,
                          const std::vector<Eigen::Vector2d>& fields) const;
   // Peak output / Vcc of an ideal bridge: dR/(2 R0 + dR) (AMR) or TMR/(2 + TMR).
@@ -66,6 +70,7 @@ class Bridges {
  private:
   BridgeOptions o_;
   std::vector<BridgeElement> elements_;
+  std::vector<Eigen::Vector2d> read_dir_;  // per element: AMR current direction, TMR reference
 };
 
 // A film state of one fully saturated grain at in-plane angle theta (ideal film).

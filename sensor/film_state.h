@@ -20,10 +20,25 @@ struct FilmState {
   }
 };
 
+// The moments the bridges read (stoner_wohlfarth.h), summed in grain order.
+inline FilmMoments MomentsOf(const FilmState& f) {
+  FilmMoments m;
+  for (size_t i = 0; i < f.m.size(); ++i) {
+    const double w = f.weight[i], x = f.m[i].x(), y = f.m[i].y();
+    m.mx += w * x;
+    m.my += w * y;
+    m.mz += w * f.m[i].z();
+    m.mxx += w * (x * x);
+    m.mxy += w * (x * y);
+    m.myy += w * (y * y);
+  }
+  return m;
+}
+
 inline FilmState StateOf(const QuasiStaticSolver& qs) {
   FilmState s;
   for (int i = 0; i < qs.film().size(); ++i) {
-    s.m.emplace_back(std::cos(qs.theta()[i]), std::sin(qs.theta()[i]), 0.0);
+    s.m.emplace_back(qs.states().c[i], qs.states().s[i], 0.0);
     s.weight.push_back(qs.film().grains()[i].weight);
   }
   return s;

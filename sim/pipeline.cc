@@ -1,37 +1,20 @@
 #include "sim/pipeline.h"
 
 #include <cmath>
+#include <algorithm>
 #include <memory>
 #include <stdexcept>
 
 #include "common/constants.h"
 #include "compensator/angle.h"
-#include "dynamics/film_dynamics.h"
 #include "fitting/refine.h"
-#include "scale/cuboid_scale.h"
-#include "scale/multipole_scale.h"
-#include "scale/read_head.h"
-#include "sensor/bridge.h"
 #include "sensor/decoder.h"
-#include "sensor/electronics.h"
-#include "sensor/film_state.h"
-#include "sensor/stoner_wohlfarth.h"
 #include "sim/motion.h"
 
 namespace xmr::sim {
 namespace {
 
 namespace cmp = xmr::compensator;
-
-std::unique_ptr<scale::FieldSource> MakeScale(const Scenario& s) {
-  if (s.scale_model == ScaleModel::kSeries && s.imperfections.pitch_sigma_m == 0 &&
-      s.imperfections.magnetization_sigma == 0)
-    return std::make_unique<scale::MultipoleSeries>(s.scale);
-  const auto layout = scale::MakePoleLayout(s.scale, s.scale_poles, s.imperfections);
-  if (s.scale_model == ScaleModel::kCuboids)
-    return std::make_unique<scale::CuboidScale>(s.scale, layout, s.scale_width_m);
-  return std::make_unique<scale::StripScale>(s.scale, layout);
-}
 
 // Electrical reference angles of the whole run (calibration sweep, then validation run) [deg,
 // unwrapped], the paper's profiles.
@@ -86,228 +69,86 @@ void Motion(const Scenario& s, std::vector<double>* cal, std::vector<double>* va
 
 }  // namespace
 
-namespace {
-
-// The read head's elements grouped by film: one film per distinct (location, bias). TMR free
-// layers feel their junction's interlayer coupling along its reference direction.
-struct FilmLayout {
-  std::vector<Eigen::Vector3d> locations;  // distinct element offsets [m]
-  std::vector<int> loc_of;                 // element -> location
-  struct Group {
-    int loc;
-    Eigen::Vector2d bias;  // [A/m], film frame
-  };
-  std::vector<Group> groups;
-  std::vector<int> group_of;  // element -> film
-};
-
-FilmLayout LayOutFilms(const Scenario& s, const sensor::Bridges& bridges,
-                       const sensor::BridgeOptions& bo) {
-  FilmLayout f;
-  const auto& el = bridges.elements();
-  f.loc_of.resize(el.size());
-  f.group_of.resize(el.size());
-  for (size_t e = 0; e < el.size(); ++e) {
-    const Eigen::Vector3d off = el[e].offset_m;
-    size_t l = 0;
-    while (l < f.locations.size() && (f.locations[l] - off).norm() > 1e-12) ++l;
-    if (l == f.locations.size()) f.locations.push_back(off);
-    f.loc_of[e] = static_cast<int>(l);
-  }
-  for (size_t e = 0; e < el.size(); ++e) {
-    Eigen::Vector2d bias = Eigen::Vector2d::Zero();
-    if (s.sensor == sensor::BridgeKind::kTmr && bo.free_layer_coupling_A_per_m != 0) {
-      const double a = el[e].axis_rad;
-      bias = bo.free_layer_coupling_A_per_m * Eigen::Vector2d(std::cos(a), std::sin(a));
-    }
-    size_t g = 0;
-    while (g < f.groups.size() &&
-           (f.groups[g].loc != f.loc_of[e] || (f.groups[g].bias - bias).norm() > 1e-9))
-      ++g;
-    if (g == f.groups.size()) f.groups.push_back({f.loc_of[e], bias});
-    f.group_of[e] = static_cast<int>(g);
-  }
-  return f;
-}
-
-// The applied field along the run: head position (or field angle), time, the in-plane field at
-// every element location (film frame: x along the travel, y = -z so that the field angle grows
-// with the position) and the 3D field at the chip centre.
-struct FieldHistory {
-  std::vector<double> pos, t;
-  std::vector<std::vector<Eigen::Vector2d>> h;  // [location][sample] [A/m]
-  std::vector<Eigen::Vector3d> h_centre;        // [sample] [A/m]
-};
-
-FieldHistory FieldsAlongRun(const Scenario& s, const FilmLayout& layout,
-                            const std::vector<double>& all) {
+MotionSamples MotionOf(const Scenario& s) {
+  MotionSamples m;
+  std::vector<double> val;
+  Motion(s, &m.x_el_deg, &val);
+  m.calibration = m.x_el_deg.size();
+  m.x_el_deg.insert(m.x_el_deg.end(), val.begin(), val.end());
   const int e_per_turn = s.sensor == sensor::BridgeKind::kAmr ? 2 : 1;
-  const size_t n = all.size();
-  scale::ReadHeadOptions ho = s.head;
-  ho.element_offsets_m = scale::Points(3, static_cast<Eigen::Index>(layout.locations.size()));
-  for (size_t l = 0; l < layout.locations.size(); ++l)
-    ho.element_offsets_m.col(static_cast<Eigen::Index>(l)) = layout.locations[l];
-  const scale::ReadHead head(ho);
-  std::unique_ptr<scale::FieldSource> field;
-  if (s.field_source == FieldSourceKind::kScale) field = MakeScale(s);
-  const double p = s.scale.pole_length_m;
   const double period_m = s.period_length_m();
-  FieldHistory f;
-  f.pos.resize(n);
-  f.t.resize(n);
-  f.h.assign(layout.locations.size(), std::vector<Eigen::Vector2d>(n));
-  f.h_centre.resize(n);
+  m.time_s.resize(m.x_el_deg.size());
   double time = 0;
-  for (size_t k = 0; k < n; ++k) {
-    const double xel = all[k];
+  for (size_t k = 0; k < m.x_el_deg.size(); ++k) {
     if (k > 0) {
-      const double d_el = std::abs(xel - all[k - 1]);
+      const double d_el = std::abs(m.x_el_deg[k] - m.x_el_deg[k - 1]);
       time += s.field_source == FieldSourceKind::kScale
                   ? d_el / 360.0 * period_m / s.speed_m_per_s
                   : d_el / (360.0 * e_per_turn) / s.rotating_frequency_Hz;
     }
-    f.t[k] = time;
-    if (s.field_source == FieldSourceKind::kScale) {
-      f.pos[k] = (xel / e_per_turn + 90.0) / 180.0 * p;  // field angle k x - 90 deg = xel / e
-      const scale::Points pts = head.ElementPoints(f.pos[k]);
-      scale::Points hh(3, pts.cols());
-      field->Field(pts, hh);
-      for (size_t l = 0; l < layout.locations.size(); ++l) f.h[l][k] = {hh(0, l), -hh(2, l)};
-      f.h_centre[k] = field->FieldAt(head.ElementPoints(f.pos[k]).col(0));
-    } else {
-      const double phi = xel / e_per_turn * kPi / 180.0;
-      f.pos[k] = phi;
-      Eigen::Vector2d hv;
-      if (s.field_source == FieldSourceKind::kRotating) {
-        hv = s.rotating_field_A_per_m * Eigen::Vector2d(std::cos(phi), std::sin(phi));
-      } else {  // linear: the motion coordinate sweeps the amplitude along the direction
-        const double centre =
-            360.0 * (s.calibration.span_periods + 1.0) - 180.0 * s.calibration.span_periods;
-        const double u = (xel - centre) / (180.0 * s.calibration.span_periods);
-        hv = s.linear_amplitude_A_per_m * u *
-             Eigen::Vector2d(std::cos(s.linear_direction_rad), std::sin(s.linear_direction_rad));
-      }
-      for (auto& hl : f.h) hl[k] = hv;
-      f.h_centre[k] = {hv.x(), 0.0, -hv.y()};
-    }
+    m.time_s[k] = time;
   }
-  return f;
+  return m;
 }
 
-// The film states along the run, quasi-static or by LLG time integration.
-std::vector<std::vector<sensor::FilmState>> FilmStatesAlongRun(
-    const Scenario& s, const FilmLayout& layout, const std::vector<sensor::SwFilm>& films,
-    const FieldHistory& f) {
-  const size_t n = f.t.size();
-  std::vector<std::vector<sensor::FilmState>> states(layout.groups.size());
-  for (size_t g = 0; g < layout.groups.size(); ++g) {
-    const size_t l = layout.groups[g].loc;
-    const Eigen::Vector2d bias = layout.groups[g].bias;
-    states[g].reserve(n);
-    const Eigen::Vector2d h0 = f.h[l][0] + bias;
-    const double th0 = std::atan2(h0.y(), h0.x());
-    if (s.solver == FilmSolver::kQuasiStatic) {
-      sensor::QuasiStaticSolver qs(films[g]);
-      qs.Reset(th0);
-      for (size_t k = 0; k < n; ++k) {
-        qs.Step(f.h[l][k] + bias);
-        states[g].push_back(sensor::StateOf(qs));
-      }
-      continue;
-    }
-    dynamics::FieldSchedule fs;
-    fs.t_s = f.t;
-    // Strictly increasing times: a standstill sample gets a nanosecond.
-    for (size_t k = 1; k < n; ++k)
-      if (!(fs.t_s[k] > fs.t_s[k - 1])) fs.t_s[k] = fs.t_s[k - 1] + 1e-9;
-    for (size_t k = 0; k < n; ++k)
-      fs.h_A_per_m.emplace_back(f.h[l][k].x() + bias.x(), f.h[l][k].y() + bias.y(), 0.0);
-    const std::vector<Eigen::Vector3d> m0(films[g].size(),
-                                          Eigen::Vector3d(std::cos(th0), std::sin(th0), 0));
-    dynamics::IntegratorOptions io;
-    io.rtol = 1e-6;  // angles to ~1e-6 rad; the quasi-static comparison is 0.05 deg
-    io.atol = 1e-8;
-    io.max_step_s = 1e-6;  // catches the onset of a switching event between samples
-    const auto tr = dynamics::IntegrateLlg(films[g], fs, m0, io);
-    for (size_t k = 0; k < n; ++k) states[g].push_back(sensor::StateOf(films[g], tr.m[k]));
-  }
-  return states;
-}
-
-// Bridges and electronics: the ADC readings of channels A and B [V] at every sample.
-std::vector<Eigen::Vector2d> ReadOut(const Scenario& s, const sensor::Bridges& bridges,
-                                     const FilmLayout& layout,
-                                     const std::vector<std::vector<sensor::FilmState>>& states,
-                                     const FieldHistory& f) {
-  sensor::ElectronicsOptions eo = s.electronics;
-  eo.seed = s.seed * 7919ull + 17;
-  sensor::Electronics el(eo);
-  const size_t n = f.t.size();
-  std::vector<Eigen::Vector2d> sig(n);
-  std::vector<sensor::FilmState> fe(bridges.elements().size());
-  std::vector<Eigen::Vector2d> he(bridges.elements().size());
-  for (size_t k = 0; k < n; ++k) {
-    for (size_t e = 0; e < fe.size(); ++e) {
-      fe[e] = states[layout.group_of[e]][k];
-      he[e] = f.h[layout.loc_of[e]][k];
-    }
-    sig[k] = el.Process(bridges.Output(fe, he));
-  }
-  return sig;
-}
-
-}  // namespace
-
-Simulation Simulate(const Scenario& s) {
-  Simulation out;
-  out.scenario = s;
-  sensor::BridgeOptions bo = s.bridge;
-  bo.kind = s.sensor;
-  const sensor::Bridges bridges(bo);
-  const FilmLayout layout = LayOutFilms(s, bridges, bo);
-  std::vector<sensor::SwFilm> films;
-  for (size_t g = 0; g < layout.groups.size(); ++g) {
-    sensor::FilmOptions fo = s.film;
-    fo.seed = s.seed * 1000003ull + g;
-    films.emplace_back(fo);
-  }
-  // Motion: the calibration sweep, then the validation run [electrical deg, unwrapped].
-  std::vector<double> cal, val;
-  Motion(s, &cal, &val);
-  const size_t ncal = cal.size();
-  std::vector<double> all = cal;
-  all.insert(all.end(), val.begin(), val.end());
-  const size_t n = all.size();
-  const FieldHistory f = FieldsAlongRun(s, layout, all);
-  const auto states = FilmStatesAlongRun(s, layout, films, f);
-  const std::vector<Eigen::Vector2d> sig = ReadOut(s, bridges, layout, states, f);
-  // Decoding, with the Lissajous correction fitted on the calibration sweep.
-  sensor::EllipseCorrection corr;
-  const bool use_corr = s.ellipse_correction;
-  if (use_corr) {
+void Simulate(const Scenario& s, SampleSink& sink, const SimulateOptions& o) {
+  const EncoderModel model(s);
+  const MotionSamples motion = MotionOf(s);
+  const size_t n = motion.x_el_deg.size(), ncal = motion.calibration;
+  if (n == 0) throw std::invalid_argument("scenario '" + s.name + "': the motion has no samples");
+  EncoderState state(model, motion.x_el_deg[0], motion.time_s[0], o.encoder);
+  // The calibration sweep: its readings fit the decoder's Lissajous correction, which then
+  // decodes the sweep itself and everything after it.
+  std::vector<EncoderSample> cal(ncal);
+  state.StepMany(motion.x_el_deg.data(), motion.time_s.data(), ncal, cal.data());
+  if (s.ellipse_correction) {
     std::vector<double> a(ncal), b(ncal);
     for (size_t k = 0; k < ncal; ++k) {
-      a[k] = sig[k].x();
-      b[k] = sig[k].y();
+      a[k] = cal[k].signals_V.x();
+      b[k] = cal[k].signals_V.y();
     }
-    corr = sensor::FitEllipse(a, b);
+    state.SetCorrection(sensor::FitEllipse(a, b));
+    for (auto& c : cal) c.y_deg = state.Decode(c.signals_V);
   }
-  auto fill = [&](SegmentData& d, size_t from, size_t to) {
-    for (size_t k = from; k < to; ++k) {
-      const double ang =
-          use_corr ? corr.Angle(sig[k].x(), sig[k].y()) : std::atan2(sig[k].y(), sig[k].x());
-      d.time_s.push_back(f.t[k]);
-      d.position_m.push_back(f.pos[k]);
-      d.x_deg.push_back(cmp::WrapPositive(all[k], 360.0));
-      d.y_deg.push_back(cmp::WrapPositive(ang * 180.0 / kPi, 360.0));
-      d.field.push_back(f.h_centre[k]);
-      const Eigen::Vector3d m = states[0][k].Mean();
-      d.magnetization_deg.push_back(std::atan2(m.y(), m.x()) * 180.0 / kPi);
-      d.signals_V.push_back(sig[k]);
+  sink.Append(Segment::kCalibration, cal.data(), ncal);
+  if (o.progress) o.progress(ncal, n);
+  const size_t chunk = std::max<size_t>(1, o.chunk);
+  std::vector<EncoderSample> buf(std::min(chunk, n - ncal));
+  for (size_t k = ncal; k < n; k += chunk) {
+    const size_t m = std::min(chunk, n - k);
+    state.StepMany(motion.x_el_deg.data() + k, motion.time_s.data() + k, m, buf.data());
+    sink.Append(Segment::kValidation, buf.data(), m);
+    if (o.progress) o.progress(k + m, n);
+  }
+}
+
+namespace {
+class MemorySink final : public SampleSink {
+ public:
+  explicit MemorySink(Simulation* sim) : sim_(sim) {}
+  void Append(Segment seg, const EncoderSample* p, size_t n) override {
+    SegmentData& d = seg == Segment::kCalibration ? sim_->calibration : sim_->validation;
+    for (size_t k = 0; k < n; ++k) {
+      d.time_s.push_back(p[k].time_s);
+      d.position_m.push_back(p[k].position);
+      d.x_deg.push_back(cmp::WrapPositive(p[k].x_el_deg, 360.0));
+      d.y_deg.push_back(p[k].y_deg);
+      d.field.push_back(p[k].field);
+      d.magnetization_deg.push_back(p[k].magnetization_deg);
+      d.signals_V.push_back(p[k].signals_V);
     }
-  };
-  fill(out.calibration, 0, ncal);
-  fill(out.validation, ncal, n);
+  }
+
+ private:
+  Simulation* sim_;
+};
+}  // namespace
+
+Simulation Simulate(const Scenario& s, const SimulateOptions& o) {
+  Simulation out;
+  out.scenario = s;
+  MemorySink sink(&out);
+  Simulate(s, sink, o);
   return out;
 }
 

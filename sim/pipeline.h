@@ -4,11 +4,13 @@
 // then calibrate on the calibration segment, compensate the validation segment, HME and gain.
 
 #include <Eigen/Core>
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "compensator/calibration.h"
 #include "compensator/metrics.h"
+#include "sim/encoder.h"
 #include "sim/scenario.h"
 
 namespace xmr::sim {
@@ -29,8 +31,36 @@ struct Simulation {
   SegmentData calibration, validation;
 };
 
-// Deterministic: the same scenario (and seed) gives the same bits.
-Simulation Simulate(const Scenario& scenario);
+enum class Segment { kCalibration, kValidation };
+
+// Where Simulate puts the samples, chunk by chunk in order: the whole calibration sweep first
+// (its decoder correction is fitted on it), then the validation run in chunks.
+class SampleSink {
+ public:
+  virtual ~SampleSink() = default;
+  virtual void Append(Segment segment, const EncoderSample* samples, size_t n) = 0;
+};
+
+struct SimulateOptions {
+  EncoderOptions encoder;  // threads and kernels: the same bits for any choice
+  size_t chunk = 4096;     // validation samples per Append
+  // Called after every chunk with the samples done and the total (progress reports).
+  std::function<void(size_t done, size_t total)> progress;
+};
+
+// The samples of the scenario's motion: the reference electrical angle [deg, unwrapped] and the
+// time [s] of every sample of the calibration sweep and of the validation run.
+struct MotionSamples {
+  std::vector<double> x_el_deg, time_s;
+  size_t calibration = 0;  // the first `calibration` samples are the sweep
+};
+MotionSamples MotionOf(const Scenario& scenario);
+
+// Deterministic: the same scenario (and seed) gives the same bits, whatever the options.
+// Memory: O(grains + calibration sweep + chunk) besides what the sink keeps.
+void Simulate(const Scenario& scenario, SampleSink& sink, const SimulateOptions& options = {});
+// Into memory.
+Simulation Simulate(const Scenario& scenario, const SimulateOptions& options = {});
 
 struct RunReport {
   compensator::CalibrationSummary calibration;

@@ -1,0 +1,316 @@
+#include "sim/encoder.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+#include "common/constants.h"
+#include "compensator/angle.h"
+#include "dynamics/film_dynamics.h"
+#include "scale/cuboid_scale.h"
+#include "scale/multipole_scale.h"
+#include "scale/read_head.h"
+#include "sensor/bridge.h"
+#include "sensor/electronics.h"
+#include "sensor/film_state.h"
+#include "sensor/stoner_wohlfarth.h"
+
+namespace xmr::sim {
+namespace {
+
+std::unique_ptr<scale::FieldSource> MakeScale(const Scenario& s) {
+  if (s.scale_model == ScaleModel::kSeries && s.imperfections.pitch_sigma_m == 0 &&
+      s.imperfections.magnetization_sigma == 0)
+    return std::make_unique<scale::MultipoleSeries>(s.scale);
+  const auto layout = scale::MakePoleLayout(s.scale, s.scale_poles, s.imperfections);
+  if (s.scale_model == ScaleModel::kCuboids)
+    return std::make_unique<scale::CuboidScale>(s.scale, layout, s.scale_width_m);
+  return std::make_unique<scale::StripScale>(s.scale, layout);
+}
+
+sensor::BridgeOptions BridgeOptionsOf(const Scenario& s) {
+  sensor::BridgeOptions bo = s.bridge;
+  bo.kind = s.sensor;
+  return bo;
+}
+
+// The read head's elements grouped by film: one film per distinct (location, bias). TMR free
+// layers feel their junction's interlayer coupling along its reference direction.
+struct FilmLayout {
+  std::vector<Eigen::Vector3d> locations;  // distinct element offsets [m]
+  std::vector<int> loc_of;                 // element -> location
+  struct Group {
+    int loc;
+    Eigen::Vector2d bias;  // [A/m], film frame
+  };
+  std::vector<Group> groups;
+  std::vector<int> group_of;  // element -> film
+};
+
+FilmLayout LayOutFilms(const Scenario& s, const sensor::Bridges& bridges) {
+  FilmLayout f;
+  const auto& el = bridges.elements();
+  const sensor::BridgeOptions& bo = bridges.options();
+  f.loc_of.resize(el.size());
+  f.group_of.resize(el.size());
+  for (size_t e = 0; e < el.size(); ++e) {
+    const Eigen::Vector3d off = el[e].offset_m;
+    size_t l = 0;
+    while (l < f.locations.size() && (f.locations[l] - off).norm() > 1e-12) ++l;
+    if (l == f.locations.size()) f.locations.push_back(off);
+    f.loc_of[e] = static_cast<int>(l);
+  }
+  for (size_t e = 0; e < el.size(); ++e) {
+    Eigen::Vector2d bias = Eigen::Vector2d::Zero();
+    if (s.sensor == sensor::BridgeKind::kTmr && bo.free_layer_coupling_A_per_m != 0) {
+      const double a = el[e].axis_rad;
+      bias = bo.free_layer_coupling_A_per_m * Eigen::Vector2d(std::cos(a), std::sin(a));
+    }
+    size_t g = 0;
+    while (g < f.groups.size() &&
+           (f.groups[g].loc != f.loc_of[e] || (f.groups[g].bias - bias).norm() > 1e-9))
+      ++g;
+    if (g == f.groups.size()) f.groups.push_back({f.loc_of[e], bias});
+    f.group_of[e] = static_cast<int>(g);
+  }
+  return f;
+}
+
+scale::ReadHeadOptions HeadOptions(const Scenario& s, const FilmLayout& layout) {
+  scale::ReadHeadOptions ho = s.head;
+  ho.element_offsets_m = scale::Points(3, static_cast<Eigen::Index>(layout.locations.size()));
+  for (size_t l = 0; l < layout.locations.size(); ++l)
+    ho.element_offsets_m.col(static_cast<Eigen::Index>(l)) = layout.locations[l];
+  return ho;
+}
+
+// Samples per chunk of StepMany: bounds the scratch memory.
+constexpr size_t kChunk = 1024;
+
+}  // namespace
+
+struct EncoderModel::Impl {
+  explicit Impl(const Scenario& sc)
+      : s(sc),
+        bridges(BridgeOptionsOf(sc)),
+        layout(LayOutFilms(sc, bridges)),
+        head(HeadOptions(sc, layout)),
+        e_per_turn(sc.sensor == sensor::BridgeKind::kAmr ? 2 : 1) {
+    for (size_t g = 0; g < layout.groups.size(); ++g) {
+      sensor::FilmOptions fo = s.film;
+      fo.seed = s.seed * 1000003ull + g;
+      films.emplace_back(fo);
+    }
+    if (s.field_source == FieldSourceKind::kScale) field = MakeScale(s);
+    linear_centre = 360.0 * (s.calibration.span_periods + 1.0) - 180.0 * s.calibration.span_periods;
+  }
+  Scenario s;
+  sensor::Bridges bridges;
+  FilmLayout layout;
+  scale::ReadHead head;
+  int e_per_turn;
+  std::vector<sensor::SwFilm> films;
+  std::unique_ptr<scale::FieldSource> field;
+  double linear_centre = 0;
+
+  double PositionOf(double xel) const {
+    if (s.field_source == FieldSourceKind::kScale)
+      return (xel / e_per_turn + 90.0) / 180.0 * s.scale.pole_length_m;  // field angle = xel/e
+    return xel / e_per_turn * kPi / 180.0;
+  }
+  double ElectricalOf(double pos) const {
+    if (s.field_source == FieldSourceKind::kScale)
+      return (pos / s.scale.pole_length_m * 180.0 - 90.0) * e_per_turn;
+    return pos * 180.0 / kPi * e_per_turn;
+  }
+  // The in-plane field at every film location (film frame: x along the travel, y = -z so that
+  // the field angle grows with the position) and the 3D field at the chip centre.
+  void Fields(double xel, double pos, Eigen::Vector2d* h_loc, Eigen::Vector3d* h_centre) const {
+    const size_t nl = layout.locations.size();
+    if (s.field_source == FieldSourceKind::kScale) {
+      const scale::Points pts = head.ElementPoints(pos);
+      scale::Points hh(3, pts.cols());
+      field->Field(pts, hh);
+      for (size_t l = 0; l < nl; ++l) h_loc[l] = {hh(0, l), -hh(2, l)};
+      *h_centre = field->FieldAt(pts.col(0));
+      return;
+    }
+    Eigen::Vector2d hv;
+    if (s.field_source == FieldSourceKind::kRotating) {
+      hv = s.rotating_field_A_per_m * Eigen::Vector2d(std::cos(pos), std::sin(pos));
+    } else {  // linear: the motion coordinate sweeps the amplitude along the direction
+      const double u = (xel - linear_centre) / (180.0 * s.calibration.span_periods);
+      hv = s.linear_amplitude_A_per_m * u *
+           Eigen::Vector2d(std::cos(s.linear_direction_rad), std::sin(s.linear_direction_rad));
+    }
+    for (size_t l = 0; l < nl; ++l) h_loc[l] = hv;
+    *h_centre = {hv.x(), 0.0, -hv.y()};
+  }
+};
+
+EncoderModel::EncoderModel(const Scenario& s) : impl_(std::make_unique<Impl>(s)) {}
+EncoderModel::~EncoderModel() = default;
+const Scenario& EncoderModel::scenario() const { return impl_->s; }
+int EncoderModel::films() const { return static_cast<int>(impl_->films.size()); }
+int EncoderModel::grains() const {
+  int n = 0;
+  for (const auto& f : impl_->films) n += f.size();
+  return n;
+}
+double EncoderModel::PositionOf(double x) const { return impl_->PositionOf(x); }
+double EncoderModel::ElectricalOf(double pos) const { return impl_->ElectricalOf(pos); }
+
+struct EncoderState::Impl {
+  Impl(const EncoderModel::Impl& model, const EncoderOptions& o)
+      : m(model), opt(o), el(ElectronicsOf(model.s)) {}
+  static sensor::ElectronicsOptions ElectronicsOf(const Scenario& s) {
+    sensor::ElectronicsOptions eo = s.electronics;
+    eo.seed = s.seed * 7919ull + 17;
+    return eo;
+  }
+  const EncoderModel::Impl& m;
+  EncoderOptions opt;
+  std::vector<std::unique_ptr<sensor::QuasiStaticSolver>> qs;
+  std::vector<dynamics::LlgStepper> llg;
+  bool llg_started = false;  // the first sample is the start state (no integration)
+  double llg_t = 0, t0 = 0, x0 = 0;
+  sensor::Electronics el;
+  std::optional<sensor::EllipseCorrection> corr;
+  // Scratch of one chunk: fields [sample * locations + l], films' moments [film][sample].
+  std::vector<Eigen::Vector2d> h;
+  std::vector<std::vector<sensor::FilmMoments>> moments;
+  std::vector<Eigen::Vector2d> h_in;
+
+  double Decode(const Eigen::Vector2d& v) const {
+    const double ang = corr ? corr->Angle(v.x(), v.y()) : std::atan2(v.y(), v.x());
+    return compensator::WrapPositive(ang * 180.0 / kPi, 360.0);
+  }
+
+  void Chunk(const double* x, const double* t, size_t n, EncoderSample* out);
+};
+
+void EncoderState::Impl::Chunk(const double* x, const double* t, size_t n, EncoderSample* out) {
+  const size_t nl = m.layout.locations.size(), nf = m.films.size();
+  h.resize(n * nl);
+  for (size_t k = 0; k < n; ++k) {
+    if (!std::isfinite(x[k]) || !std::isfinite(t[k]))
+      throw std::invalid_argument("encoder step: the position and time must be finite");
+    out[k].x_el_deg = x[k];
+    out[k].time_s = t[k];
+    out[k].position = m.PositionOf(x[k]);
+    m.Fields(x[k], out[k].position, &h[k * nl], &out[k].field);
+  }
+  // LLG: strictly increasing times (a standstill sample gets a nanosecond); the first sample at
+  // the start state is that state.
+  std::vector<double> t_eff;
+  std::vector<char> integrate;
+  if (qs.empty()) {
+    t_eff.resize(n);
+    integrate.resize(n);
+    for (size_t k = 0; k < n; ++k) {
+      if (!llg_started && t[k] == t0 && x[k] == x0) {
+        integrate[k] = 0;
+        t_eff[k] = t0;
+      } else {
+        integrate[k] = 1;
+        t_eff[k] = t[k] > llg_t ? t[k] : llg_t + 1e-9;
+        llg_t = t_eff[k];
+      }
+      llg_started = true;
+    }
+  }
+  moments.resize(nf);
+  h_in.resize(n);
+  for (size_t g = 0; g < nf; ++g) {
+    const size_t l = static_cast<size_t>(m.layout.groups[g].loc);
+    const Eigen::Vector2d bias = m.layout.groups[g].bias;
+    for (size_t k = 0; k < n; ++k) h_in[k] = h[k * nl + l] + bias;
+    moments[g].resize(n);
+    if (!qs.empty()) {
+      qs[g]->Run(h_in.data(), n, moments[g].data(), opt.threads);
+      continue;
+    }
+    for (size_t k = 0; k < n; ++k) {
+      if (integrate[k]) llg[g].Advance(t_eff[k], Eigen::Vector3d(h_in[k].x(), h_in[k].y(), 0.0));
+      moments[g][k] = sensor::MomentsOf(sensor::StateOf(m.films[g], llg[g].m()));
+    }
+  }
+  // Bridges, electronics and decoding, sample by sample (the noise stream is sequential).
+  const size_t ne = m.bridges.elements().size();
+  std::vector<const sensor::FilmMoments*> fe(ne);
+  std::vector<const Eigen::Vector2d*> he(ne);
+  for (size_t k = 0; k < n; ++k) {
+    for (size_t e = 0; e < ne; ++e) {
+      fe[e] = &moments[static_cast<size_t>(m.layout.group_of[e])][k];
+      he[e] = &h[k * nl + static_cast<size_t>(m.layout.loc_of[e])];
+    }
+    out[k].signals_V = el.Process(m.bridges.Output(fe.data(), he.data()));
+    out[k].y_deg = Decode(out[k].signals_V);
+    const sensor::FilmMoments& m0 = moments[0][k];
+    out[k].magnetization_deg = std::atan2(m0.my, m0.mx) * 180.0 / kPi;
+  }
+}
+
+EncoderState::EncoderState(const EncoderModel& model, double x0, double t0,
+                           const EncoderOptions& options)
+    : impl_(std::make_unique<Impl>(model.impl(), options)) {
+  if (!std::isfinite(x0) || !std::isfinite(t0))
+    throw std::invalid_argument("encoder state: the start position and time must be finite");
+  if (options.threads < 1)
+    throw std::invalid_argument("encoder state: threads = " + std::to_string(options.threads) +
+                                "; expected >= 1");
+  Impl& st = *impl_;
+  const EncoderModel::Impl& m = model.impl();
+  st.t0 = t0;
+  st.x0 = x0;
+  st.llg_t = t0;
+  const size_t nl = m.layout.locations.size();
+  std::vector<Eigen::Vector2d> h(nl);
+  Eigen::Vector3d centre;
+  m.Fields(x0, m.PositionOf(x0), h.data(), &centre);
+  for (size_t g = 0; g < m.films.size(); ++g) {
+    const Eigen::Vector2d h0 = h[static_cast<size_t>(m.layout.groups[g].loc)] + m.layout.groups[g].bias;
+    const double th0 = std::atan2(h0.y(), h0.x());
+    if (m.s.solver == FilmSolver::kQuasiStatic) {
+      st.qs.push_back(std::make_unique<sensor::QuasiStaticSolver>(m.films[g], options.kernels));
+      st.qs.back()->Reset(th0);
+      continue;
+    }
+    dynamics::IntegratorOptions io;
+    io.rtol = 1e-6;  // angles to ~1e-6 rad; the quasi-static comparison is 0.05 deg
+    io.atol = 1e-8;
+    io.max_step_s = 1e-6;  // catches the onset of a switching event between samples
+    st.llg.emplace_back(m.films[g], io);
+    st.llg.back().Reset(t0, Eigen::Vector3d(h0.x(), h0.y(), 0.0),
+                        std::vector<Eigen::Vector3d>(
+                            static_cast<size_t>(m.films[g].size()),
+                            Eigen::Vector3d(std::cos(th0), std::sin(th0), 0)));
+  }
+}
+
+EncoderState::~EncoderState() = default;
+EncoderState::EncoderState(EncoderState&&) noexcept = default;
+
+EncoderSample EncoderState::StepElectrical(double x, double t) {
+  EncoderSample s;
+  impl_->Chunk(&x, &t, 1, &s);
+  return s;
+}
+
+EncoderSample EncoderState::Step(double position, double t) {
+  return StepElectrical(impl_->m.ElectricalOf(position), t);
+}
+
+void EncoderState::StepMany(const double* x, const double* t, size_t n, EncoderSample* out) {
+  for (size_t k = 0; k < n; k += kChunk)
+    impl_->Chunk(x + k, t + k, std::min(kChunk, n - k), out + k);
+}
+
+void EncoderState::SetCorrection(const sensor::EllipseCorrection& c) { impl_->corr = c; }
+const std::optional<sensor::EllipseCorrection>& EncoderState::correction() const {
+  return impl_->corr;
+}
+double EncoderState::Decode(const Eigen::Vector2d& v) const { return impl_->Decode(v); }
+
+}  // namespace xmr::sim

@@ -1,0 +1,91 @@
+#pragma once
+// The virtual encoder as a model and a state (the Pinocchio Model/Data split):
+//   EncoderModel: immutable, built once from a scenario: field source, read head, the films and
+//                 their layout on the chip, bridges, electronics settings, decoder.
+//   EncoderState: what changes as the head moves: the films' magnetization (grain angles, or the
+//                 LLG integrator), the electronics' noise stream, the decoder's Lissajous
+//                 correction once fitted, the time.
+// Step() advances one sample; Simulate (pipeline.h) is a loop of Step over the scenario's motion,
+// so driving a state over the same trajectory gives the same bits. Memory is O(grains), not
+// O(samples x grains). Several states may share one model (threads, sweeps).
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <memory>
+#include <optional>
+
+#include "common/simd.h"
+#include "sensor/decoder.h"
+#include "sim/scenario.h"
+
+namespace xmr::sim {
+
+// One sample of the encoder.
+struct EncoderSample {
+  double time_s = 0;                                   // [s]
+  double position = 0;                                 // head position [m] (uniform fields: the
+                                                       // field angle [rad])
+  double x_el_deg = 0;                                 // reference electrical angle [deg], unwrapped
+  Eigen::Vector3d field = Eigen::Vector3d::Zero();     // applied field at the chip centre [A/m]
+  Eigen::Vector2d signals_V = Eigen::Vector2d::Zero(); // ADC readings of channels A, B [V]
+  double y_deg = 0;             // decoded output [deg], [0, 360)
+  double magnetization_deg = 0; // mean magnetization angle of the first film, film frame [deg]
+};
+
+class EncoderModel {
+ public:
+  explicit EncoderModel(const Scenario& scenario);  // throws std::invalid_argument
+  ~EncoderModel();
+  EncoderModel(const EncoderModel&) = delete;
+  EncoderModel& operator=(const EncoderModel&) = delete;
+
+  const Scenario& scenario() const;
+  int films() const;   // distinct films on the chip (location and bias)
+  int grains() const;  // over all films
+  // The motion coordinate: electrical reference angle [deg, unwrapped] <-> head position [m]
+  // (scale) or field angle [rad] (rotating; linear: the sweep coordinate in rad).
+  double PositionOf(double x_el_deg) const;
+  double ElectricalOf(double position) const;
+
+  struct Impl;
+  const Impl& impl() const { return *impl_; }
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+struct EncoderOptions {
+  int threads = 1;  // threads across grain blocks (quasi-static, uncoupled); same bits for any
+  SimdLevel kernels = SimdLevel::kAvx512;  // grain kernels; same bits on every level
+};
+
+class EncoderState {
+ public:
+  // The films start saturated along the field at the first sample (x_el0_deg, t0_s), as every
+  // run of the simulator does; the electronics' noise stream starts from the scenario's seed.
+  EncoderState(const EncoderModel& model, double x_el0_deg, double t0_s = 0.0,
+               const EncoderOptions& options = {});
+  ~EncoderState();
+  EncoderState(EncoderState&&) noexcept;
+
+  // Moves the head to the electrical reference angle x_el_deg [deg, unwrapped] at time t_s [s].
+  EncoderSample StepElectrical(double x_el_deg, double t_s);
+  // The same in the scenario's position coordinate (see EncoderModel::PositionOf).
+  EncoderSample Step(double position, double t_s);
+  // n samples at once: the same bits as n calls of StepElectrical; with options.threads > 1
+  // the grain blocks of each film run in parallel over the n samples.
+  void StepMany(const double* x_el_deg, const double* t_s, size_t n, EncoderSample* out);
+
+  // The decoder's Lissajous correction (fitted on a calibration sweep); until set, y is
+  // atan2(B, A) of the raw readings.
+  void SetCorrection(const sensor::EllipseCorrection& correction);
+  const std::optional<sensor::EllipseCorrection>& correction() const;
+  // Decodes a reading with the current correction [deg, [0, 360)].
+  double Decode(const Eigen::Vector2d& signals_V) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace xmr::sim
