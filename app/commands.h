@@ -79,11 +79,15 @@ struct RunCommand {
   std::string scenario;    // "" = the built-in default (amr_default)
   std::string output_dir;  // "" = print only
   bool force = false;
+  int threads = 1;       // across grain blocks; the same bits for any count
+  bool progress = true;  // on a terminal only
 };
 
 struct SimulateCommand {
   std::string scenario, output;
   bool force = false;
+  int threads = 1;
+  bool progress = true;
 };
 
 struct SweepCommand {

@@ -129,12 +129,22 @@ int main(int argc, char** argv) {
   r->add_option("-o,--output-dir", run.output_dir,
                 "folder for dataset.h5, report.json and plots (default: print only)");
   r->add_flag("--force", run.force, "replace existing output files");
+  r->add_option("-j,--threads", run.threads,
+                "threads across the film's grains (the same dataset for any count)")
+      ->capture_default_str();
+  bool run_quiet = false;
+  r->add_flag("--quiet", run_quiet, "no progress bar (drawn only on a terminal)");
 
   SimulateCommand simc;
   auto* m = app.add_subcommand("simulate", "simulate a scenario into an HDF5 dataset");
   m->add_option("scenario", simc.scenario, "scenario YAML")->required();
   m->add_option("-o,--output", simc.output, "HDF5 file to write")->required();
   m->add_flag("--force", simc.force, "replace an existing output file");
+  m->add_option("-j,--threads", simc.threads,
+                "threads across the film's grains (the same dataset for any count)")
+      ->capture_default_str();
+  bool sim_quiet = false;
+  m->add_flag("--quiet", sim_quiet, "no progress bar (drawn only on a terminal)");
 
   SweepCommand sw;
   auto* w = app.add_subcommand("sweep",
@@ -147,7 +157,7 @@ int main(int argc, char** argv) {
   w->add_option("-o,--output-dir", sw.output_dir, "folder for sweep.csv and the plot")->required();
   w->add_flag("--force", sw.force, "replace existing output files");
   bool quiet = false;
-  w->add_flag("--quiet", quiet, "no progress bar");
+  w->add_flag("--quiet", quiet, "no progress bar (drawn only on a terminal)");
 
   try {
     app.parse(argc, argv);
@@ -160,8 +170,14 @@ int main(int argc, char** argv) {
     if (*h) return RunHme(hme, std::cout);
     if (*s) return RunSuitability(suit, std::cout);
     if (*x) return RunExportC(ex, std::cout);
-    if (*r) return RunScenario(run, std::cout);
-    if (*m) return RunSimulate(simc, std::cout);
+    if (*r) {
+      run.progress = !run_quiet;
+      return RunScenario(run, std::cout);
+    }
+    if (*m) {
+      simc.progress = !sim_quiet;
+      return RunSimulate(simc, std::cout);
+    }
     if (*w) {
       sw.progress = !quiet;
       return RunSweep(sw, std::cout);

@@ -88,7 +88,12 @@ int RunScenario(const RunCommand& c, std::ostream& out) {
     CheckOutputPath(h5, c.force);
     CheckOutputPath(report, c.force);
   }
-  Simulation sim = Simulate(sc);
+  CheckThreads(c.threads, "run");
+  SimulateOptions so;
+  so.encoder.threads = c.threads;
+  so.progress = TerminalProgress("simulate", c.progress);
+  Simulation sim = Simulate(sc, so);
+  EndProgress(so.progress);
   const RunReport r = CalibrateAndCompensate(&sim);
   out << "xmrsim run: scenario " << sc.name << " ("
       << (sc.sensor == sensor::BridgeKind::kAmr ? "AMR" : "TMR") << ", distance "

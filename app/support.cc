@@ -2,10 +2,12 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <thread>
 
 #include "io/hdf5_dataset.h"
 
@@ -81,6 +83,27 @@ json HmeJson(const cmp::HmeResult& r) {
     j["mean_reversal_um"] = r.mean_reversal_um;
   }
   return j;
+}
+
+std::function<void(size_t, size_t)> TerminalProgress(const std::string& label, bool enabled) {
+  if (!enabled || !isatty(STDERR_FILENO)) return {};
+  return [label](size_t d, size_t n) {
+    const int w = 30, filled = n ? static_cast<int>(w * d / n) : w;
+    std::cerr << "\r" << label << " [" << std::string(filled, '#')
+              << std::string(w - filled, '.') << "] " << d << "/" << n << std::flush;
+  };
+}
+
+void EndProgress(const std::function<void(size_t, size_t)>& progress) {
+  if (progress) std::cerr << "\n";
+}
+
+void CheckThreads(int threads, const char* command) {
+  const int most = 4 * std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  if (threads < 1 || threads > most)
+    throw std::invalid_argument(std::string(command) + ": -j " + std::to_string(threads) +
+                                "; expected 1 to " + std::to_string(most) +
+                                " (4 x the hardware threads)");
 }
 
 std::string ToolsDir() {

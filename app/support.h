@@ -3,6 +3,7 @@
 // and the plot scripts. Internal to the command line.
 
 #include <nlohmann/json.hpp>
+#include <functional>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -24,6 +25,14 @@ compensator::HmeOptions HmeOptionsFor(const LogFormat& f, double period);
 void PrintHme(std::ostream& out, const char* label, const compensator::HmeResult& r,
               const std::string& unit);
 nlohmann::json HmeJson(const compensator::HmeResult& r);
+
+// A progress bar on stderr, "label [####......] done/total", when `enabled` and stderr is a
+// terminal; otherwise an empty function (nothing printed, e.g. in logs and pipes).
+std::function<void(size_t, size_t)> TerminalProgress(const std::string& label, bool enabled);
+// Ends the bar's line when one was drawn.
+void EndProgress(const std::function<void(size_t, size_t)>& progress);
+// Refuses a thread count outside [1, hardware threads x 4] (a typo such as -j 30000).
+void CheckThreads(int threads, const char* command);
 
 // The folder of the plot scripts, found relative to the running binary: <bin>/../share/xmrsim/
 // tools when installed, <build>/share/xmrsim/tools in the build tree; XMRSIM_TOOLS_DIR overrides.

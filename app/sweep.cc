@@ -40,7 +40,7 @@ int RunSweep(const SweepCommand& c, std::ostream& out) {
   const sim::Scenario base = LoadScenario(c.scenario);
   if (c.sets.empty())
     throw std::invalid_argument("sweep: give at least one --set KEY=START:STOP:COUNT");
-  if (c.threads < 1) throw std::invalid_argument("sweep: -j must be >= 1");
+  CheckThreads(c.threads, "sweep");
   std::vector<sim::SweepAxis> axes;
   for (const auto& set : c.sets) axes.push_back(ParseSet(set, base));
   const size_t total = sim::SweepSize(axes);
@@ -49,15 +49,9 @@ int RunSweep(const SweepCommand& c, std::ostream& out) {
   const std::string resolved = (fs::path(c.output_dir) / "sweep_scenario.yaml").string();
   CheckOutputPath(csv, c.force);
   CheckOutputPath(resolved, c.force);
-  auto progress = [&](size_t d, size_t n) {
-    const int w = 30, filled = static_cast<int>(w * d / n);
-    std::cerr << "\rsweep [" << std::string(filled, '#') << std::string(w - filled, '.') << "] "
-              << d << "/" << n << std::flush;
-  };
-  const auto points = sim::RunSweep(base, axes, c.threads,
-                                    c.progress ? std::function<void(size_t, size_t)>(progress)
-                                               : std::function<void(size_t, size_t)>());
-  if (c.progress) std::cerr << "\n";
+  const auto progress = TerminalProgress("sweep", c.progress);
+  const auto points = sim::RunSweep(base, axes, c.threads, progress);
+  EndProgress(progress);
   WriteAtomically(csv, c.force, [&](std::ostream& os) {
     for (const auto& a : axes) os << a.key << ",";
     os << "hme_before,hme_after,gain,status\n";

@@ -3,8 +3,10 @@
 #include <H5Cpp.h>
 
 #include <stdexcept>
+#include <vector>
 
 #include "common/errors.h"
+#include "compensator/angle.h"
 #include "common/version.h"
 #include "io/files.h"
 #include "io/scenario_yaml.h"
@@ -20,44 +22,75 @@ void StringAttr(H5::H5Object& obj, const char* name, const std::string& value) {
   a.write(t, value.empty() ? std::string(" ") : value);
 }
 
-void Dataset(H5::Group& g, const char* name, const std::vector<double>& data, hsize_t cols,
-             const char* units, const char* description) {
-  const hsize_t rows = cols == 1 ? data.size() : data.size() / cols;
-  const hsize_t dims[2] = {rows, cols};
-  H5::DataSpace space(cols == 1 ? 1 : 2, dims);
+// One extendible, chunked dataset of `cols` columns (1 = a vector).
+struct Column {
+  H5::DataSet ds;
+  hsize_t cols = 1, rows = 0;
+  void Append(const double* data, hsize_t n) {
+    if (n == 0) return;
+    const hsize_t dims[2] = {rows + n, cols};
+    ds.extend(dims);
+    H5::DataSpace file = ds.getSpace();
+    const hsize_t start[2] = {rows, 0}, count[2] = {n, cols};
+    file.selectHyperslab(H5S_SELECT_SET, count, start);
+    H5::DataSpace mem(cols == 1 ? 1 : 2, count);
+    ds.write(data, H5::PredType::NATIVE_DOUBLE, mem, file);
+    rows += n;
+  }
+};
+
+Column MakeColumn(H5::Group& g, const char* name, hsize_t cols, const char* units,
+                  const char* description) {
+  const int rank = cols == 1 ? 1 : 2;
+  const hsize_t dims[2] = {0, cols}, maxdims[2] = {H5S_UNLIMITED, cols};
+  H5::DataSpace space(rank, dims, maxdims);
   H5::DSetCreatPropList dcpl;
   H5Pset_obj_track_times(dcpl.getId(), false);
-  H5::DataSet ds = g.createDataSet(name, H5::PredType::IEEE_F64LE, space, dcpl);
-  if (!data.empty()) ds.write(data.data(), H5::PredType::NATIVE_DOUBLE);
-  StringAttr(ds, "units", units);
-  StringAttr(ds, "description", description);
+  const hsize_t chunk[2] = {kHdf5ChunkRows, cols};
+  dcpl.setChunk(rank, chunk);
+  Column c{g.createDataSet(name, H5::PredType::IEEE_F64LE, space, dcpl), cols, 0};
+  StringAttr(c.ds, "units", units);
+  StringAttr(c.ds, "description", description);
+  return c;
 }
 
-void WriteSegment(H5::H5File& f, const char* name, const SegmentData& d, const char* what) {
+struct SegmentColumns {
+  H5::Group group;
+  Column time, position, x, y, y_comp, field, magnetization, signals;
+  bool with_y_comp = false;
+};
+
+hid_t CreateGroup(H5::H5File& f, const char* name) {
   const hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
   H5Pset_obj_track_times(gcpl, false);
   const hid_t gid = H5Gcreate2(f.getId(), name, H5P_DEFAULT, gcpl, H5P_DEFAULT);
   H5Pclose(gcpl);
   if (gid < 0) throw H5::GroupIException("H5Gcreate2", std::string("cannot create group ") + name);
-  {
-    H5::Group g(gid);  // takes its own reference; ours is released below
-    StringAttr(g, "description", what);
-    Dataset(g, "time", d.time_s, 1, "s", "time of each sample");
-    Dataset(g, "position", d.position_m, 1, "m",
-            "head position along the scale (field angle in rad for uniform fields)");
-    Dataset(g, "x", d.x_deg, 1, "deg", "reference electrical angle, [0, 360)");
-    Dataset(g, "y", d.y_deg, 1, "deg", "decoded sensor output, electrical angle, [0, 360)");
-    Dataset(g, "y_comp", d.y_comp_deg, 1, "deg", "compensated output, electrical angle, [0, 360)");
-    std::vector<double> field, sig;
-    for (const auto& v : d.field) field.insert(field.end(), {v.x(), v.y(), v.z()});
-    for (const auto& v : d.signals_V) sig.insert(sig.end(), {v.x(), v.y()});
-    Dataset(g, "field", field, 3, "A/m",
-            "applied field at the chip centre (x along, y across, z up)");
-    Dataset(g, "magnetization_angle", d.magnetization_deg, 1, "deg",
-            "film mean magnetization angle, film frame");
-    Dataset(g, "signals", sig, 2, "V", "ADC readings of bridge channels A (cos) and B (sin)");
-  }
+  return gid;
+}
+
+void OpenSegment(H5::H5File& f, const char* name, const char* what, bool with_y_comp,
+                 SegmentColumns* s) {
+  const hid_t gid = CreateGroup(f, name);
+  s->group = H5::Group(gid);  // takes its own reference; ours is released below
   H5Gclose(gid);
+  H5::Group& g = s->group;
+  StringAttr(g, "description", what);
+  s->time = MakeColumn(g, "time", 1, "s", "time of each sample");
+  s->position = MakeColumn(g, "position", 1, "m",
+                           "head position along the scale (field angle in rad for uniform fields)");
+  s->x = MakeColumn(g, "x", 1, "deg", "reference electrical angle, [0, 360)");
+  s->y = MakeColumn(g, "y", 1, "deg", "decoded sensor output, electrical angle, [0, 360)");
+  s->with_y_comp = with_y_comp;
+  if (with_y_comp)
+    s->y_comp =
+        MakeColumn(g, "y_comp", 1, "deg", "compensated output, electrical angle, [0, 360)");
+  s->field = MakeColumn(g, "field", 3, "A/m",
+                        "applied field at the chip centre (x along, y across, z up)");
+  s->magnetization = MakeColumn(g, "magnetization_angle", 1, "deg",
+                                "film mean magnetization angle, film frame");
+  s->signals = MakeColumn(g, "signals", 2, "V",
+                          "ADC readings of bridge channels A (cos) and B (sin)");
 }
 
 std::vector<double> ReadVector(H5::Group& g, const std::string& name, const std::string& path) {
@@ -81,29 +114,121 @@ bool IsHdf5Path(const std::string& path) {
   return ext == ".h5" || ext == ".hdf5";
 }
 
+struct Hdf5DatasetWriter::Impl {
+  std::string display;
+  H5::H5File file;
+  SegmentColumns seg[2];
+  bool closed = false;
+};
+
+Hdf5DatasetWriter::Hdf5DatasetWriter(const std::string& path, const std::string& display,
+                                     const sim::Scenario& scenario, bool with_y_comp)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->display = display;
+  try {
+    H5::Exception::dontPrint();
+    H5::FileCreatPropList fcpl;
+    H5Pset_obj_track_times(fcpl.getId(), false);  // the root group's times, too
+    H5::FileAccPropList fapl;
+    H5Pset_libver_bounds(fapl.getId(), H5F_LIBVER_V18, H5F_LIBVER_V18);
+    impl_->file = H5::H5File(path, H5F_ACC_TRUNC, fcpl, fapl);
+    H5::Group root = impl_->file.openGroup("/");
+    StringAttr(root, "scenario", ScenarioToYaml(scenario));
+    StringAttr(root, "seed", std::to_string(scenario.seed));
+    StringAttr(root, "version", kVersion);
+    StringAttr(root, "description",
+               "xmrsim virtual encoder dataset: calibration sweep and validation run");
+    OpenSegment(impl_->file, "calibration", "the paper's calibration sweep: one way, turn, back",
+                with_y_comp, &impl_->seg[0]);
+    OpenSegment(impl_->file, "validation",
+                "validation run over the range with changes of direction", with_y_comp,
+                &impl_->seg[1]);
+  } catch (const H5::Exception& e) {
+    throw IoError(display, "HDF5 write failed: " + e.getDetailMsg());
+  }
+}
+
+Hdf5DatasetWriter::~Hdf5DatasetWriter() = default;
+
+void Hdf5DatasetWriter::Append(sim::Segment segment, const sim::EncoderSample* p, size_t n) {
+  SegmentColumns& s = impl_->seg[segment == sim::Segment::kCalibration ? 0 : 1];
+  if (s.with_y_comp)
+    throw std::logic_error("HDF5 writer: a compensated dataset is written by AppendSegment");
+  std::vector<double> t(n), pos(n), x(n), y(n), m(n), field(3 * n), sig(2 * n);
+  for (size_t k = 0; k < n; ++k) {
+    t[k] = p[k].time_s;
+    pos[k] = p[k].position;
+    x[k] = compensator::WrapPositive(p[k].x_el_deg, 360.0);
+    y[k] = p[k].y_deg;
+    m[k] = p[k].magnetization_deg;
+    for (int i = 0; i < 3; ++i) field[3 * k + i] = p[k].field(i);
+    for (int i = 0; i < 2; ++i) sig[2 * k + i] = p[k].signals_V(i);
+  }
+  try {
+    s.time.Append(t.data(), n);
+    s.position.Append(pos.data(), n);
+    s.x.Append(x.data(), n);
+    s.y.Append(y.data(), n);
+    s.field.Append(field.data(), n);
+    s.magnetization.Append(m.data(), n);
+    s.signals.Append(sig.data(), n);
+  } catch (const H5::Exception& e) {
+    throw IoError(impl_->display, "HDF5 write failed: " + e.getDetailMsg());
+  }
+}
+
+void Hdf5DatasetWriter::AppendSegment(sim::Segment segment, const SegmentData& d) {
+  SegmentColumns& s = impl_->seg[segment == sim::Segment::kCalibration ? 0 : 1];
+  const size_t n = d.x_deg.size();
+  std::vector<double> field, sig;
+  for (const auto& v : d.field) field.insert(field.end(), {v.x(), v.y(), v.z()});
+  for (const auto& v : d.signals_V) sig.insert(sig.end(), {v.x(), v.y()});
+  try {
+    s.time.Append(d.time_s.data(), n);
+    s.position.Append(d.position_m.data(), n);
+    s.x.Append(d.x_deg.data(), n);
+    s.y.Append(d.y_deg.data(), n);
+    if (s.with_y_comp) {
+      if (d.y_comp_deg.size() != n)
+        throw std::logic_error("HDF5 writer: y_comp has another length than x");
+      s.y_comp.Append(d.y_comp_deg.data(), n);
+    }
+    s.field.Append(field.data(), n);
+    s.magnetization.Append(d.magnetization_deg.data(), n);
+    s.signals.Append(sig.data(), n);
+  } catch (const H5::Exception& e) {
+    throw IoError(impl_->display, "HDF5 write failed: " + e.getDetailMsg());
+  }
+}
+
+void Hdf5DatasetWriter::Close() {
+  if (impl_->closed) return;
+  try {
+    for (auto& s : impl_->seg) s = SegmentColumns{};
+    impl_->file.flush(H5F_SCOPE_GLOBAL);
+    impl_->file.close();
+    impl_->closed = true;
+  } catch (const H5::Exception& e) {
+    throw IoError(impl_->display, "HDF5 write failed: " + e.getDetailMsg());
+  }
+}
+
 void WriteSimulationHdf5(const std::string& path, const Simulation& sim, bool overwrite) {
   WriteAtomicallyToPath(path, overwrite, [&](const std::string& tmp) {
-    try {
-      H5::Exception::dontPrint();
-      H5::FileCreatPropList fcpl;
-      H5Pset_obj_track_times(fcpl.getId(), false);  // the root group's times, too
-      H5::FileAccPropList fapl;
-      H5Pset_libver_bounds(fapl.getId(), H5F_LIBVER_V18, H5F_LIBVER_V18);
-      H5::H5File f(tmp, H5F_ACC_TRUNC, fcpl, fapl);
-      H5::Group root = f.openGroup("/");
-      StringAttr(root, "scenario", ScenarioToYaml(sim.scenario));
-      StringAttr(root, "seed", std::to_string(sim.scenario.seed));
-      StringAttr(root, "version", kVersion);
-      StringAttr(root, "description",
-                 "xmrsim virtual encoder dataset: calibration sweep and validation run");
-      WriteSegment(f, "calibration", sim.calibration,
-                   "the paper's calibration sweep: one way, turn, back");
-      WriteSegment(f, "validation", sim.validation,
-                   "validation run over the range with changes of direction");
-      f.close();
-    } catch (const H5::Exception& e) {
-      throw IoError(path, "HDF5 write failed: " + e.getDetailMsg());
-    }
+    const bool y_comp = !sim.calibration.y_comp_deg.empty() || !sim.validation.y_comp_deg.empty();
+    Hdf5DatasetWriter w(tmp, path, sim.scenario, y_comp);
+    w.AppendSegment(sim::Segment::kCalibration, sim.calibration);
+    w.AppendSegment(sim::Segment::kValidation, sim.validation);
+    w.Close();
+  });
+}
+
+void SimulateToHdf5(const std::string& path, const sim::Scenario& scenario, bool overwrite,
+                    const sim::SimulateOptions& options) {
+  WriteAtomicallyToPath(path, overwrite, [&](const std::string& tmp) {
+    Hdf5DatasetWriter w(tmp, path, scenario, false);
+    sim::Simulate(scenario, w, options);
+    w.Close();
   });
 }
 

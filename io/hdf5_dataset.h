@@ -1,10 +1,12 @@
 #pragma once
 // Self-describing HDF5 datasets of a simulation: a group per segment (/calibration,
-// /validation) with time, position, x, y, y_comp, field (n x 3), magnetization_angle and
-// signals (n x 2), each with `units` and `description` attributes; root attributes `scenario`
-// (the resolved YAML), `seed` and `version`. Written atomically and without object timestamps,
-// so that the same scenario and seed give a bit-identical file.
+// /validation) with time, position, x, y, y_comp (compensated runs only), field (n x 3),
+// magnetization_angle and signals (n x 2), each with `units` and `description` attributes; root
+// attributes `scenario` (the resolved YAML), `seed` and `version`. Datasets are chunked and
+// extendible, so a simulation streams into the file as it runs. Written atomically and without
+// object timestamps, so that the same scenario and seed give a bit-identical file.
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -12,7 +14,31 @@
 
 namespace xmr::io {
 
+// Rows per HDF5 chunk.
+constexpr size_t kHdf5ChunkRows = 4096;
+
+// Writes a dataset as samples arrive (a SampleSink for Simulate), into `file` (a temporary
+// path; WriteAtomicallyToPath renames it). `display_path` names the file in errors.
+class Hdf5DatasetWriter final : public sim::SampleSink {
+ public:
+  Hdf5DatasetWriter(const std::string& file, const std::string& display_path,
+                    const sim::Scenario& scenario, bool with_y_comp);
+  ~Hdf5DatasetWriter() override;
+  void Append(sim::Segment segment, const sim::EncoderSample* samples, size_t n) override;
+  // A whole segment from memory, y_comp included when the writer has it.
+  void AppendSegment(sim::Segment segment, const sim::SegmentData& data);
+  void Close();  // flushes and closes; throws IoError on failure
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// A simulation from memory (y_comp included when it was compensated).
 void WriteSimulationHdf5(const std::string& path, const sim::Simulation& sim, bool overwrite);
+// Simulates the scenario straight into the file (no y_comp), chunk by chunk.
+void SimulateToHdf5(const std::string& path, const sim::Scenario& scenario, bool overwrite,
+                    const sim::SimulateOptions& options);
 
 // Reads one segment's reference x and output y (and y_comp when present) [deg].
 struct Hdf5Log {

@@ -322,12 +322,30 @@ TEST_F(SimCli, RunWritesReportDatasetAndPlots) {
   }
 }
 
+TEST_F(SimCli, SimulateStreamsTheSameFileOnAnyThreadCount) {
+  const std::string sc = Small();
+  auto r1 = Run("simulate " + sc + " -o " + P("one.h5"));
+  ASSERT_EQ(r1.code, 0) << r1.err;
+  auto r2 = Run("simulate " + sc + " -j 2 -o " + P("two.h5"));
+  ASSERT_EQ(r2.code, 0) << r2.err;
+  EXPECT_EQ(Slurp(dir_ / "one.h5"), Slurp(dir_ / "two.h5"));
+  EXPECT_EQ(r1.err, "");  // not a terminal: no progress bar
+  auto bad = Run("simulate " + sc + " -j 100000 -o " + P("bad.h5"));
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("-j 100000; expected 1 to"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(dir_ / "bad.h5"));
+  auto run0 = Run("run " + sc + " -j 0");
+  EXPECT_EQ(run0.code, 2);
+  EXPECT_NE(run0.err.find("run: -j 0"), std::string::npos) << run0.err;
+}
+
 TEST_F(SimCli, SweepIsIdenticalForAnyThreadCount) {
   const std::string sc = Small();
   const std::string set = " --set scale.distance_mm=0.9:1.5:3 --set film.hard_fraction=0.1:0.2:2";
   auto r1 = Run("sweep " + sc + set + " -j 1 -o " + P("s1"));
   ASSERT_EQ(r1.code, 0) << r1.err;
-  EXPECT_NE(r1.err.find("sweep ["), std::string::npos) << "no progress bar";
+  // stderr is a pipe here, not a terminal: no progress bar in logs.
+  EXPECT_EQ(r1.err.find("sweep ["), std::string::npos) << r1.err;
   auto r2 = Run("sweep " + sc + set + " -j 2 --quiet -o " + P("s2"));
   ASSERT_EQ(r2.code, 0) << r2.err;
   const std::string a = Slurp(dir_ / "s1" / "sweep.csv");

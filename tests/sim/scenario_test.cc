@@ -82,6 +82,16 @@ TEST(Simulation, SameScenarioAndSeedGiveABitIdenticalFile) {
   EXPECT_THROW(WriteSimulationHdf5(a, Simulate(s), false), std::invalid_argument);  // exists: kept
   const Hdf5Log log = ReadHdf5Segment(a, "validation");
   EXPECT_GT(log.x.size(), 10u);
+  // Streamed into the file chunk by chunk, on any number of threads: the same file.
+  const std::string c = (dir / "c.h5").string(), d = (dir / "d.h5").string();
+  SimulateOptions one, two;
+  one.chunk = 7;
+  two.encoder.threads = 2;
+  SimulateToHdf5(c, s, false, one);
+  SimulateToHdf5(d, s, false, two);
+  EXPECT_EQ(Slurp(c), Slurp(d));
+  EXPECT_EQ(ReadHdf5Segment(c, "validation").y, Simulate(s).validation.y_deg);
+  EXPECT_TRUE(ReadHdf5Segment(c, "validation").y_comp.empty());  // nothing compensated
   // Debian's h5py reads it, with units on every dataset.
   if (std::filesystem::exists("/usr/bin/python3")) {
     const std::string cmd =

@@ -1,0 +1,144 @@
+// The streaming encoder: a state stepped sample by sample over a trajectory gives Simulate's
+// bits, and datasets do not depend on the thread count or the SIMD kernel level.
+#include "sim/encoder.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "io/scenario_yaml.h"
+#include "sensor/decoder.h"
+#include "sim/pipeline.h"
+
+namespace xmr::sim {
+namespace {
+
+// amr_default with fewer hard grains (300: partial SIMD lanes and grain blocks) and a shorter run.
+Scenario Small(const std::string& extra = "") {
+  return io::ParseScenario(
+      "name: small\nfilm:\n  hard_grains: 300\nmotion:\n  validation:\n    moves: 6\n" + extra,
+      "small.yaml");
+}
+
+void ExpectSameBits(const SegmentData& a, const SegmentData& b, const char* what) {
+  ASSERT_EQ(a.y_deg.size(), b.y_deg.size()) << what;
+  for (size_t k = 0; k < a.y_deg.size(); ++k) {
+    ASSERT_EQ(a.y_deg[k], b.y_deg[k]) << what << ": y, sample " << k;
+    ASSERT_EQ(a.x_deg[k], b.x_deg[k]) << what << ": x, sample " << k;
+    ASSERT_EQ(a.time_s[k], b.time_s[k]) << what << ": time, sample " << k;
+    ASSERT_EQ(a.position_m[k], b.position_m[k]) << what << ": position, sample " << k;
+    ASSERT_EQ(a.signals_V[k], b.signals_V[k]) << what << ": signals, sample " << k;
+    ASSERT_EQ(a.field[k], b.field[k]) << what << ": field, sample " << k;
+    ASSERT_EQ(a.magnetization_deg[k], b.magnetization_deg[k]) << what << ": m, sample " << k;
+  }
+}
+
+// Drives a state by hand over the scenario's motion, as a user with their own trajectory would.
+Simulation StepByHand(const Scenario& s, bool by_position) {
+  const EncoderModel model(s);
+  const MotionSamples m = MotionOf(s);
+  EncoderState state(model, m.x_el_deg[0], m.time_s[0]);
+  Simulation out;
+  out.scenario = s;
+  std::vector<EncoderSample> cal;
+  for (size_t k = 0; k < m.x_el_deg.size(); ++k) {
+    const EncoderSample e = by_position ? state.Step(model.PositionOf(m.x_el_deg[k]), m.time_s[k])
+                                        : state.StepElectrical(m.x_el_deg[k], m.time_s[k]);
+    if (k < m.calibration) {
+      cal.push_back(e);
+      if (k + 1 == m.calibration) {  // the decoder's correction from the sweep's readings
+        std::vector<double> a, b;
+        for (const auto& c : cal) a.push_back(c.signals_V.x()), b.push_back(c.signals_V.y());
+        state.SetCorrection(sensor::FitEllipse(a, b));
+        for (const auto& c : cal) {
+          SegmentData& d = out.calibration;
+          d.time_s.push_back(c.time_s);
+          d.position_m.push_back(c.position);
+          d.x_deg.push_back(std::fmod(std::fmod(c.x_el_deg, 360.0) + 360.0, 360.0));
+          d.y_deg.push_back(state.Decode(c.signals_V));
+          d.field.push_back(c.field);
+          d.magnetization_deg.push_back(c.magnetization_deg);
+          d.signals_V.push_back(c.signals_V);
+        }
+      }
+      continue;
+    }
+    SegmentData& d = out.validation;
+    d.time_s.push_back(e.time_s);
+    d.position_m.push_back(e.position);
+    d.x_deg.push_back(std::fmod(std::fmod(e.x_el_deg, 360.0) + 360.0, 360.0));
+    d.y_deg.push_back(e.y_deg);
+    d.field.push_back(e.field);
+    d.magnetization_deg.push_back(e.magnetization_deg);
+    d.signals_V.push_back(e.signals_V);
+  }
+  return out;
+}
+
+TEST(Encoder, StepOverATrajectoryMatchesSimulateBitForBit) {
+  const Scenario s = Small();
+  const Simulation sim = Simulate(s);
+  ASSERT_GT(sim.validation.y_deg.size(), 1000u);
+  const Simulation hand = StepByHand(s, false);
+  ExpectSameBits(sim.calibration, hand.calibration, "calibration");
+  ExpectSameBits(sim.validation, hand.validation, "validation");
+}
+
+TEST(Encoder, StepByPositionFollowsTheSameTrajectory) {
+  const Scenario s = Small();
+  const Simulation sim = Simulate(s);
+  const Simulation hand = StepByHand(s, true);  // position -> electrical angle rounds
+  ASSERT_EQ(sim.validation.y_deg.size(), hand.validation.y_deg.size());
+  double worst = 0;
+  for (size_t k = 0; k < sim.validation.y_deg.size(); ++k)
+    worst = std::max(worst, std::abs(std::remainder(sim.validation.y_deg[k] - hand.validation.y_deg[k], 360.0)));
+  EXPECT_LT(worst, 0.01);  // an ADC step at most (16 bits over the range)
+  const EncoderModel model(s);
+  for (double x : {-400.0, 0.0, 123.456, 1e4})
+    EXPECT_NEAR(model.ElectricalOf(model.PositionOf(x)), x, 1e-9 * std::max(1.0, std::abs(x)));
+}
+
+TEST(Encoder, DatasetsAreTheSameForAnyThreadCountAndKernelLevel) {
+  const Scenario s = Small();
+  const Simulation ref = Simulate(s);
+  for (SimdLevel level : {SimdLevel::kBaseline, SimdLevel::kAvx2, SimdLevel::kAvx512}) {
+    for (int threads : {1, 2, 3}) {
+      SimulateOptions o;
+      o.encoder.threads = threads;
+      o.encoder.kernels = level;
+      o.chunk = 1000;  // chunks that do not divide the run
+      const Simulation sim = Simulate(s, o);
+      const std::string what = std::string(ToString(level)) + ", " + std::to_string(threads) +
+                               " threads";
+      ExpectSameBits(ref.calibration, sim.calibration, what.c_str());
+      ExpectSameBits(ref.validation, sim.validation, what.c_str());
+    }
+  }
+}
+
+TEST(Encoder, LlgStatesStreamAsWell) {
+  const Scenario s = io::ParseScenario(
+      "film:\n  grains: 4\n  hard_grains: 8\n  damping: 0.5\n  solver: llg\nmotion:\n  "
+      "speed_mm_per_s: 100\n  calibration:\n    span_periods: 1\n    step_deg: 6\n  "
+      "validation:\n    span_periods: 1\n    step_deg: 6\n    moves: 2\n    min_move_deg: 30\n",
+      "llg.yaml");
+  const Simulation sim = Simulate(s);
+  const Simulation hand = StepByHand(s, false);
+  ExpectSameBits(sim.validation, hand.validation, "llg validation");
+}
+
+TEST(Encoder, BadStepsAreRefused) {
+  const Scenario s = Small();
+  const EncoderModel model(s);
+  EXPECT_THROW(EncoderState(model, NAN), std::invalid_argument);
+  EncoderOptions o;
+  o.threads = 0;
+  EXPECT_THROW(EncoderState(model, 0.0, 0.0, o), std::invalid_argument);
+  EncoderState st(model, 0.0);
+  EXPECT_THROW(st.StepElectrical(NAN, 0.0), std::invalid_argument);
+  EXPECT_EQ(model.films(), 1);
+  EXPECT_EQ(model.grains(), s.film.grains + s.film.hard_grains);
+}
+
+}  // namespace
+}  // namespace xmr::sim
