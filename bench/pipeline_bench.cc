@@ -1,12 +1,17 @@
-// End to end: amr_default (simulate, calibrate, compensate, HME) in seconds and samples per
-// second; and the sweep's scaling from 1 to 2 threads on the same 4-point grid, same run.
+// End to end (simulate, calibrate, compensate, HME) on one core, in seconds and samples per
+// second: amr_default (the built-in default), tmr_default and rotating_amr (the largest shipped
+// run in grain-steps, with amr_default); the simulation alone with 1 and 2 grain threads; the
+// ratio of the reference solver's end to end to the fast one, timed back to back in the same
+// run; and the sweep's scaling from 1 to 2 threads on the same 4-point grid.
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "app/commands.h"
+#include "io/scenario_yaml.h"
 #include "sim/pipeline.h"
 #include "sim/scenario.h"
 
@@ -16,18 +21,65 @@ using namespace xmr::sim;
 using xmr::app::RunSweep;
 using xmr::app::SweepCommand;
 
-void BM_AmrDefaultEndToEnd(benchmark::State& state) {
-  const Scenario s = DefaultScenario();
-  size_t samples = 0;
-  for (auto _ : state) {
-    Simulation sim = Simulate(s);
-    const RunReport r = CalibrateAndCompensate(&sim);
-    benchmark::DoNotOptimize(r.gain);
-    samples = sim.calibration.x_deg.size() + sim.validation.x_deg.size();
-  }
+const char* kNames[] = {"amr_default", "tmr_default", "rotating_amr"};
+
+Scenario Shipped(int i) {
+  if (i == 0) return DefaultScenario();
+  return xmr::io::LoadScenario(std::string(XMR_SOURCE_DIR) + "/scenarios/" + kNames[i] + ".yaml");
+}
+
+size_t RunOnce(const Scenario& s, const SimulateOptions& o) {
+  Simulation sim = Simulate(s, o);
+  const RunReport r = CalibrateAndCompensate(&sim);
+  benchmark::DoNotOptimize(r.gain);
+  return sim.calibration.x_deg.size() + sim.validation.x_deg.size();
+}
+
+void SampleRate(benchmark::State& state, size_t samples) {
   state.counters["samples"] = static_cast<double>(samples);
   state.counters["samples_per_s"] = benchmark::Counter(
       static_cast<double>(samples * state.iterations()), benchmark::Counter::kIsRate);
+}
+
+void BM_EndToEnd(benchmark::State& state) {  // range(0): scenario
+  const Scenario s = Shipped(static_cast<int>(state.range(0)));
+  state.SetLabel(kNames[state.range(0)]);
+  size_t samples = 0;
+  for (auto _ : state) samples = RunOnce(s, {});
+  SampleRate(state, samples);
+}
+
+void BM_SimulateOnly(benchmark::State& state) {  // amr_default; range(0): grain threads
+  const Scenario s = DefaultScenario();
+  SimulateOptions o;
+  o.encoder.threads = static_cast<int>(state.range(0));
+  size_t samples = 0;
+  for (auto _ : state) {
+    const Simulation sim = Simulate(s, o);
+    samples = sim.calibration.x_deg.size() + sim.validation.x_deg.size();
+    benchmark::DoNotOptimize(sim.validation.y_deg.data());
+  }
+  SampleRate(state, samples);
+}
+
+void BM_ReferenceOverFast(benchmark::State& state) {  // amr_default end to end, one core
+  const Scenario s = DefaultScenario();
+  SimulateOptions ref;
+  ref.encoder.reference_solver = true;
+  using Clock = std::chrono::steady_clock;
+  double t_ref = 0, t_fast = 0;
+  for (auto _ : state) {
+    const auto t0 = Clock::now();
+    RunOnce(s, ref);
+    const auto t1 = Clock::now();
+    RunOnce(s, {});
+    const auto t2 = Clock::now();
+    t_ref += std::chrono::duration<double>(t1 - t0).count();
+    t_fast += std::chrono::duration<double>(t2 - t1).count();
+    state.SetIterationTime(std::chrono::duration<double>(t2 - t1).count());
+  }
+  state.counters["reference_s"] = t_ref / static_cast<double>(state.iterations());
+  state.counters["reference_over_fast"] = t_ref / t_fast;
 }
 
 void BM_Sweep(benchmark::State& state) {
@@ -51,7 +103,9 @@ void BM_Sweep(benchmark::State& state) {
                                                       benchmark::Counter::kIsRate);
 }
 
-BENCHMARK(BM_AmrDefaultEndToEnd)->Unit(benchmark::kSecond)->Iterations(3);
+BENCHMARK(BM_EndToEnd)->DenseRange(0, 2)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_SimulateOnly)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime();
+BENCHMARK(BM_ReferenceOverFast)->Unit(benchmark::kMillisecond)->Iterations(2)->UseManualTime();
 BENCHMARK(BM_Sweep)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->Iterations(2)->UseRealTime();
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "compensator/lagging_domain.h"
 
 #include <cmath>
+#include <limits>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -141,56 +142,65 @@ std::vector<double> InverseState(const LaggingDomainParams& f, std::span<const d
 }
 
 template <typename T>
-LaggingDomainModel<T>::LaggingDomainModel(const LaggingDomainParams& p) {
+LaggingDomainCoefficients<T>::LaggingDomainCoefficients(const LaggingDomainParams& p) {
   std::string why;
   if (!p.IsValid(&why)) throw std::invalid_argument("Lagging-domain parameters: " + why);
-  phi_.assign(p.phi.begin(), p.phi.end());
-  w_.assign(p.w.begin(), p.w.end());
-  d_.assign(p.phi.size(), T(0));
-  period_ = static_cast<T>(p.period);
-  half_period_ = period_ / T(2);
-  mod_.assign(p.modulation.begin(), p.modulation.end());
-  cells_ = static_cast<T>(mod_.size());
+  phi.assign(p.phi.begin(), p.phi.end());
+  w.assign(p.w.begin(), p.w.end());
+  period = static_cast<T>(p.period > 0 ? p.period : 0.0);
+  wrap_hi = p.period > 0 ? period / T(2) : std::numeric_limits<T>::infinity();
+  wrap_lo = p.period > 0 ? -(period / T(2)) : -std::numeric_limits<T>::infinity();
+  modulation.assign(p.modulation.begin(), p.modulation.end());
+  cells = static_cast<T>(modulation.size());
+}
+
+template struct LaggingDomainCoefficients<float>;
+template struct LaggingDomainCoefficients<double>;
+
+template <typename T>
+LaggingDomainModel<T>::LaggingDomainModel(const LaggingDomainParams& p) : c_(p) {
+  s_.d.assign(c_.size(), T(0));
 }
 
 template <typename T>
 void LaggingDomainModel<T>::ResetNeutral(T u0) {
-  for (auto& d : d_) d = T(0);
-  u_prev_ = u0;
+  for (auto& d : s_.d) d = T(0);
+  s_.u_prev = u0;
 }
 
 template <typename T>
 void LaggingDomainModel<T>::ResetState(std::span<const double> d, T u0) {
-  if (d.size() != d_.size()) {
+  const std::vector<T>& phi = c_.phi;
+  if (d.size() != s_.d.size()) {
     throw std::invalid_argument("initial state has " + std::to_string(d.size()) +
-                                " lags; expected N = " + std::to_string(d_.size()));
+                                " lags; expected N = " + std::to_string(s_.d.size()));
   }
-  for (size_t i = 0; i < d_.size(); ++i) {
+  for (size_t i = 0; i < s_.d.size(); ++i) {
     const T di = static_cast<T>(d[i]);
-    if (!(std::abs(di) <= phi_[i] * T(1 + 1e-6))) {
+    if (!(std::abs(di) <= phi[i] * T(1 + 1e-6))) {
       throw std::invalid_argument("initial lag d[" + std::to_string(i) +
                                   "] = " + std::to_string(d[i]) + " exceeds phi[" +
                                   std::to_string(i) + "]; expected |d_i| <= phi_i");
     }
-    d_[i] = di > phi_[i] ? phi_[i] : (di < -phi_[i] ? -phi_[i] : di);
+    s_.d[i] = di > phi[i] ? phi[i] : (di < -phi[i] ? -phi[i] : di);
   }
-  u_prev_ = u0;
+  s_.u_prev = u0;
 }
 
 template <typename T>
 void LaggingDomainModel<T>::ResetDemagnetized(T u0, uint64_t seed) {
   std::mt19937_64 rng(seed);  // the engine's sequence is fixed by the standard
-  for (size_t i = 0; i < d_.size(); ++i) {
+  for (size_t i = 0; i < s_.d.size(); ++i) {
     const double unit = UnitFromBits(rng());  // [0, 1)
-    d_[i] = static_cast<T>((2.0 * unit - 1.0) * static_cast<double>(phi_[i]));
+    s_.d[i] = static_cast<T>((2.0 * unit - 1.0) * static_cast<double>(c_.phi[i]));
   }
-  u_prev_ = u0;
+  s_.u_prev = u0;
 }
 
 template <typename T>
 T LaggingDomainModel<T>::Estimate() const {
   T e = T(0);
-  for (size_t i = 0; i < d_.size(); ++i) e += w_[i] * d_[i];
+  for (size_t i = 0; i < s_.d.size(); ++i) e += c_.w[i] * s_.d[i];
   return e;
 }
 

@@ -70,7 +70,71 @@ LaggingDomainParams InverseOf(const LaggingDomainParams& forward);
 //   d'_i = S_i d_i - sum_{j<=i} w_j d_j.
 std::vector<double> InverseState(const LaggingDomainParams& forward, std::span<const double> d);
 
-// Streaming model. Allocates in its constructor only; Update() is allocation-free.
+// The Model/Data split of the recursion (as EncoderModel/EncoderState on the simulator side):
+// LaggingDomainCoefficients are the parameters in the form the recursion uses, built once and
+// shared; LaggingDomainLags are what changes sample by sample. The streaming model below and the
+// batch paths (compensator/batch) both run on these, so there is one definition of the input
+// step and of the modulation cell.
+template <typename T>
+struct LaggingDomainCoefficients {
+  // Throws std::invalid_argument when params.IsValid() is false.
+  explicit LaggingDomainCoefficients(const LaggingDomainParams& params);
+  std::vector<T> phi, w, modulation;
+  T period = T(0);  // 0 = the input does not wrap
+  // The step is taken as its shortest equivalent beyond these (+-period/2, or +-infinity
+  // without wrapping), so that the selects below never fire without a period.
+  T wrap_hi = T(0), wrap_lo = T(0);
+  T cells = T(0);  // modulation cells M (0 = none)
+
+  size_t size() const { return phi.size(); }
+  // The input step from prev to u.
+  T Step(T prev, T u) const {
+    const T dl = u - prev;
+    return dl >= wrap_hi ? dl - period : (dl < wrap_lo ? dl + period : dl);
+  }
+  // The modulation cell of input u: floor(u / period * M) within [0, M). The same float
+  // expression as the freestanding core's, so that host and firmware pick the same cell.
+  size_t ModulationCell(T u) const {
+    const T t = u / period * cells;
+    long j = static_cast<long>(t);
+    if (t < T(0) && static_cast<T>(j) != t) --j;  // floor
+    const long m = static_cast<long>(modulation.size());
+    j %= m;
+    return static_cast<size_t>(j < 0 ? j + m : j);
+  }
+};
+
+template <typename T>
+struct LaggingDomainLags {
+  std::vector<T> d;  // relative lags d_i = D_i - u [input unit]
+  T u_prev = T(0);   // the last input
+};
+
+// One sample: advances the lags to input u and returns e_hat(u) [input unit]. Allocation-free.
+template <typename T>
+inline T UpdateLags(const LaggingDomainCoefficients<T>& c, LaggingDomainLags<T>& s, T u) {
+  const T delta = c.Step(s.u_prev, u);
+  s.u_prev = u;
+  // Local restrict pointers: the lags never alias the parameters, so the clamp loop vectorizes.
+  T* __restrict d = s.d.data();
+  const T* __restrict phi = c.phi.data();
+  const T* __restrict w = c.w.data();
+  const size_t n = s.d.size();
+  T e = T(0);
+  for (size_t i = 0; i < n; ++i) {
+    const T di = std::min(std::max(d[i] - delta, -phi[i]), phi[i]);
+    d[i] = di;
+    e += w[i] * di;
+  }
+  if (!c.modulation.empty()) e *= c.modulation[c.ModulationCell(u)];
+  return e;
+}
+
+extern template struct LaggingDomainCoefficients<float>;
+extern template struct LaggingDomainCoefficients<double>;
+
+// Streaming model: coefficients and lags together. Allocates in its constructor only; Update()
+// is allocation-free.
 template <typename T>
 class LaggingDomainModel {
  public:
@@ -84,51 +148,20 @@ class LaggingDomainModel {
   void ResetDemagnetized(T u0, uint64_t seed);
 
   // Advances to input u [input unit] and returns e_hat(u) [input unit].
-  T Update(T u) {
-    T delta = u - u_prev_;
-    if (period_ > T(0)) {
-      if (delta >= half_period_)
-        delta -= period_;
-      else if (delta < -half_period_)
-        delta += period_;
-    }
-    u_prev_ = u;
-    // Local restrict pointers: the lags never alias the parameters, so the clamp loop vectorizes.
-    T* __restrict d = d_.data();
-    const T* __restrict phi = phi_.data();
-    const T* __restrict w = w_.data();
-    const size_t n = d_.size();
-    T e = T(0);
-    for (size_t i = 0; i < n; ++i) {
-      const T di = std::min(std::max(d[i] - delta, -phi[i]), phi[i]);
-      d[i] = di;
-      e += w[i] * di;
-    }
-    if (!mod_.empty()) e *= mod_[ModulationCell(u)];
-    return e;
-  }
-  // The modulation cell of input u: floor(u / period * M) within [0, M). The same float
-  // expression as the freestanding core's, so that host and firmware pick the same cell.
-  size_t ModulationCell(T u) const {
-    const T t = u / period_ * cells_;
-    long j = static_cast<long>(t);
-    if (t < T(0) && static_cast<T>(j) != t) --j;  // floor
-    const long m = static_cast<long>(mod_.size());
-    j %= m;
-    return static_cast<size_t>(j < 0 ? j + m : j);
-  }
+  T Update(T u) { return UpdateLags(c_, s_, u); }
+  size_t ModulationCell(T u) const { return c_.ModulationCell(u); }
 
   // Current error estimate sum_i w_i d_i [input unit].
   T Estimate() const;
   // Relative lags d_i = D_i - u [input unit].
-  std::span<const T> lags() const { return d_; }
-  int num_domains() const { return static_cast<int>(d_.size()); }
-  T period() const { return period_; }
+  std::span<const T> lags() const { return s_.d; }
+  int num_domains() const { return static_cast<int>(s_.d.size()); }
+  T period() const { return c_.period; }
+  const LaggingDomainCoefficients<T>& coefficients() const { return c_; }
 
  private:
-  std::vector<T> phi_, w_, d_, mod_;
-  T period_, half_period_, cells_ = T(0);
-  T u_prev_ = T(0);
+  LaggingDomainCoefficients<T> c_;
+  LaggingDomainLags<T> s_;
 };
 
 extern template class LaggingDomainModel<float>;

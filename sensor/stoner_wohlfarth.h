@@ -102,7 +102,7 @@ constexpr size_t kMomentBlock = 64;
 // bits on every level), warm-started from the previous field.
 class QuasiStaticSolver {
  public:
-  explicit QuasiStaticSolver(const SwFilm& film, SimdLevel level = SimdLevel::kAvx512);
+  explicit QuasiStaticSolver(const SwFilm& film, SimdLevel level = kDefaultGrainKernels);
   void Reset(double theta0_rad);  // every grain at theta0
   void Reset(std::vector<double> theta);
   // Moves to the in-plane field h [A/m]; returns how many grains jumped irreversibly.

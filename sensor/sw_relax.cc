@@ -58,7 +58,6 @@ XMR_ALWAYS_INLINE int RelaxLanes(const GrainArrays& g, double hs_, double hx_, d
   auto active = lane < static_cast<double>(valid);
   decltype(active) left = {};  // left the start's convex region
   V moved = zero;          // total rotation [rad]
-  V e = gr.Energy(c, s, hs, hx, hy);
   for (int it = 0; it < 2000 && Any(active); ++it) {
     const V a = s * gr.cp - c * gr.sp, b = c * gr.cp + s * gr.sp;  // sin, cos(theta - psi)
     const V grad = gr.hk * (a * b) + hs * (s * c) + (hx * s - hy * c);
@@ -72,23 +71,26 @@ XMR_ALWAYS_INLINE int RelaxLanes(const GrainArrays& g, double hs_, double hx_, d
     left = left | (active & ~convex);
     V cn, sn;
     Rotate(c, s, step, &cn, &sn);
-    V en = gr.Energy(cn, sn, hs, hx, hy);
     // Halve a Newton step that climbs (not near the minimum, where the energy is flat to
-    // rounding and Newton converges quadratically).
-    for (int k = 0; k < 40; ++k) {
-      const auto back = active & convex & (en > e) & (Abs(step) > 1e-6);
-      if (!Any(back)) break;
-      step = back ? step * 0.5 : step;
-      V cb, sb;
-      Rotate(c, s, step, &cb, &sb);
-      const V eb = gr.Energy(cb, sb, hs, hx, hy);
-      cn = back ? cb : cn;
-      sn = back ? sb : sn;
-      en = back ? eb : en;
+    // rounding and Newton converges quadratically). The energies are needed only for such
+    // steps; they are functions of (c, s), so computing them only then changes no bits.
+    if (Any(active & convex & (Abs(step) > 1e-6))) {
+      const V e = gr.Energy(c, s, hs, hx, hy);
+      V en = gr.Energy(cn, sn, hs, hx, hy);
+      for (int k = 0; k < 40; ++k) {
+        const auto back = active & convex & (en > e) & (Abs(step) > 1e-6);
+        if (!Any(back)) break;
+        step = back ? step * 0.5 : step;
+        V cb, sb;
+        Rotate(c, s, step, &cb, &sb);
+        const V eb = gr.Energy(cb, sb, hs, hx, hy);
+        cn = back ? cb : cn;
+        sn = back ? sb : sn;
+        en = back ? eb : en;
+      }
     }
     c = active ? cn : c;
     s = active ? sn : s;
-    e = active ? en : e;
     th = active ? th + step : th;
     moved = active ? moved + step : moved;
     active = active & ~(convex & (Abs(step) < kRelaxTolerance_rad));

@@ -23,6 +23,12 @@ namespace xmr::sensor {
 // the angle left after such a step is ~1e-20 rad, far below the output's resolution.
 constexpr double kRelaxTolerance_rad = 1e-7;
 
+// The level the solvers pick by default: AVX2 where the processor has it. AVX-512 gives the
+// same bits but measured slower on this kernel (film_bench: 37-42 against 42-43 M grain-steps/s
+// on one core): a vector iterates until its slowest grain converges, and 8 lanes wait longer
+// than 4.
+constexpr SimdLevel kDefaultGrainKernels = SimdLevel::kAvx2;
+
 // Grain parameters as arrays, padded to a multiple of 8 lanes (the padding never runs).
 struct GrainArrays {
   size_t n = 0;                          // grains

@@ -172,6 +172,7 @@ struct EncoderState::Impl {
   const EncoderModel::Impl& m;
   EncoderOptions opt;
   std::vector<std::unique_ptr<sensor::QuasiStaticSolver>> qs;
+  std::vector<std::unique_ptr<sensor::ReferenceQuasiStaticSolver>> ref;
   std::vector<dynamics::LlgStepper> llg;
   bool llg_started = false;  // the first sample is the start state (no integration)
   double llg_t = 0, t0 = 0, x0 = 0;
@@ -205,7 +206,8 @@ void EncoderState::Impl::Chunk(const double* x, const double* t, size_t n, Encod
   // the start state is that state.
   std::vector<double> t_eff;
   std::vector<char> integrate;
-  if (qs.empty()) {
+  const bool llg_films = qs.empty() && ref.empty();
+  if (llg_films) {
     t_eff.resize(n);
     integrate.resize(n);
     for (size_t k = 0; k < n; ++k) {
@@ -229,6 +231,19 @@ void EncoderState::Impl::Chunk(const double* x, const double* t, size_t n, Encod
     moments[g].resize(n);
     if (!qs.empty()) {
       qs[g]->Run(h_in.data(), n, moments[g].data(), opt.threads);
+      continue;
+    }
+    if (!ref.empty()) {
+      for (size_t k = 0; k < n; ++k) {
+        ref[g]->Step(h_in[k]);
+        sensor::FilmState f;
+        for (int i = 0; i < m.films[g].size(); ++i) {
+          const double th = ref[g]->theta()[static_cast<size_t>(i)];
+          f.m.emplace_back(std::cos(th), std::sin(th), 0.0);
+          f.weight.push_back(m.films[g].grains()[static_cast<size_t>(i)].weight);
+        }
+        moments[g][k] = sensor::MomentsOf(f);
+      }
       continue;
     }
     for (size_t k = 0; k < n; ++k) {
@@ -272,6 +287,11 @@ EncoderState::EncoderState(const EncoderModel& model, double x0, double t0,
   for (size_t g = 0; g < m.films.size(); ++g) {
     const Eigen::Vector2d h0 = h[static_cast<size_t>(m.layout.groups[g].loc)] + m.layout.groups[g].bias;
     const double th0 = std::atan2(h0.y(), h0.x());
+    if (m.s.solver == FilmSolver::kQuasiStatic && options.reference_solver) {
+      st.ref.push_back(std::make_unique<sensor::ReferenceQuasiStaticSolver>(m.films[g]));
+      st.ref.back()->Reset(th0);
+      continue;
+    }
     if (m.s.solver == FilmSolver::kQuasiStatic) {
       st.qs.push_back(std::make_unique<sensor::QuasiStaticSolver>(m.films[g], options.kernels));
       st.qs.back()->Reset(th0);

@@ -16,6 +16,7 @@
 
 #include "common/simd.h"
 #include "sensor/decoder.h"
+#include "sensor/sw_relax.h"
 #include "sim/scenario.h"
 
 namespace xmr::sim {
@@ -56,7 +57,10 @@ class EncoderModel {
 
 struct EncoderOptions {
   int threads = 1;  // threads across grain blocks (quasi-static, uncoupled); same bits for any
-  SimdLevel kernels = SimdLevel::kAvx512;  // grain kernels; same bits on every level
+  SimdLevel kernels = sensor::kDefaultGrainKernels;  // same bits on every level
+  // The quasi-static solver before the fast relaxation (ReferenceQuasiStaticSolver, one thread):
+  // the baseline of benchmarks and of the agreement checks. Not bit-identical to the default.
+  bool reference_solver = false;
 };
 
 class EncoderState {

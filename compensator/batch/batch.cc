@@ -25,7 +25,10 @@ namespace {
 // ---------------------------------------------------------------------------------------------
 // Shared pieces.
 
+// The coefficients of the streaming model (lagging_domain.h), with the output wrap thresholds
+// of the branch-free selects.
 struct Model {
+  LaggingDomainCoefficients<double> c;
   const double* phi;
   const double* w;
   size_t nd;
@@ -34,20 +37,20 @@ struct Model {
   double wrap_hi, wrap_lo, out_lo, out_hi;
 
   explicit Model(const LaggingDomainParams& p)
-      : phi(p.phi.data()),
-        w(p.w.data()),
-        nd(p.phi.size()),
-        period(p.period > 0 ? p.period : 0.0),
-        wrap_hi(p.period > 0 ? p.period / 2 : HUGE_VAL),
-        wrap_lo(p.period > 0 ? -p.period / 2 : -HUGE_VAL),
-        out_lo(p.period > 0 ? 0.0 : -HUGE_VAL),
-        out_hi(p.period > 0 ? p.period : HUGE_VAL) {}
+      : c(p),
+        phi(c.phi.data()),
+        w(c.w.data()),
+        nd(c.size()),
+        period(c.period),
+        wrap_hi(c.wrap_hi),
+        wrap_lo(c.wrap_lo),
+        out_lo(c.period > 0 ? 0.0 : -HUGE_VAL),
+        out_hi(c.period > 0 ? c.period : HUGE_VAL) {}
+  Model(const Model&) = delete;
+  Model& operator=(const Model&) = delete;
 
   // The input step, taken as its shortest equivalent when the input wraps.
-  double Delta(double prev, double u) const {
-    const double dl = u - prev;
-    return dl >= wrap_hi ? dl - period : (dl < wrap_lo ? dl + period : dl);
-  }
+  double Delta(double prev, double u) const { return c.Step(prev, u); }
   double Out(double u, double e) const {
     const double o = u - e;
     return o < out_lo ? o + period : (o >= out_hi ? o - period : o);

@@ -116,6 +116,23 @@ TEST(Encoder, DatasetsAreTheSameForAnyThreadCountAndKernelLevel) {
   }
 }
 
+TEST(Encoder, FastSolverGivesTheReferenceSolversDataset) {
+  const Scenario s = Small();
+  SimulateOptions o;
+  o.encoder.reference_solver = true;
+  const Simulation ref = Simulate(s, o), fast = Simulate(s);
+  double worst_y = 0, worst_m = 0;
+  for (size_t k = 0; k < ref.validation.y_deg.size(); ++k) {
+    worst_y = std::max(worst_y, std::abs(ref.validation.y_deg[k] - fast.validation.y_deg[k]));
+    worst_m = std::max(worst_m, std::abs(ref.validation.magnetization_deg[k] -
+                                         fast.validation.magnetization_deg[k]));
+  }
+  std::printf("[ measured ] fast vs reference solver: y %.3g deg, magnetization %.3g deg\n",
+              worst_y, worst_m);
+  EXPECT_LT(worst_m, 1e-9);
+  EXPECT_LT(worst_y, 1e-9);
+}
+
 TEST(Encoder, LlgStatesStreamAsWell) {
   const Scenario s = io::ParseScenario(
       "film:\n  grains: 4\n  hard_grains: 8\n  damping: 0.5\n  solver: llg\nmotion:\n  "
