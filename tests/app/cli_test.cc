@@ -1,5 +1,6 @@
 // The xmrsim command line end to end on small CSV files, and one clear error per bad input.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 
@@ -320,6 +321,22 @@ TEST_F(SimCli, RunWritesReportDatasetAndPlots) {
     EXPECT_TRUE(fs::exists(dir_ / "res" / "error_vs_position.png"));
     EXPECT_TRUE(fs::exists(dir_ / "res" / "calibration.png"));
   }
+}
+
+// The default run holds O(grains + samples x channels), not a film state per grain and sample
+// (656 MB before the streaming encoder). ctest runs each test in its own process, so the
+// children measured here are this test's.
+TEST_F(SimCli, DefaultRunStaysInSmallMemory) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "the address sanitizer's shadow memory is not the program's";
+#endif
+  auto r = Run("run");
+  ASSERT_EQ(r.code, 0) << r.err;
+  rusage u{};
+  ASSERT_EQ(getrusage(RUSAGE_CHILDREN, &u), 0);
+  const double mb = static_cast<double>(u.ru_maxrss) / 1024.0;  // Linux: kB
+  std::printf("[ measured ] xmrsim run (amr_default) peak resident memory %.1f MB\n", mb);
+  EXPECT_LT(mb, 64.0);
 }
 
 TEST_F(SimCli, SimulateStreamsTheSameFileOnAnyThreadCount) {
