@@ -70,6 +70,8 @@ bool IntegratorOptions::IsValid(std::string* why) const {
     m = "integrator max_steps must be >= 1";
   else if (!(max_step_s >= 0))
     m = "integrator max_step_s must be >= 0";
+  else if (max_order < 1 || max_order > 5)
+    m = "integrator max_order = " + std::to_string(max_order) + "; expected 1 to 5";
   if (why) *why = m;
   return m.empty();
 }
@@ -154,6 +156,7 @@ void CvodeIntegrator::Reset(double t0, const double* y0) {
     Check(CVodeSetMaxErrTestFails(m.mem, 30), "CVodeSetMaxErrTestFails");
     Check(CVodeSetMaxConvFails(m.mem, 30), "CVodeSetMaxConvFails");
     if (m.opt.max_step_s > 0) Check(CVodeSetMaxStep(m.mem, m.opt.max_step_s), "CVodeSetMaxStep");
+    if (m.opt.max_order < 5) Check(CVodeSetMaxOrd(m.mem, m.opt.max_order), "CVodeSetMaxOrd");
     m.initialized = true;
   } else {
     Check(CVodeReInit(m.mem, t0, m.y), "CVodeReInit");

@@ -36,6 +36,10 @@ struct IntegratorOptions {
   long max_steps = 1000000;  // per AdvanceTo call
   double max_step_s = 0.0;   // largest step [s]; 0 = no limit
   bool banded = true;        // use the banded solver when the system declares a bandwidth
+  // Highest BDF order (1-5). BDF of order 1 and 2 is A-stable; orders 3-5 are not stable for
+  // the lightly damped oscillations of precession (eigenvalues near the imaginary axis) unless
+  // the step resolves them, so a slowly driven LLG film runs at order 2 with steps of a sample.
+  int max_order = 5;
   bool IsValid(std::string* why) const;
 };
 

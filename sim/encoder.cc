@@ -300,7 +300,8 @@ EncoderState::EncoderState(const EncoderModel& model, double x0, double t0,
     dynamics::IntegratorOptions io;
     io.rtol = 1e-6;  // angles to ~1e-6 rad; the quasi-static comparison is 0.05 deg
     io.atol = 1e-8;
-    io.max_step_s = 1e-6;  // catches the onset of a switching event between samples
+    io.max_step_s = 0;  // steps end at every sample (the stop time): no absolute bound
+    io.max_order = 2;   // A-stable: steps of a sample over the ringing of hard grains
     st.llg.emplace_back(m.films[g], io);
     st.llg.back().Reset(t0, Eigen::Vector3d(h0.x(), h0.y(), 0.0),
                         std::vector<Eigen::Vector3d>(

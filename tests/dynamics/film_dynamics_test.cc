@@ -138,6 +138,42 @@ TEST(Llg, SlowSweepAgreesWithTheQuasiStaticSolver) {
   EXPECT_LT(worst * 180 / kPi, 0.1);
 }
 
+// A slowly rotating field (10 turns/s, 36 samples a turn) on a film with hard grains that
+// switch (H_K 10-30 mT in 16 mT): at BDF order 2 (A-stable) the steps may span a whole sample;
+// they give the same magnetization as steps bounded to 1 us, in a quarter of the steps.
+TEST(Llg, SlowDriveAtOrderTwoNeedsNoStepBound) {
+  sensor::FilmOptions o;
+  o.grains = 6;
+  o.easy_axis = sensor::EasyAxisDistribution::kIsotropic;
+  o.hk_median_A_per_m = 20e-3 / kMu0;
+  o.hk_sigma = 0.4;
+  const sensor::SwFilm film(o);
+  FieldSchedule s;
+  const double h = 16e-3 / kMu0;
+  for (int k = 0; k <= 72; ++k) {
+    const double phi = 2 * kPi * k / 36.0;
+    s.t_s.push_back(k / 360.0);
+    s.h_A_per_m.emplace_back(h * std::cos(phi), h * std::sin(phi), 0.0);
+  }
+  const std::vector<Eigen::Vector3d> m0(6, Eigen::Vector3d(1, 0, 0));
+  IntegratorOptions free, bounded;
+  free.rtol = bounded.rtol = 1e-6;
+  free.atol = bounded.atol = 1e-8;
+  free.max_order = bounded.max_order = 2;
+  bounded.max_step_s = 1e-6;
+  const auto a = IntegrateLlg(film, s, m0, free), b = IntegrateLlg(film, s, m0, bounded);
+  double worst = 0;
+  for (size_t k = 0; k < a.m.size(); ++k)
+    for (int i = 0; i < 6; ++i) worst = std::max(worst, (a.m[k][i] - b.m[k][i]).norm());
+  std::printf("[ measured ] %ld steps free, %ld bounded to 1 us; worst |dm| %.3g\n",
+              a.stats.steps, b.stats.steps, worst);
+  EXPECT_LT(worst, 1e-4);
+  EXPECT_LT(a.stats.steps * 3, b.stats.steps);
+  IntegratorOptions bad;
+  bad.max_order = 6;
+  EXPECT_FALSE(bad.IsValid(nullptr));
+}
+
 TEST(JilesAtherton, BenchmarkLoop) {
   const sensor::JilesAthertonParams p;
   FieldSchedule s;
