@@ -152,29 +152,71 @@ LlgTrajectory IntegrateLlg(const sensor::SwFilm& film, const FieldSchedule& s,
   return out;
 }
 
+struct JilesAthertonStepper::Impl {
+  Impl(const sensor::JilesAthertonParams& p, const IntegratorOptions& o) : ode(p), integ(ode, o) {}
+  JaOde ode;
+  CvodeIntegrator integ;
+  double y[3] = {0, 0, 0};
+};
+
+JilesAthertonStepper::JilesAthertonStepper(const sensor::JilesAthertonParams& p,
+                                           const IntegratorOptions& options) {
+  std::string why;
+  if (!p.IsValid(&why)) throw std::invalid_argument(why);
+  impl_ = std::make_unique<Impl>(p, options);
+}
+JilesAthertonStepper::~JilesAthertonStepper() = default;
+JilesAthertonStepper::JilesAthertonStepper(JilesAthertonStepper&&) noexcept = default;
+
+void JilesAthertonStepper::Reset(double t0, const Eigen::Vector3d& h0, const Eigen::Vector3d& m0) {
+  if (!std::isfinite(t0) || !h0.allFinite() || !m0.allFinite())
+    throw std::invalid_argument("Jiles-Atherton: the start time, field and state must be finite");
+  impl_->y[0] = m0.x();
+  impl_->y[1] = m0.y();
+  impl_->y[2] = m0.z();
+  impl_->integ.Reset(t0, impl_->y);
+  t_ = t0;
+  h_ = h0;
+  last_rate_ = Eigen::Vector3d::Zero();
+  moved_ = false;
+}
+
+void JilesAthertonStepper::Advance(double t1, const Eigen::Vector3d& h1) {
+  if (!std::isfinite(t1) || !h1.allFinite())
+    throw std::invalid_argument("Jiles-Atherton: a sample's time or field is not finite");
+  if (!(t1 > t_))
+    throw std::invalid_argument("Jiles-Atherton: the time of a sample does not increase");
+  Segment& seg = impl_->ode.seg;
+  seg.t0 = t_;
+  seg.t1 = t1;
+  seg.h0 = h_;
+  seg.rate = (h1 - h_) / (t1 - t_);
+  if (moved_ && seg.rate.dot(last_rate_) <= 0) impl_->integ.Reset(t_, impl_->y);
+  last_rate_ = seg.rate;
+  moved_ = true;
+  impl_->integ.AdvanceTo(t1, impl_->y);
+  t_ = t1;
+  h_ = h1;
+}
+
+Eigen::Vector3d JilesAthertonStepper::m_A_per_m() const {
+  return {impl_->y[0], impl_->y[1], impl_->y[2]};
+}
+IntegratorStats JilesAthertonStepper::stats() const { return impl_->integ.stats(); }
+
 JilesAthertonTrajectory IntegrateJilesAtherton(const sensor::JilesAthertonParams& p,
                                                const FieldSchedule& s, const Eigen::Vector3d& m0,
                                                const IntegratorOptions& options) {
-  std::string why;
-  if (!p.IsValid(&why)) throw std::invalid_argument(why);
   s.Validate();
-  JaOde ode(p);
-  CvodeIntegrator integ(ode, options);
-  double y[3] = {m0.x(), m0.y(), m0.z()};
+  JilesAthertonStepper stepper(p, options);
+  stepper.Reset(s.t_s[0], s.h_A_per_m[0], m0);
   JilesAthertonTrajectory out;
-  integ.Reset(s.t_s[0], y);
   out.m_A_per_m.push_back(m0);
-  Eigen::Vector3d last_rate = Eigen::Vector3d::Zero();
   for (size_t k = 0; k + 1 < s.t_s.size(); ++k) {
-    ode.seg.Set(s, k);
-    // A reversal of the field flips the irreversible branch, a true kink of the right-hand side:
-    // restart the multistep history there rather than step across it.
-    if (k > 0 && ode.seg.rate.dot(last_rate) <= 0) integ.Reset(s.t_s[k], y);
-    last_rate = ode.seg.rate;
-    integ.AdvanceTo(s.t_s[k + 1], y);
-    out.m_A_per_m.emplace_back(y[0], y[1], y[2]);
+    stepper.Advance(s.t_s[k + 1], s.h_A_per_m[k + 1]);
+    out.m_A_per_m.push_back(stepper.m_A_per_m());
   }
-  out.stats = integ.stats();
+  out.stats = stepper.stats();
   return out;
 }
 

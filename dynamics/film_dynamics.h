@@ -56,6 +56,28 @@ struct JilesAthertonTrajectory {
   IntegratorStats stats;
 };
 
+// Jiles-Atherton advanced sample by sample (the streaming form of IntegrateJilesAtherton).
+class JilesAthertonStepper {
+ public:
+  JilesAthertonStepper(const sensor::JilesAthertonParams& params, const IntegratorOptions& options);
+  ~JilesAthertonStepper();
+  JilesAthertonStepper(JilesAthertonStepper&&) noexcept;
+  void Reset(double t0_s, const Eigen::Vector3d& h0, const Eigen::Vector3d& m0_A_per_m);
+  // Integrates to t1 > time() with the field going linearly to h1; a reversal of the field's
+  // direction of change restarts the multistep history (a kink of the right-hand side).
+  void Advance(double t1_s, const Eigen::Vector3d& h1);
+  double time() const { return t_; }
+  Eigen::Vector3d m_A_per_m() const;
+  IntegratorStats stats() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  double t_ = 0;
+  Eigen::Vector3d h_ = Eigen::Vector3d::Zero(), last_rate_ = Eigen::Vector3d::Zero();
+  bool moved_ = false;
+};
+
 JilesAthertonTrajectory IntegrateJilesAtherton(const sensor::JilesAthertonParams& params,
                                                const FieldSchedule& schedule,
                                                const Eigen::Vector3d& m0,
