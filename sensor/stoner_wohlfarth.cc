@@ -188,7 +188,7 @@ double FollowMinimum(const SwFilm& film, int i, double th, const Eigen::Vector2d
 
 QuasiStaticSolver::QuasiStaticSolver(const SwFilm& film, SimdLevel level)
     : film_(film), level_(SupportedSimd(level)) {
-  const size_t n = static_cast<size_t>(film.size()), padded = (n + 7) / 8 * 8;
+  const size_t n = static_cast<size_t>(film.size()), padded = (n + 15) / 16 * 16;
   g_.n = n;
   g_.hk.assign(padded, 0.0);
   g_.cpsi.assign(padded, 1.0);

@@ -42,73 +42,105 @@ struct Grain {
   }
 };
 
-template <class V>
+// G vectors of W lanes side by side: each lane runs its own iteration (a lane that has
+// converged is frozen by the selects), and independent vectors hide the latency of the
+// iteration's dependency chain (division, rotation, energy).
+template <class V, int G>
 XMR_ALWAYS_INLINE int RelaxLanes(const GrainArrays& g, double hs_, double hx_, double hy_,
                                  const GrainStates& from, GrainStates& to, size_t i, size_t valid) {
   constexpr int W = simd::kLanes<V>;
   constexpr double kMaxStep = 0.02;  // [rad], as FollowMinimum
+  using M = decltype(V{} < V{});
   const V hs = Splat<V>(hs_), hx = Splat<V>(hx_), hy = Splat<V>(hy_);
-  const V zero = Splat<V>(0.0);
-  const Grain<V> gr{Load<V>(g.hk.data() + i), Load<V>(g.cpsi.data() + i),
-                    Load<V>(g.spsi.data() + i)};
-  V c = Load<V>(from.c.data() + i), s = Load<V>(from.s.data() + i);
-  V th = Load<V>(from.theta.data() + i);
-  V lane;
-  for (int l = 0; l < W; ++l) lane[l] = l;
-  auto active = lane < static_cast<double>(valid);
-  decltype(active) left = {};  // left the start's convex region
-  V moved = zero;          // total rotation [rad]
-  for (int it = 0; it < 2000 && Any(active); ++it) {
-    const V a = s * gr.cp - c * gr.sp, b = c * gr.cp + s * gr.sp;  // sin, cos(theta - psi)
-    const V grad = gr.hk * (a * b) + hs * (s * c) + (hx * s - hy * c);
-    const V stiff = gr.hk * (b * b - a * a) + hs * (c * c - s * s) + (hx * c + hy * s);
-    const auto convex = stiff > 0.0;
-    V newton = -grad / stiff;
-    newton = newton > kMaxStep ? Splat<V>(kMaxStep) : newton;
-    newton = newton < -kMaxStep ? Splat<V>(-kMaxStep) : newton;
-    const V downhill = grad > 0.0 ? Splat<V>(-kMaxStep) : Splat<V>(kMaxStep);
-    V step = convex ? newton : downhill;
-    left = left | (active & ~convex);
-    V cn, sn;
-    Rotate(c, s, step, &cn, &sn);
+  Grain<V> gr[G];
+  V c[G], s[G], th[G], moved[G];
+  M active[G], left[G], real[G];
+  for (int q = 0; q < G; ++q) {
+    const size_t o = i + static_cast<size_t>(q * W);
+    gr[q] = Grain<V>{Load<V>(g.hk.data() + o), Load<V>(g.cpsi.data() + o),
+                     Load<V>(g.spsi.data() + o)};
+    c[q] = Load<V>(from.c.data() + o);
+    s[q] = Load<V>(from.s.data() + o);
+    th[q] = Load<V>(from.theta.data() + o);
+    moved[q] = Splat<V>(0.0);  // total rotation [rad]
+    V lane;
+    for (int l = 0; l < W; ++l) lane[l] = q * W + l;
+    real[q] = lane < static_cast<double>(valid);
+    active[q] = real[q];
+    left[q] = M{};  // left the start's convex region
+  }
+  for (int it = 0; it < 2000; ++it) {
+    M any = active[0];
+    for (int q = 1; q < G; ++q) any = any | active[q];
+    if (!Any(any)) break;
+    V step[G], cn[G], sn[G];
+    M convex[G], need = M{};
+    for (int q = 0; q < G; ++q) {
+      const Grain<V>& r = gr[q];
+      const V a = s[q] * r.cp - c[q] * r.sp, b = c[q] * r.cp + s[q] * r.sp;  // sin, cos(th - psi)
+      const V grad = r.hk * (a * b) + hs * (s[q] * c[q]) + (hx * s[q] - hy * c[q]);
+      const V stiff =
+          r.hk * (b * b - a * a) + hs * (c[q] * c[q] - s[q] * s[q]) + (hx * c[q] + hy * s[q]);
+      convex[q] = stiff > 0.0;
+      V newton = -grad / stiff;
+      newton = newton > kMaxStep ? Splat<V>(kMaxStep) : newton;
+      newton = newton < -kMaxStep ? Splat<V>(-kMaxStep) : newton;
+      const V downhill = grad > 0.0 ? Splat<V>(-kMaxStep) : Splat<V>(kMaxStep);
+      step[q] = convex[q] ? newton : downhill;
+      left[q] = left[q] | (active[q] & ~convex[q]);
+      Rotate(c[q], s[q], step[q], &cn[q], &sn[q]);
+      need = need | (active[q] & convex[q] & (Abs(step[q]) > 1e-6));
+    }
     // Halve a Newton step that climbs (not near the minimum, where the energy is flat to
     // rounding and Newton converges quadratically). The energies are needed only for such
     // steps; they are functions of (c, s), so computing them only then changes no bits.
-    if (Any(active & convex & (Abs(step) > 1e-6))) {
-      const V e = gr.Energy(c, s, hs, hx, hy);
-      V en = gr.Energy(cn, sn, hs, hx, hy);
+    if (Any(need)) {
+      V e[G], en[G];
+      for (int q = 0; q < G; ++q) {
+        e[q] = gr[q].Energy(c[q], s[q], hs, hx, hy);
+        en[q] = gr[q].Energy(cn[q], sn[q], hs, hx, hy);
+      }
       for (int k = 0; k < 40; ++k) {
-        const auto back = active & convex & (en > e) & (Abs(step) > 1e-6);
-        if (!Any(back)) break;
-        step = back ? step * 0.5 : step;
-        V cb, sb;
-        Rotate(c, s, step, &cb, &sb);
-        const V eb = gr.Energy(cb, sb, hs, hx, hy);
-        cn = back ? cb : cn;
-        sn = back ? sb : sn;
-        en = back ? eb : en;
+        M back[G], any_back = M{};
+        for (int q = 0; q < G; ++q) {
+          back[q] = active[q] & convex[q] & (en[q] > e[q]) & (Abs(step[q]) > 1e-6);
+          any_back = any_back | back[q];
+        }
+        if (!Any(any_back)) break;
+        for (int q = 0; q < G; ++q) {
+          step[q] = back[q] ? step[q] * 0.5 : step[q];
+          V cb, sb;
+          Rotate(c[q], s[q], step[q], &cb, &sb);
+          const V eb = gr[q].Energy(cb, sb, hs, hx, hy);
+          cn[q] = back[q] ? cb : cn[q];
+          sn[q] = back[q] ? sb : sn[q];
+          en[q] = back[q] ? eb : en[q];
+        }
       }
     }
-    c = active ? cn : c;
-    s = active ? sn : s;
-    th = active ? th + step : th;
-    moved = active ? moved + step : moved;
-    active = active & ~(convex & (Abs(step) < kRelaxTolerance_rad));
+    for (int q = 0; q < G; ++q) {
+      c[q] = active[q] ? cn[q] : c[q];
+      s[q] = active[q] ? sn[q] : s[q];
+      th[q] = active[q] ? th[q] + step[q] : th[q];
+      moved[q] = active[q] ? moved[q] + step[q] : moved[q];
+      active[q] = active[q] & ~(convex[q] & (Abs(step[q]) < kRelaxTolerance_rad));
+    }
   }
-  // Back onto the unit circle (rotations drift by rounding); sqrt rounds correctly on every
-  // level.
-  V norm;
-  for (int l = 0; l < W; ++l) norm[l] = std::sqrt(c[l] * c[l] + s[l] * s[l]);
-  c = c / norm;
-  s = s / norm;
-  const auto jumped = left & (Abs(moved) > 0.05);
   int jumps = 0;
-  for (int l = 0; l < W; ++l) jumps += jumped[l] != 0 ? 1 : 0;
-  // Padding lanes keep their values.
-  const auto real = lane < static_cast<double>(valid);
-  Store(to.c.data() + i, real ? c : Load<V>(from.c.data() + i));
-  Store(to.s.data() + i, real ? s : Load<V>(from.s.data() + i));
-  Store(to.theta.data() + i, real ? th : Load<V>(from.theta.data() + i));
+  for (int q = 0; q < G; ++q) {
+    // Back onto the unit circle (rotations drift by rounding); sqrt rounds correctly on every
+    // level.
+    V norm;
+    for (int l = 0; l < W; ++l) norm[l] = std::sqrt(c[q][l] * c[q][l] + s[q][l] * s[q][l]);
+    const V cq = c[q] / norm, sq = s[q] / norm;
+    const M jumped = left[q] & (Abs(moved[q]) > 0.05);
+    for (int l = 0; l < W; ++l) jumps += jumped[l] != 0 ? 1 : 0;
+    // Padding lanes keep their values.
+    const size_t o = i + static_cast<size_t>(q * W);
+    Store(to.c.data() + o, real[q] ? cq : Load<V>(from.c.data() + o));
+    Store(to.s.data() + o, real[q] ? sq : Load<V>(from.s.data() + o));
+    Store(to.theta.data() + o, real[q] ? th[q] : Load<V>(from.theta.data() + o));
+  }
   return jumps;
 }
 
@@ -116,10 +148,11 @@ template <class V>
 XMR_ALWAYS_INLINE int RelaxRange(const GrainArrays& g, double hs, double hx, double hy,
                                  const GrainStates& from, GrainStates& to, size_t begin,
                                  size_t end) {
-  constexpr size_t W = simd::kLanes<V>;
+  constexpr int G = 2;
+  constexpr size_t W = simd::kLanes<V> * G;
   int jumps = 0;
   for (size_t i = begin; i < end; i += W)
-    jumps += RelaxLanes<V>(g, hs, hx, hy, from, to, i, std::min(W, end - i));
+    jumps += RelaxLanes<V, G>(g, hs, hx, hy, from, to, i, std::min(W, end - i));
   return jumps;
 }
 

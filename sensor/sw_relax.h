@@ -24,12 +24,12 @@ namespace xmr::sensor {
 constexpr double kRelaxTolerance_rad = 1e-7;
 
 // The level the solvers pick by default: AVX2 where the processor has it. AVX-512 gives the
-// same bits but measured slower on this kernel (film_bench: 37-42 against 42-43 M grain-steps/s
+// same bits but measured slower on this kernel (film_bench: 35-37 against 56 M grain-steps/s
 // on one core): a vector iterates until its slowest grain converges, and 8 lanes wait longer
 // than 4.
 constexpr SimdLevel kDefaultGrainKernels = SimdLevel::kAvx2;
 
-// Grain parameters as arrays, padded to a multiple of 8 lanes (the padding never runs).
+// Grain parameters as arrays, padded to a multiple of 16 lanes (the padding never runs).
 struct GrainArrays {
   size_t n = 0;                          // grains
   std::vector<double> hk, cpsi, spsi;    // H_K [A/m]; cos, sin of the easy axis
@@ -41,7 +41,7 @@ struct GrainStates {
   std::vector<double> c, s, theta;  // unit vector and unwrapped angle [rad]
 };
 
-// Relaxes grains [begin, end) (begin a multiple of 8) in the in-plane field (hx, hy) [A/m] with
+// Relaxes grains [begin, end) (begin a multiple of 16) in the in-plane field (hx, hy) [A/m] with
 // shape field hs [A/m], starting from `from` and writing to `to` (they may be the same).
 // Returns how many grains jumped irreversibly.
 int RelaxGrains(const GrainArrays& g, double hs, double hx, double hy, const GrainStates& from,
