@@ -26,6 +26,7 @@ void StringAttr(H5::H5Object& obj, const char* name, const std::string& value) {
 struct Column {
   H5::DataSet ds;
   hsize_t cols = 1, rows = 0;
+  int rank = 1;
   void Append(const double* data, hsize_t n) {
     if (n == 0) return;
     const hsize_t dims[2] = {rows + n, cols};
@@ -33,22 +34,22 @@ struct Column {
     H5::DataSpace file = ds.getSpace();
     const hsize_t start[2] = {rows, 0}, count[2] = {n, cols};
     file.selectHyperslab(H5S_SELECT_SET, count, start);
-    H5::DataSpace mem(cols == 1 ? 1 : 2, count);
+    H5::DataSpace mem(rank, count);
     ds.write(data, H5::PredType::NATIVE_DOUBLE, mem, file);
     rows += n;
   }
 };
 
 Column MakeColumn(H5::Group& g, const char* name, hsize_t cols, const char* units,
-                  const char* description) {
-  const int rank = cols == 1 ? 1 : 2;
+                  const char* description, bool matrix = false) {
+  const int rank = cols == 1 && !matrix ? 1 : 2;
   const hsize_t dims[2] = {0, cols}, maxdims[2] = {H5S_UNLIMITED, cols};
   H5::DataSpace space(rank, dims, maxdims);
   H5::DSetCreatPropList dcpl;
   H5Pset_obj_track_times(dcpl.getId(), false);
   const hsize_t chunk[2] = {kHdf5ChunkRows, cols};
   dcpl.setChunk(rank, chunk);
-  Column c{g.createDataSet(name, H5::PredType::IEEE_F64LE, space, dcpl), cols, 0};
+  Column c{g.createDataSet(name, H5::PredType::IEEE_F64LE, space, dcpl), cols, 0, rank};
   StringAttr(c.ds, "units", units);
   StringAttr(c.ds, "description", description);
   return c;
@@ -56,7 +57,7 @@ Column MakeColumn(H5::Group& g, const char* name, hsize_t cols, const char* unit
 
 struct SegmentColumns {
   H5::Group group;
-  Column time, position, x, y, y_comp, field, magnetization, signals;
+  Column time, position, x, y, y_comp, field, magnetization, amplitude, saturation, signals;
   bool with_y_comp = false;
 };
 
@@ -69,8 +70,8 @@ hid_t CreateGroup(H5::H5File& f, const char* name) {
   return gid;
 }
 
-void OpenSegment(H5::H5File& f, const char* name, const char* what, bool with_y_comp,
-                 SegmentColumns* s) {
+void OpenSegment(H5::H5File& f, const char* name, const char* what,
+                 const std::vector<std::string>& films, bool with_y_comp, SegmentColumns* s) {
   const hid_t gid = CreateGroup(f, name);
   s->group = H5::Group(gid);  // takes its own reference; ours is released below
   H5Gclose(gid);
@@ -87,8 +88,16 @@ void OpenSegment(H5::H5File& f, const char* name, const char* what, bool with_y_
         MakeColumn(g, "y_comp", 1, "deg", "compensated output, electrical angle, [0, 360)");
   s->field = MakeColumn(g, "field", 3, "A/m",
                         "applied field at the chip centre (x along, y across, z up)");
-  s->magnetization = MakeColumn(g, "magnetization_angle", 1, "deg",
-                                "film mean magnetization angle, film frame");
+  s->magnetization = MakeColumn(g, "magnetization_angle", films.size(), "deg",
+                                "mean magnetization angle of each film (column), film frame",
+                                true);
+  std::string list;
+  for (const auto& d : films) list += (list.empty() ? "" : "; ") + d;
+  StringAttr(s->magnetization.ds, "films", list);
+  s->amplitude = MakeColumn(g, "amplitude_ratio", 1, "1",
+                            "vector length of the readings over a saturated film's amplitude");
+  s->saturation =
+      MakeColumn(g, "film_saturation", 1, "1", "smallest |<m>| over the films (1 = saturated)");
   s->signals = MakeColumn(g, "signals", 2, "V",
                           "ADC readings of bridge channels A (cos) and B (sin)");
 }
@@ -116,13 +125,15 @@ bool IsHdf5Path(const std::string& path) {
 
 struct Hdf5DatasetWriter::Impl {
   std::string display;
+  size_t films = 1;
   H5::H5File file;
   SegmentColumns seg[2];
   bool closed = false;
 };
 
 Hdf5DatasetWriter::Hdf5DatasetWriter(const std::string& path, const std::string& display,
-                                     const sim::Scenario& scenario, bool with_y_comp)
+                                     const sim::Scenario& scenario,
+                                     const std::vector<std::string>& films, bool with_y_comp)
     : impl_(std::make_unique<Impl>()) {
   impl_->display = display;
   try {
@@ -139,10 +150,11 @@ Hdf5DatasetWriter::Hdf5DatasetWriter(const std::string& path, const std::string&
     StringAttr(root, "description",
                "xmrsim virtual encoder dataset: calibration sweep and validation run");
     OpenSegment(impl_->file, "calibration", "the paper's calibration sweep: one way, turn, back",
-                with_y_comp, &impl_->seg[0]);
+                films, with_y_comp, &impl_->seg[0]);
     OpenSegment(impl_->file, "validation",
-                "validation run over the range with changes of direction", with_y_comp,
+                "validation run over the range with changes of direction", films, with_y_comp,
                 &impl_->seg[1]);
+    impl_->films = films.size();
   } catch (const H5::Exception& e) {
     throw IoError(display, "HDF5 write failed: " + e.getDetailMsg());
   }
@@ -154,13 +166,17 @@ void Hdf5DatasetWriter::Append(sim::Segment segment, const sim::EncoderSample* p
   SegmentColumns& s = impl_->seg[segment == sim::Segment::kCalibration ? 0 : 1];
   if (s.with_y_comp)
     throw std::logic_error("HDF5 writer: a compensated dataset is written by AppendSegment");
-  std::vector<double> t(n), pos(n), x(n), y(n), m(n), field(3 * n), sig(2 * n);
+  const size_t nf = impl_->films;
+  std::vector<double> t(n), pos(n), x(n), y(n), m(n * nf), amp(n), sat(n), field(3 * n),
+      sig(2 * n);
   for (size_t k = 0; k < n; ++k) {
     t[k] = p[k].time_s;
     pos[k] = p[k].position;
     x[k] = compensator::WrapPositive(p[k].x_el_deg, 360.0);
     y[k] = p[k].y_deg;
-    m[k] = p[k].magnetization_deg;
+    for (size_t f = 0; f < nf; ++f) m[k * nf + f] = p[k].magnetization_deg[f];
+    amp[k] = p[k].amplitude_ratio;
+    sat[k] = p[k].film_saturation;
     for (int i = 0; i < 3; ++i) field[3 * k + i] = p[k].field(i);
     for (int i = 0; i < 2; ++i) sig[2 * k + i] = p[k].signals_V(i);
   }
@@ -171,6 +187,8 @@ void Hdf5DatasetWriter::Append(sim::Segment segment, const sim::EncoderSample* p
     s.y.Append(y.data(), n);
     s.field.Append(field.data(), n);
     s.magnetization.Append(m.data(), n);
+    s.amplitude.Append(amp.data(), n);
+    s.saturation.Append(sat.data(), n);
     s.signals.Append(sig.data(), n);
   } catch (const H5::Exception& e) {
     throw IoError(impl_->display, "HDF5 write failed: " + e.getDetailMsg());
@@ -194,7 +212,12 @@ void Hdf5DatasetWriter::AppendSegment(sim::Segment segment, const SegmentData& d
       s.y_comp.Append(d.y_comp_deg.data(), n);
     }
     s.field.Append(field.data(), n);
+    if (d.magnetization_deg.size() != n * impl_->films || d.amplitude_ratio.size() != n ||
+        d.film_saturation.size() != n)
+      throw std::logic_error("HDF5 writer: a segment's channels differ in length");
     s.magnetization.Append(d.magnetization_deg.data(), n);
+    s.amplitude.Append(d.amplitude_ratio.data(), n);
+    s.saturation.Append(d.film_saturation.data(), n);
     s.signals.Append(sig.data(), n);
   } catch (const H5::Exception& e) {
     throw IoError(impl_->display, "HDF5 write failed: " + e.getDetailMsg());
@@ -216,7 +239,7 @@ void Hdf5DatasetWriter::Close() {
 void WriteSimulationHdf5(const std::string& path, const Simulation& sim, bool overwrite) {
   WriteAtomicallyToPath(path, overwrite, [&](const std::string& tmp) {
     const bool y_comp = !sim.calibration.y_comp_deg.empty() || !sim.validation.y_comp_deg.empty();
-    Hdf5DatasetWriter w(tmp, path, sim.scenario, y_comp);
+    Hdf5DatasetWriter w(tmp, path, sim.scenario, sim.films, y_comp);
     w.AppendSegment(sim::Segment::kCalibration, sim.calibration);
     w.AppendSegment(sim::Segment::kValidation, sim.validation);
     w.Close();
@@ -226,7 +249,7 @@ void WriteSimulationHdf5(const std::string& path, const Simulation& sim, bool ov
 void SimulateToHdf5(const std::string& path, const sim::Scenario& scenario, bool overwrite,
                     const sim::SimulateOptions& options) {
   WriteAtomicallyToPath(path, overwrite, [&](const std::string& tmp) {
-    Hdf5DatasetWriter w(tmp, path, scenario, false);
+    Hdf5DatasetWriter w(tmp, path, scenario, sim::FilmDescriptions(scenario), false);
     sim::Simulate(scenario, w, options);
     w.Close();
   });

@@ -1,7 +1,8 @@
 #pragma once
 // Self-describing HDF5 datasets of a simulation: a group per segment (/calibration,
 // /validation) with time, position, x, y, y_comp (compensated runs only), field (n x 3),
-// magnetization_angle and signals (n x 2), each with `units` and `description` attributes; root
+// magnetization_angle (n x films, a `films` attribute describes each), amplitude_ratio,
+// film_saturation and signals (n x 2), each with `units` and `description` attributes; root
 // attributes `scenario` (the resolved YAML), `seed` and `version`. Datasets are chunked and
 // extendible, so a simulation streams into the file as it runs. Written atomically and without
 // object timestamps, so that the same scenario and seed give a bit-identical file.
@@ -21,8 +22,10 @@ constexpr size_t kHdf5ChunkRows = 4096;
 // path; WriteAtomicallyToPath renames it). `display_path` names the file in errors.
 class Hdf5DatasetWriter final : public sim::SampleSink {
  public:
+  // films: sim::FilmDescriptions of the scenario (one column of magnetization_angle each).
   Hdf5DatasetWriter(const std::string& file, const std::string& display_path,
-                    const sim::Scenario& scenario, bool with_y_comp);
+                    const sim::Scenario& scenario, const std::vector<std::string>& films,
+                    bool with_y_comp);
   ~Hdf5DatasetWriter() override;
   void Append(sim::Segment segment, const sim::EncoderSample* samples, size_t n) override;
   // A whole segment from memory, y_comp included when the writer has it.

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <vector>
 
@@ -97,6 +98,8 @@ struct EncoderModel::Impl {
         layout(LayOutFilms(sc, bridges)),
         head(HeadOptions(sc, layout)),
         e_per_turn(sc.sensor == sensor::BridgeKind::kAmr ? 2 : 1) {
+    if (layout.groups.size() > static_cast<size_t>(kMaxFilms))
+      throw std::invalid_argument("scenario '" + s.name + "': more than 8 films");
     for (size_t g = 0; g < layout.groups.size(); ++g) {
       sensor::FilmOptions fo = s.film;
       fo.seed = s.seed * 1000003ull + g;
@@ -159,11 +162,27 @@ int EncoderModel::grains() const {
   return n;
 }
 double EncoderModel::PositionOf(double x) const { return impl_->PositionOf(x); }
+std::string EncoderModel::FilmDescription(int f) const {
+  const Impl& m = *impl_;
+  const auto& grp = m.layout.groups.at(static_cast<size_t>(f));
+  std::string el;
+  for (size_t e = 0; e < m.layout.group_of.size(); ++e)
+    if (m.layout.group_of[e] == f) el += (el.empty() ? "" : ",") + std::to_string(e);
+  const Eigen::Vector3d p = m.layout.locations[static_cast<size_t>(grp.loc)] * 1e6;
+  char buf[200];
+  std::snprintf(buf, sizeof buf, "film %d: elements %s at (%g, %g, %g) um, bias (%g, %g) A/m", f,
+                el.c_str(), p.x(), p.y(), p.z(), grp.bias.x(), grp.bias.y());
+  return buf;
+}
 double EncoderModel::ElectricalOf(double pos) const { return impl_->ElectricalOf(pos); }
 
 struct EncoderState::Impl {
   Impl(const EncoderModel::Impl& model, const EncoderOptions& o)
-      : m(model), opt(o), el(ElectronicsOf(model.s)) {}
+      : m(model),
+        opt(o),
+        el(ElectronicsOf(model.s)),
+        nominal_V(model.s.electronics.gain * model.s.electronics.supply_V *
+                  model.bridges.IdealAmplitude()) {}
   static sensor::ElectronicsOptions ElectronicsOf(const Scenario& s) {
     sensor::ElectronicsOptions eo = s.electronics;
     eo.seed = s.seed * 7919ull + 17;
@@ -177,6 +196,7 @@ struct EncoderState::Impl {
   bool llg_started = false;  // the first sample is the start state (no integration)
   double llg_t = 0, t0 = 0, x0 = 0;
   sensor::Electronics el;
+  double nominal_V;  // the readings' amplitude for a saturated film [V]
   std::optional<sensor::EllipseCorrection> corr;
   // Scratch of one chunk: fields [sample * locations + l], films' moments [film][sample].
   std::vector<Eigen::Vector2d> h;
@@ -186,6 +206,11 @@ struct EncoderState::Impl {
   double Decode(const Eigen::Vector2d& v) const {
     const double ang = corr ? corr->Angle(v.x(), v.y()) : std::atan2(v.y(), v.x());
     return compensator::WrapPositive(ang * 180.0 / kPi, 360.0);
+  }
+
+  double AmplitudeRatio(Eigen::Vector2d v) const {
+    if (corr) v -= Eigen::Vector2d(corr->offset_a, corr->offset_b);
+    return v.norm() / nominal_V;
   }
 
   void Chunk(const double* x, const double* t, size_t n, EncoderSample* out);
@@ -262,8 +287,14 @@ void EncoderState::Impl::Chunk(const double* x, const double* t, size_t n, Encod
     }
     out[k].signals_V = el.Process(m.bridges.Output(fe.data(), he.data()));
     out[k].y_deg = Decode(out[k].signals_V);
-    const sensor::FilmMoments& m0 = moments[0][k];
-    out[k].magnetization_deg = std::atan2(m0.my, m0.mx) * 180.0 / kPi;
+    out[k].amplitude_ratio = AmplitudeRatio(out[k].signals_V);
+    double sat = HUGE_VAL;
+    for (size_t g = 0; g < nf; ++g) {
+      const sensor::FilmMoments& mg = moments[g][k];
+      out[k].magnetization_deg[g] = std::atan2(mg.my, mg.mx) * 180.0 / kPi;
+      sat = std::min(sat, std::sqrt(mg.mx * mg.mx + mg.my * mg.my + mg.mz * mg.mz));
+    }
+    out[k].film_saturation = sat;
   }
 }
 
@@ -333,5 +364,8 @@ const std::optional<sensor::EllipseCorrection>& EncoderState::correction() const
   return impl_->corr;
 }
 double EncoderState::Decode(const Eigen::Vector2d& v) const { return impl_->Decode(v); }
+double EncoderState::AmplitudeRatio(const Eigen::Vector2d& v) const {
+  return impl_->AmplitudeRatio(v);
+}
 
 }  // namespace xmr::sim

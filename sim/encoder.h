@@ -10,9 +10,11 @@
 // O(samples x grains). Several states may share one model (threads, sweeps).
 
 #include <Eigen/Core>
+#include <array>
 #include <cstddef>
 #include <memory>
 #include <optional>
+#include <string>
 
 #include "common/simd.h"
 #include "sensor/decoder.h"
@@ -20,6 +22,9 @@
 #include "sim/scenario.h"
 
 namespace xmr::sim {
+
+// Films on a chip: one per distinct element location and bias (at most one per element).
+constexpr int kMaxFilms = 8;
 
 // One sample of the encoder.
 struct EncoderSample {
@@ -30,7 +35,13 @@ struct EncoderSample {
   Eigen::Vector3d field = Eigen::Vector3d::Zero();     // applied field at the chip centre [A/m]
   Eigen::Vector2d signals_V = Eigen::Vector2d::Zero(); // ADC readings of channels A, B [V]
   double y_deg = 0;             // decoded output [deg], [0, 360)
-  double magnetization_deg = 0; // mean magnetization angle of the first film, film frame [deg]
+  // Mean magnetization angle of every film, film frame [deg] (the first films() entries).
+  std::array<double, kMaxFilms> magnetization_deg{};
+  // What an encoder IC can monitor: the readings' vector length over the nominal amplitude of a
+  // saturated film, offsets removed with the decoder's correction once fitted [1].
+  double amplitude_ratio = 0;
+  // What the simulator knows besides: the smallest |<m>| over the films (1 = saturated) [1].
+  double film_saturation = 0;
 };
 
 class EncoderModel {
@@ -41,7 +52,9 @@ class EncoderModel {
   EncoderModel& operator=(const EncoderModel&) = delete;
 
   const Scenario& scenario() const;
-  int films() const;   // distinct films on the chip (location and bias)
+  int films() const;   // distinct films on the chip (location and bias), <= kMaxFilms
+  // "film f: elements ..., at (x, y, z) um, bias (x, y) A/m" for dataset attributes.
+  std::string FilmDescription(int f) const;
   int grains() const;  // over all films
   // The motion coordinate: electrical reference angle [deg, unwrapped] <-> head position [m]
   // (scale) or field angle [rad] (rotating; linear: the sweep coordinate in rad).
@@ -86,6 +99,8 @@ class EncoderState {
   const std::optional<sensor::EllipseCorrection>& correction() const;
   // Decodes a reading with the current correction [deg, [0, 360)].
   double Decode(const Eigen::Vector2d& signals_V) const;
+  // A reading's amplitude ratio (EncoderSample::amplitude_ratio) with the current correction.
+  double AmplitudeRatio(const Eigen::Vector2d& signals_V) const;
 
  private:
   struct Impl;

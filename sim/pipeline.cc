@@ -91,6 +91,13 @@ MotionSamples MotionOf(const Scenario& s) {
   return m;
 }
 
+std::vector<std::string> FilmDescriptions(const Scenario& s) {
+  const EncoderModel model(s);
+  std::vector<std::string> d;
+  for (int f = 0; f < model.films(); ++f) d.push_back(model.FilmDescription(f));
+  return d;
+}
+
 void Simulate(const Scenario& s, SampleSink& sink, const SimulateOptions& o) {
   const EncoderModel model(s);
   const MotionSamples motion = MotionOf(s);
@@ -108,7 +115,10 @@ void Simulate(const Scenario& s, SampleSink& sink, const SimulateOptions& o) {
       b[k] = cal[k].signals_V.y();
     }
     state.SetCorrection(sensor::FitEllipse(a, b));
-    for (auto& c : cal) c.y_deg = state.Decode(c.signals_V);
+    for (auto& c : cal) {
+      c.y_deg = state.Decode(c.signals_V);
+      c.amplitude_ratio = state.AmplitudeRatio(c.signals_V);
+    }
   }
   sink.Append(Segment::kCalibration, cal.data(), ncal);
   if (o.progress) o.progress(ncal, n);
@@ -134,7 +144,9 @@ class MemorySink final : public SampleSink {
       d.x_deg.push_back(cmp::WrapPositive(p[k].x_el_deg, 360.0));
       d.y_deg.push_back(p[k].y_deg);
       d.field.push_back(p[k].field);
-      d.magnetization_deg.push_back(p[k].magnetization_deg);
+      for (int f = 0; f < d.films; ++f) d.magnetization_deg.push_back(p[k].magnetization_deg[f]);
+      d.amplitude_ratio.push_back(p[k].amplitude_ratio);
+      d.film_saturation.push_back(p[k].film_saturation);
       d.signals_V.push_back(p[k].signals_V);
     }
   }
@@ -147,6 +159,8 @@ class MemorySink final : public SampleSink {
 Simulation Simulate(const Scenario& s, const SimulateOptions& o) {
   Simulation out;
   out.scenario = s;
+  out.films = FilmDescriptions(s);
+  out.calibration.films = out.validation.films = static_cast<int>(out.films.size());
   MemorySink sink(&out);
   Simulate(s, sink, o);
   return out;

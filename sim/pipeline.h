@@ -22,12 +22,17 @@ struct SegmentData {
   std::vector<double> y_deg;           // decoded output [deg], [0, 360)
   std::vector<double> y_comp_deg;      // compensated output [deg] (after Run)
   std::vector<Eigen::Vector3d> field;  // applied field at the chip centre [A/m]
-  std::vector<double> magnetization_deg;   // film mean magnetization angle, film frame [deg]
+  int films = 1;                           // films on the chip (EncoderModel::films)
+  std::vector<double> magnetization_deg;   // [sample * films + film] mean magnetization angle,
+                                           // film frame [deg]
+  std::vector<double> amplitude_ratio;     // readings' vector length / saturated amplitude [1]
+  std::vector<double> film_saturation;     // smallest |<m>| over the films [1]
   std::vector<Eigen::Vector2d> signals_V;  // ADC readings of channels A and B [V]
 };
 
 struct Simulation {
   Scenario scenario;
+  std::vector<std::string> films;  // EncoderModel::FilmDescription of each film
   SegmentData calibration, validation;
 };
 
@@ -55,6 +60,8 @@ struct MotionSamples {
   size_t calibration = 0;  // the first `calibration` samples are the sweep
 };
 MotionSamples MotionOf(const Scenario& scenario);
+// EncoderModel::FilmDescription of every film of the scenario's chip.
+std::vector<std::string> FilmDescriptions(const Scenario& scenario);
 
 // Deterministic: the same scenario (and seed) gives the same bits, whatever the options.
 // Memory: O(grains + calibration sweep + chunk) besides what the sink keeps.

@@ -30,6 +30,8 @@ void ExpectSameBits(const SegmentData& a, const SegmentData& b, const char* what
     ASSERT_EQ(a.signals_V[k], b.signals_V[k]) << what << ": signals, sample " << k;
     ASSERT_EQ(a.field[k], b.field[k]) << what << ": field, sample " << k;
     ASSERT_EQ(a.magnetization_deg[k], b.magnetization_deg[k]) << what << ": m, sample " << k;
+    ASSERT_EQ(a.amplitude_ratio[k], b.amplitude_ratio[k]) << what << ": amplitude, sample " << k;
+    ASSERT_EQ(a.film_saturation[k], b.film_saturation[k]) << what << ": saturation, " << k;
   }
 }
 
@@ -57,7 +59,9 @@ Simulation StepByHand(const Scenario& s, bool by_position) {
           d.x_deg.push_back(std::fmod(std::fmod(c.x_el_deg, 360.0) + 360.0, 360.0));
           d.y_deg.push_back(state.Decode(c.signals_V));
           d.field.push_back(c.field);
-          d.magnetization_deg.push_back(c.magnetization_deg);
+          d.magnetization_deg.push_back(c.magnetization_deg[0]);
+          d.amplitude_ratio.push_back(state.AmplitudeRatio(c.signals_V));
+          d.film_saturation.push_back(c.film_saturation);
           d.signals_V.push_back(c.signals_V);
         }
       }
@@ -69,7 +73,9 @@ Simulation StepByHand(const Scenario& s, bool by_position) {
     d.x_deg.push_back(std::fmod(std::fmod(e.x_el_deg, 360.0) + 360.0, 360.0));
     d.y_deg.push_back(e.y_deg);
     d.field.push_back(e.field);
-    d.magnetization_deg.push_back(e.magnetization_deg);
+    d.magnetization_deg.push_back(e.magnetization_deg[0]);
+    d.amplitude_ratio.push_back(e.amplitude_ratio);
+    d.film_saturation.push_back(e.film_saturation);
     d.signals_V.push_back(e.signals_V);
   }
   return out;
@@ -142,6 +148,30 @@ TEST(Encoder, LlgStatesStreamAsWell) {
   const Simulation sim = Simulate(s);
   const Simulation hand = StepByHand(s, false);
   ExpectSameBits(sim.validation, hand.validation, "llg validation");
+}
+
+TEST(Encoder, EveryFilmHasItsMagnetization) {
+  // TMR with interlayer coupling: the four reference directions bias four films.
+  Scenario s = io::ParseScenario(
+      "sensor: tmr\nbridge:\n  free_layer_coupling_mT: 1\nfilm:\n  hard_grains: 32\n"
+      "electronics:\n  gain: 1\n",
+      "tmr.yaml");
+  const EncoderModel model(s);
+  ASSERT_EQ(model.films(), 4);
+  EXPECT_NE(model.FilmDescription(1).find("elements 1,2"), std::string::npos)
+      << model.FilmDescription(1);
+  const Simulation sim = Simulate(s);
+  ASSERT_EQ(sim.validation.films, 4);
+  ASSERT_EQ(sim.validation.magnetization_deg.size(), 4 * sim.validation.y_deg.size());
+  // The films are biased differently, so their angles differ (by about the coupling over the
+  // field, a fraction of a degree), and each stays near the field.
+  double spread = 0;
+  for (size_t k = 0; k < sim.validation.y_deg.size(); ++k) {
+    const double* m = &sim.validation.magnetization_deg[4 * k];
+    spread = std::max(spread, std::abs(std::remainder(m[0] - m[1], 360.0)));
+  }
+  EXPECT_GT(spread, 0.01);
+  EXPECT_LT(spread, 20.0);
 }
 
 TEST(Encoder, BadStepsAreRefused) {
