@@ -86,6 +86,23 @@ scale::ReadHeadOptions HeadOptions(const Scenario& s, const FilmLayout& layout) 
   return ho;
 }
 
+// A Jiles-Atherton film's moments: a magnetized fraction r = |M|/Ms along M and an unmagnetized
+// remainder of in-plane domains in all directions (<cos^2> = 1/2), so that a demagnetized film
+// reads as an isotropic one and a saturated film as a single domain.
+sensor::FilmMoments JilesAthertonMoments(const Eigen::Vector3d& mag, double ms) {
+  sensor::FilmMoments f;
+  const Eigen::Vector3d m = mag / ms;
+  const double r = std::min(1.0, m.norm());
+  f.mx = m.x();
+  f.my = m.y();
+  f.mz = m.z();
+  const double ux = r > 0 ? m.x() / m.norm() : 0, uy = r > 0 ? m.y() / m.norm() : 0;
+  f.mxx = r * ux * ux + 0.5 * (1 - r);
+  f.myy = r * uy * uy + 0.5 * (1 - r);
+  f.mxy = r * ux * uy;
+  return f;
+}
+
 // Samples per chunk of StepMany: bounds the scratch memory.
 constexpr size_t kChunk = 1024;
 
@@ -193,6 +210,7 @@ struct EncoderState::Impl {
   std::vector<std::unique_ptr<sensor::QuasiStaticSolver>> qs;
   std::vector<std::unique_ptr<sensor::ReferenceQuasiStaticSolver>> ref;
   std::vector<dynamics::LlgStepper> llg;
+  std::vector<dynamics::JilesAthertonStepper> ja;
   bool llg_started = false;  // the first sample is the start state (no integration)
   double llg_t = 0, t0 = 0, x0 = 0;
   sensor::Electronics el;
@@ -231,7 +249,7 @@ void EncoderState::Impl::Chunk(const double* x, const double* t, size_t n, Encod
   // the start state is that state.
   std::vector<double> t_eff;
   std::vector<char> integrate;
-  const bool llg_films = qs.empty() && ref.empty();
+  const bool llg_films = qs.empty() && ref.empty();  // LLG or Jiles-Atherton: time integration
   if (llg_films) {
     t_eff.resize(n);
     integrate.resize(n);
@@ -272,7 +290,13 @@ void EncoderState::Impl::Chunk(const double* x, const double* t, size_t n, Encod
       continue;
     }
     for (size_t k = 0; k < n; ++k) {
-      if (integrate[k]) llg[g].Advance(t_eff[k], Eigen::Vector3d(h_in[k].x(), h_in[k].y(), 0.0));
+      const Eigen::Vector3d h3(h_in[k].x(), h_in[k].y(), 0.0);
+      if (!ja.empty()) {
+        if (integrate[k]) ja[g].Advance(t_eff[k], h3);
+        moments[g][k] = JilesAthertonMoments(ja[g].m_A_per_m(), m.s.jiles_atherton.ms_A_per_m);
+        continue;
+      }
+      if (integrate[k]) llg[g].Advance(t_eff[k], h3);
       moments[g][k] = sensor::MomentsOf(sensor::StateOf(m.films[g], llg[g].m()));
     }
   }
@@ -318,6 +342,17 @@ EncoderState::EncoderState(const EncoderModel& model, double x0, double t0,
   for (size_t g = 0; g < m.films.size(); ++g) {
     const Eigen::Vector2d h0 = h[static_cast<size_t>(m.layout.groups[g].loc)] + m.layout.groups[g].bias;
     const double th0 = std::atan2(h0.y(), h0.x());
+    if (m.s.film_model == FilmModel::kJilesAtherton) {
+      // The film starts demagnetized (M = 0) in zero field and follows its virgin curve to the
+      // first sample's field (the model is rate-independent: the ramp's duration is immaterial).
+      dynamics::IntegratorOptions io;
+      io.rtol = 1e-9;
+      io.atol = 1e-3;  // [A/m]
+      st.ja.emplace_back(m.s.jiles_atherton, io);
+      st.ja.back().Reset(t0 - 1.0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+      st.ja.back().Advance(t0, Eigen::Vector3d(h0.x(), h0.y(), 0.0));
+      continue;
+    }
     if (m.s.solver == FilmSolver::kQuasiStatic && options.reference_solver) {
       st.ref.push_back(std::make_unique<sensor::ReferenceQuasiStaticSolver>(m.films[g]));
       st.ref.back()->Reset(th0);

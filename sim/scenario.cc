@@ -217,6 +217,24 @@ const std::vector<Key>& Keys() {
     k.push_back(
         Enum<FilmSolver>("film.solver", [](S& s) -> FilmSolver& { return s.solver; },
                          {{"quasi_static", FilmSolver::kQuasiStatic}, {"llg", FilmSolver::kLlg}}));
+    k.push_back(Enum<FilmModel>(
+        "film.model", [](S& s) -> FilmModel& { return s.film_model; },
+        {{"stoner_wohlfarth", FilmModel::kStonerWohlfarth},
+         {"jiles_atherton", FilmModel::kJilesAtherton}}));
+    k.push_back(Num(
+        "film.jiles_atherton.ms_kA_per_m",
+        [](S& s) -> double& { return s.jiles_atherton.ms_A_per_m; }, 1e3, 0, 1e5, true));
+    k.push_back(Num(
+        "film.jiles_atherton.a_A_per_m", [](S& s) -> double& { return s.jiles_atherton.a_A_per_m; },
+        1, 0, 1e7, true));
+    k.push_back(Num(
+        "film.jiles_atherton.k_A_per_m", [](S& s) -> double& { return s.jiles_atherton.k_A_per_m; },
+        1, 0, 1e7, true));
+    k.push_back(Num(
+        "film.jiles_atherton.c", [](S& s) -> double& { return s.jiles_atherton.c; }, 1, 0, 1));
+    k.push_back(Num(
+        "film.jiles_atherton.alpha", [](S& s) -> double& { return s.jiles_atherton.alpha; }, 1, 0,
+        1));
     k.push_back(Int(
         "film.grains", [](S& s) -> int& { return s.film.grains; }, 1, 100000));
     k.push_back(Num(
@@ -404,6 +422,8 @@ void ValidateModules(const Scenario& s, const std::string& src) {
   check(s.scale.IsValid(&why), "scale");
   check(s.head.IsValid(&why), "read head");
   check(s.film.IsValid(&why), "film");
+  if (s.film_model == FilmModel::kJilesAtherton)
+    check(s.jiles_atherton.IsValid(&why), "film.jiles_atherton");
   sensor::BridgeOptions b = s.bridge;
   b.kind = s.sensor;
   check(b.IsValid(&why), "bridge");

@@ -13,6 +13,7 @@
 #include "scale/read_head.h"
 #include "sensor/bridge.h"
 #include "sensor/electronics.h"
+#include "sensor/jiles_atherton.h"
 #include "sensor/stoner_wohlfarth.h"
 
 namespace xmr::sim {
@@ -20,6 +21,9 @@ namespace xmr::sim {
 enum class FieldSourceKind { kScale, kRotating, kLinear };
 enum class ScaleModel { kSeries, kStrips, kCuboids };
 enum class FilmSolver { kQuasiStatic, kLlg };
+// The film's magnetization model: the Stoner-Wohlfarth grain ensemble (solved by `solver`) or
+// vector Jiles-Atherton (integrated with CVODE; sensor/jiles_atherton.h).
+enum class FilmModel { kStonerWohlfarth, kJilesAtherton };
 
 // Validation motion: the paper's random run, back and forth at constant velocity, a sinusoid,
 // or a trajectory from a CSV file (column x_deg, the reference electrical angle).
@@ -61,6 +65,8 @@ struct Scenario {
   // Film, bridges, electronics.
   sensor::FilmOptions film;
   FilmSolver solver = FilmSolver::kQuasiStatic;
+  FilmModel film_model = FilmModel::kStonerWohlfarth;
+  sensor::JilesAthertonParams jiles_atherton;  // film.jiles_atherton.* (the 1986 benchmark)
   sensor::BridgeOptions bridge;
   sensor::ElectronicsOptions electronics;
   bool ellipse_correction = true;

@@ -174,6 +174,51 @@ TEST(Encoder, EveryFilmHasItsMagnetization) {
   EXPECT_LT(spread, 20.0);
 }
 
+// The Jiles-Atherton 1986 benchmark material (the defaults of film.jiles_atherton) through a
+// scenario: the linear field source sweeps +-6000 A/m in 5 A/m steps after the film's virgin
+// curve from 0 to +6000 A/m; the loop's coercivity and remanence are the published ones.
+TEST(Encoder, JilesAthertonBenchmarkLoopThroughAScenario) {
+  const Scenario s = io::ParseScenario(
+      "field_source: linear\nlinear:\n  amplitude_mT: 7.539822368615503\n"
+      "film:\n  model: jiles_atherton\n  jiles_atherton:\n    ms_kA_per_m: 1600\n"
+      "    a_A_per_m: 1100\n    k_A_per_m: 400\n    c: 0.2\n    alpha: 0.0016\n"
+      "motion:\n  calibration:\n    span_periods: 1\n    step_deg: 0.15\n  validation:\n"
+      "    span_periods: 1\n    step_deg: 6\n    moves: 2\n    min_move_deg: 30\n"
+      "electronics:\n  ellipse_correction: false\n",  // a field along one axis draws no ellipse
+      "ja.yaml");
+  const Simulation sim = Simulate(s);
+  const SegmentData& c = sim.calibration;
+  ASSERT_GT(c.x_deg.size(), 4000u);
+  EXPECT_NEAR(c.field.front().x(), 6000.0, 1e-4);
+  double hc = NAN, mr = NAN;
+  auto m_along = [&](size_t k) {  // M along the field axis [A/m]
+    return c.film_saturation[k] * 1.6e6 *
+           (std::cos(c.magnetization_deg[k] * 3.141592653589793 / 180.0) > 0 ? 1.0 : -1.0);
+  };
+  for (size_t k = 1; k < c.x_deg.size(); ++k) {
+    const double h0 = c.field[k - 1].x(), h1 = c.field[k].x(), m0 = m_along(k - 1),
+                 m1 = m_along(k);
+    if (!(h1 < h0)) continue;  // the descending branch
+    if (h0 > 0 && h1 <= 0) mr = m0 + (m1 - m0) * (0 - h0) / (h1 - h0);
+    if (m0 > 0 && m1 <= 0) hc = -(h0 + (h1 - h0) * m0 / (m0 - m1));
+  }
+  std::printf("[ measured ] JA through a scenario: Hc = %.2f A/m, Mr = %.5g A/m\n", hc, mr);
+  EXPECT_NEAR(hc, 407.3, 0.01 * 407.3);
+  EXPECT_NEAR(mr, 5.875e5, 0.01 * 5.875e5);
+}
+
+// A Jiles-Atherton film on the scale, end to end: bridges, decoding, calibration, compensation.
+TEST(Encoder, JilesAthertonFilmRunsEndToEnd) {
+  Scenario s = Small("");
+  s.film_model = FilmModel::kJilesAtherton;
+  Simulation sim = Simulate(s);
+  const RunReport r = CalibrateAndCompensate(&sim);
+  std::printf("[ measured ] JA film on amr_default's scale: HME %.4f -> %.4f deg (%s)\n",
+              r.before.hme, r.after.hme, r.status.c_str());
+  EXPECT_GT(r.before.hme, 0.0);
+  EXPECT_LE(r.after.hme, r.before.hme * 1.0001);  // the guard: never worse
+}
+
 TEST(Encoder, BadStepsAreRefused) {
   const Scenario s = Small();
   const EncoderModel model(s);
