@@ -55,6 +55,14 @@ bool FilmOptions::IsValid(std::string* why) const {
     m << "film damping alpha = " << damping << "; expected alpha > 0";
   else if (!std::isfinite(coupling_A_per_m))
     m << "film coupling must be finite";
+  else if (ensemble == Ensemble::kEdgeQuadrature &&
+           (edge_nodes < 1 || hk_nodes < 1 || axis_nodes < 1 ||
+            static_cast<long>(edge_nodes) * hk_nodes * axis_nodes > 1000000))
+    m << "film quadrature nodes " << edge_nodes << " x " << hk_nodes << " x " << axis_nodes
+      << "; expected >= 1 each and at most 10^6 in all";
+  else if (ensemble == Ensemble::kEdgeQuadrature && hard_fraction > 0)
+    m << "film hard_fraction = " << hard_fraction
+      << " with the edge quadrature; expected 0 (the strip's edges are the hard part)";
   else if (demag_factors &&
            (!(demag_factors->minCoeff() >= 0) ||
             (std::abs(demag_factors->sum() - 1) > 1e-9 && demag_factors->sum() != 0)))
@@ -64,9 +72,53 @@ bool FilmOptions::IsValid(std::string* why) const {
   return s.empty();
 }
 
+namespace {
+
+// The edge-domain quadrature (FilmOptions::Ensemble::kEdgeQuadrature).
+std::vector<SwGrain> EdgeQuadrature(const FilmOptions& o, double film_hs) {
+  const double w = o.width_m, t = o.thickness_m, half = 0.5 * w;
+  auto local_n = [&](double ye) {
+    return (std::atan(t / (2 * ye)) + std::atan(t / (2 * (w - ye)))) / kPi;
+  };
+  // Nodes in the distance from the edge: [0, y0] as one node at y0/2, then log-spaced cells.
+  struct Node {
+    double n, weight;
+  };
+  std::vector<Node> across;
+  const double y0 = std::min(t / 20, 0.5 * half);
+  across.push_back({local_n(0.5 * y0), y0 / half});
+  const int ne = std::max(1, o.edge_nodes - 1);
+  const double l0 = std::log(y0), dl = (std::log(half) - l0) / ne;
+  for (int j = 0; j < ne; ++j) {
+    const double a = std::exp(l0 + j * dl), b = std::exp(l0 + (j + 1) * dl);
+    across.push_back({local_n(std::sqrt(a * b)), (b - a) / half});
+  }
+  std::vector<SwGrain> grains;
+  for (const Node& node : across)
+    for (int i = 0; i < o.hk_nodes; ++i) {
+      const double z = o.hk_nodes == 1 ? 0.0 : NormalQuantile((i + 0.5) / o.hk_nodes);
+      const double hk = o.hk_median_A_per_m * std::exp(o.hk_sigma * z);
+      for (int a = 0; a < o.axis_nodes; ++a) {
+        const double za = o.axis_nodes == 1 ? 0.0 : NormalQuantile((a + 0.5) / o.axis_nodes);
+        const double psi = (o.easy_axis_mean_deg + o.easy_axis_sigma_deg * za) * kPi / 180.0;
+        // The grain's shape field is the local one; the film's H_s is its average.
+        grains.push_back({hk, psi, node.weight / (o.hk_nodes * o.axis_nodes),
+                          o.ms_A_per_m * node.n - film_hs});
+      }
+    }
+  return grains;
+}
+
+}  // namespace
+
 SwFilm::SwFilm(const FilmOptions& o) : o_(o) {
   std::string why;
   if (!o.IsValid(&why)) throw std::invalid_argument(why);
+  if (o.ensemble == Ensemble::kEdgeQuadrature) {
+    Init();
+    grains_ = EdgeQuadrature(o, hs_);
+    return;
+  }
   std::mt19937_64 rng(o.seed);
   const double w = 1.0 / o.grains;
   // Stratified isotropic axes follow a golden-ratio sequence from a seeded start, so that any
@@ -129,19 +181,21 @@ void SwFilm::Init() {
 double SwFilm::Energy(int i, double th, const Eigen::Vector2d& h) const {
   const auto& g = grains_[i];
   const double a = std::sin(th - g.easy_axis_rad), s = std::sin(th);
-  return 0.5 * g.hk_A_per_m * a * a + 0.5 * hs_ * s * s -
+  return 0.5 * g.hk_A_per_m * a * a + 0.5 * (hs_ + g.shape_A_per_m) * s * s -
          (h.x() * std::cos(th) + h.y() * std::sin(th));
 }
 
 double SwFilm::Torque(int i, double th, const Eigen::Vector2d& h) const {
   const auto& g = grains_[i];
-  return 0.5 * g.hk_A_per_m * std::sin(2 * (th - g.easy_axis_rad)) + 0.5 * hs_ * std::sin(2 * th) +
+  return 0.5 * g.hk_A_per_m * std::sin(2 * (th - g.easy_axis_rad)) +
+         0.5 * (hs_ + g.shape_A_per_m) * std::sin(2 * th) +
          (h.x() * std::sin(th) - h.y() * std::cos(th));
 }
 
 double SwFilm::Stiffness(int i, double th, const Eigen::Vector2d& h) const {
   const auto& g = grains_[i];
-  return g.hk_A_per_m * std::cos(2 * (th - g.easy_axis_rad)) + hs_ * std::cos(2 * th) +
+  return g.hk_A_per_m * std::cos(2 * (th - g.easy_axis_rad)) +
+         (hs_ + g.shape_A_per_m) * std::cos(2 * th) +
          (h.x() * std::cos(th) + h.y() * std::sin(th));
 }
 
@@ -194,12 +248,14 @@ QuasiStaticSolver::QuasiStaticSolver(const SwFilm& film, SimdLevel level)
   g_.cpsi.assign(padded, 1.0);
   g_.spsi.assign(padded, 0.0);
   g_.weight.assign(padded, 0.0);
+  g_.shape.assign(padded, 0.0);
   for (size_t i = 0; i < n; ++i) {
     const SwGrain& gr = film.grains()[i];
     g_.hk[i] = gr.hk_A_per_m;
     g_.cpsi[i] = std::cos(gr.easy_axis_rad);
     g_.spsi[i] = std::sin(gr.easy_axis_rad);
     g_.weight[i] = gr.weight;
+    g_.shape[i] = gr.shape_A_per_m;
   }
   Reset(0.0);
 }

@@ -5,7 +5,8 @@
 // Grain i has a uniaxial anisotropy field H_K,i along its in-plane easy axis psi_i. In the plane,
 // with m = (cos theta, sin theta), the energy density over mu0 Ms is [A/m]
 //   e_i(theta) = (H_K,i / 2) sin^2(theta - psi_i) + (H_s / 2) sin^2(theta) - H_i . m
-// where H_s = Ms (N_y - N_x) is the strip's shape anisotropy (Aharoni demagnetizing factors) and
+// where H_s = Ms (N_y - N_x) is the strip's shape anisotropy (Aharoni demagnetizing factors; a
+// grain of the edge-domain ensemble adds its local shape field H_s,i) and
 // H_i = H + J <m> the applied field plus an optional mean-field coupling J [A/m].
 // A single grain switches on the astroid h_sw = (cos^{2/3} psi + sin^{2/3} psi)^{-3/2} H_K.
 // Hysteresis in a rotating field stronger than H_K comes only from the spread of H_K and psi.
@@ -25,9 +26,23 @@ struct SwGrain {
   double hk_A_per_m;     // anisotropy field H_K [A/m], >= 0
   double easy_axis_rad;  // in-plane easy axis psi, from the film's x axis [rad]
   double weight;         // share of the film's volume [1], sums to 1
+  // Local shape field along the strip on top of the film's H_s [A/m], >= 0: the position-
+  // dependent demagnetizing field of an edge-domain quadrature node (0 for drawn grains).
+  double shape_A_per_m = 0.0;
 };
 
 enum class EasyAxisDistribution { kNormal, kIsotropic };
+
+// How the film's distribution is represented.
+//   kGrains: K drawn grains (stratified H_K quantiles) plus an optional hard fraction.
+//   kEdgeQuadrature: a deterministic quadrature of a strip's local effective anisotropy: the
+//     position-dependent transverse demagnetizing field of a strip of width w and thickness t,
+//     N(y_e) = (1/pi) [atan(t / (2 y_e)) + atan(t / (2 (w - y_e)))] at distance y_e from an edge
+//     (the field of the magnetic charges on the two edge faces in the mid-plane; the strip's
+//     centre has N = (2/pi) atan(t/w) ~ 2t/(pi w), the edge N -> 1/2), times the intrinsic H_K
+//     dispersion (lognormal) and easy-axis dispersion (normal). Each node is a grain with its
+//     local shape field Ms N(y_e) along the strip (docs/film.md).
+enum class Ensemble { kGrains, kEdgeQuadrature };
 
 struct FilmOptions {
   int grains = 64;                   // K
@@ -53,6 +68,11 @@ struct FilmOptions {
   std::optional<Eigen::Vector3d> demag_factors;  // override (Nx, Ny, Nz); default from the prism
   double coupling_A_per_m = 0.0;                 // mean-field coupling J [A/m]
   double damping = 0.02;                         // Gilbert alpha for the LLG solver [1], > 0
+  Ensemble ensemble = Ensemble::kGrains;
+  // Edge quadrature: nodes across the half width (log-spaced in the distance from the edge,
+  // from t/20; the strip within t/20 of the edge is one node), over ln H_K and over the easy
+  // axis (equal-probability strata of the normal distributions). Grains = product.
+  int edge_nodes = 32, hk_nodes = 5, axis_nodes = 5;
   uint64_t seed = 1;
   bool IsValid(std::string* why) const;
 };

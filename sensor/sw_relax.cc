@@ -34,9 +34,9 @@ XMR_ALWAYS_INLINE void Rotate(V c, V s, V d, V* cn, V* sn) {
 
 template <class V>
 struct Grain {
-  V hk, cp, sp;
+  V hk, cp, sp, hs;  // H_K, cos psi, sin psi, the grain's shape field (film's + local)
   // e / (mu0 Ms) [A/m] at (c, s), as SwFilm::Energy.
-  XMR_ALWAYS_INLINE V Energy(V c, V s, V hs, V hx, V hy) const {
+  XMR_ALWAYS_INLINE V Energy(V c, V s, V hx, V hy) const {
     const V a = s * cp - c * sp;  // sin(theta - psi)
     return 0.5 * hk * (a * a) + 0.5 * hs * (s * s) - (hx * c + hy * s);
   }
@@ -51,14 +51,14 @@ XMR_ALWAYS_INLINE int RelaxLanes(const GrainArrays& g, double hs_, double hx_, d
   constexpr int W = simd::kLanes<V>;
   constexpr double kMaxStep = 0.02;  // [rad], as FollowMinimum
   using M = decltype(V{} < V{});
-  const V hs = Splat<V>(hs_), hx = Splat<V>(hx_), hy = Splat<V>(hy_);
+  const V hx = Splat<V>(hx_), hy = Splat<V>(hy_);
   Grain<V> gr[G];
   V c[G], s[G], th[G], moved[G];
   M active[G], left[G], real[G];
   for (int q = 0; q < G; ++q) {
     const size_t o = i + static_cast<size_t>(q * W);
     gr[q] = Grain<V>{Load<V>(g.hk.data() + o), Load<V>(g.cpsi.data() + o),
-                     Load<V>(g.spsi.data() + o)};
+                     Load<V>(g.spsi.data() + o), hs_ + Load<V>(g.shape.data() + o)};
     c[q] = Load<V>(from.c.data() + o);
     s[q] = Load<V>(from.s.data() + o);
     th[q] = Load<V>(from.theta.data() + o);
@@ -78,9 +78,9 @@ XMR_ALWAYS_INLINE int RelaxLanes(const GrainArrays& g, double hs_, double hx_, d
     for (int q = 0; q < G; ++q) {
       const Grain<V>& r = gr[q];
       const V a = s[q] * r.cp - c[q] * r.sp, b = c[q] * r.cp + s[q] * r.sp;  // sin, cos(th - psi)
-      const V grad = r.hk * (a * b) + hs * (s[q] * c[q]) + (hx * s[q] - hy * c[q]);
+      const V grad = r.hk * (a * b) + r.hs * (s[q] * c[q]) + (hx * s[q] - hy * c[q]);
       const V stiff =
-          r.hk * (b * b - a * a) + hs * (c[q] * c[q] - s[q] * s[q]) + (hx * c[q] + hy * s[q]);
+          r.hk * (b * b - a * a) + r.hs * (c[q] * c[q] - s[q] * s[q]) + (hx * c[q] + hy * s[q]);
       convex[q] = stiff > 0.0;
       V newton = -grad / stiff;
       newton = newton > kMaxStep ? Splat<V>(kMaxStep) : newton;
@@ -97,8 +97,8 @@ XMR_ALWAYS_INLINE int RelaxLanes(const GrainArrays& g, double hs_, double hx_, d
     if (Any(need)) {
       V e[G], en[G];
       for (int q = 0; q < G; ++q) {
-        e[q] = gr[q].Energy(c[q], s[q], hs, hx, hy);
-        en[q] = gr[q].Energy(cn[q], sn[q], hs, hx, hy);
+        e[q] = gr[q].Energy(c[q], s[q], hx, hy);
+        en[q] = gr[q].Energy(cn[q], sn[q], hx, hy);
       }
       for (int k = 0; k < 40; ++k) {
         M back[G], any_back = M{};
@@ -111,7 +111,7 @@ XMR_ALWAYS_INLINE int RelaxLanes(const GrainArrays& g, double hs_, double hx_, d
           step[q] = back[q] ? step[q] * 0.5 : step[q];
           V cb, sb;
           Rotate(c[q], s[q], step[q], &cb, &sb);
-          const V eb = gr[q].Energy(cb, sb, hs, hx, hy);
+          const V eb = gr[q].Energy(cb, sb, hx, hy);
           cn[q] = back[q] ? cb : cn[q];
           sn[q] = back[q] ? sb : sn[q];
           en[q] = back[q] ? eb : en[q];

@@ -44,6 +44,7 @@ struct FilmLayout {
   struct Group {
     int loc;
     Eigen::Vector2d bias;  // [A/m], film frame
+    double orient = 0;     // the film's strip axis in the chip frame [rad]
   };
   std::vector<Group> groups;
   std::vector<int> group_of;  // element -> film
@@ -68,11 +69,18 @@ FilmLayout LayOutFilms(const Scenario& s, const sensor::Bridges& bridges) {
       const double a = el[e].axis_rad;
       bias = bo.free_layer_coupling_A_per_m * Eigen::Vector2d(std::cos(a), std::sin(a));
     }
+    // An edge-domain film is a strip along its element (AMR: the element's orientation), so
+    // its shape anisotropy turns with it; drawn-grain films share the chip's x axis.
+    const double orient = s.film.ensemble == sensor::Ensemble::kEdgeQuadrature &&
+                                  s.sensor == sensor::BridgeKind::kAmr
+                              ? el[e].axis_rad
+                              : 0.0;
     size_t g = 0;
     while (g < f.groups.size() &&
-           (f.groups[g].loc != f.loc_of[e] || (f.groups[g].bias - bias).norm() > 1e-9))
+           (f.groups[g].loc != f.loc_of[e] || (f.groups[g].bias - bias).norm() > 1e-9 ||
+            std::abs(f.groups[g].orient - orient) > 1e-12))
       ++g;
-    if (g == f.groups.size()) f.groups.push_back({f.loc_of[e], bias});
+    if (g == f.groups.size()) f.groups.push_back({f.loc_of[e], bias, orient});
     f.group_of[e] = static_cast<int>(g);
   }
   return f;
@@ -101,6 +109,22 @@ sensor::FilmMoments JilesAthertonMoments(const Eigen::Vector3d& mag, double ms) 
   f.myy = r * uy * uy + 0.5 * (1 - r);
   f.mxy = r * ux * uy;
   return f;
+}
+
+// A vector in the chip frame seen from a film turned by a: R(-a) v.
+Eigen::Vector2d IntoFilm(const Eigen::Vector2d& v, double ca, double sa) {
+  return {ca * v.x() + sa * v.y(), -sa * v.x() + ca * v.y()};
+}
+// A film's moments back in the chip frame: m -> R(a) m, S -> R(a) S R(a)^T.
+sensor::FilmMoments OutOfFilm(const sensor::FilmMoments& f, double ca, double sa) {
+  if (sa == 0.0 && ca == 1.0) return f;
+  sensor::FilmMoments r = f;
+  r.mx = ca * f.mx - sa * f.my;
+  r.my = sa * f.mx + ca * f.my;
+  r.mxx = ca * ca * f.mxx - 2 * ca * sa * f.mxy + sa * sa * f.myy;
+  r.myy = sa * sa * f.mxx + 2 * ca * sa * f.mxy + ca * ca * f.myy;
+  r.mxy = ca * sa * (f.mxx - f.myy) + (ca * ca - sa * sa) * f.mxy;
+  return r;
 }
 
 // Samples per chunk of StepMany: bounds the scratch memory.
@@ -270,10 +294,13 @@ void EncoderState::Impl::Chunk(const double* x, const double* t, size_t n, Encod
   for (size_t g = 0; g < nf; ++g) {
     const size_t l = static_cast<size_t>(m.layout.groups[g].loc);
     const Eigen::Vector2d bias = m.layout.groups[g].bias;
-    for (size_t k = 0; k < n; ++k) h_in[k] = h[k * nl + l] + bias;
+    const double ca = std::cos(m.layout.groups[g].orient), sa = std::sin(m.layout.groups[g].orient);
+    for (size_t k = 0; k < n; ++k) h_in[k] = IntoFilm(h[k * nl + l], ca, sa) + bias;
     moments[g].resize(n);
     if (!qs.empty()) {
       qs[g]->Run(h_in.data(), n, moments[g].data(), opt.threads);
+      if (sa != 0.0)
+        for (auto& mg : moments[g]) mg = OutOfFilm(mg, ca, sa);
       continue;
     }
     if (!ref.empty()) {
@@ -340,7 +367,11 @@ EncoderState::EncoderState(const EncoderModel& model, double x0, double t0,
   Eigen::Vector3d centre;
   m.Fields(x0, m.PositionOf(x0), h.data(), &centre);
   for (size_t g = 0; g < m.films.size(); ++g) {
-    const Eigen::Vector2d h0 = h[static_cast<size_t>(m.layout.groups[g].loc)] + m.layout.groups[g].bias;
+    const double orient = m.layout.groups[g].orient;
+    const Eigen::Vector2d h0 =
+        IntoFilm(h[static_cast<size_t>(m.layout.groups[g].loc)], std::cos(orient),
+                 std::sin(orient)) +
+        m.layout.groups[g].bias;
     const double th0 = std::atan2(h0.y(), h0.x());
     if (m.s.film_model == FilmModel::kJilesAtherton) {
       // The film starts demagnetized (M = 0) in zero field and follows its virgin curve to the

@@ -252,6 +252,16 @@ const std::vector<Key>& Keys() {
     k.push_back(Num(
         "film.hard_hk_sigma", [](S& s) -> double& { return s.film.hard_hk_sigma; }, 1, 0, 5));
     k.push_back(Bool("film.stratified", [](S& s) -> bool& { return s.film.stratified; }));
+    k.push_back(Enum<sensor::Ensemble>(
+        "film.ensemble", [](S& s) -> sensor::Ensemble& { return s.film.ensemble; },
+        {{"grains", sensor::Ensemble::kGrains},
+         {"edge_quadrature", sensor::Ensemble::kEdgeQuadrature}}));
+    k.push_back(Int(
+        "film.edge_nodes", [](S& s) -> int& { return s.film.edge_nodes; }, 1, 10000));
+    k.push_back(Int(
+        "film.hk_nodes", [](S& s) -> int& { return s.film.hk_nodes; }, 1, 1000));
+    k.push_back(Int(
+        "film.axis_nodes", [](S& s) -> int& { return s.film.axis_nodes; }, 1, 1000));
     k.push_back(Enum<sensor::EasyAxisDistribution>(
         "film.easy_axis", [](S& s) -> sensor::EasyAxisDistribution& { return s.film.easy_axis; },
         {{"normal", sensor::EasyAxisDistribution::kNormal},
@@ -424,6 +434,10 @@ void ValidateModules(const Scenario& s, const std::string& src) {
   check(s.film.IsValid(&why), "film");
   if (s.film_model == FilmModel::kJilesAtherton)
     check(s.jiles_atherton.IsValid(&why), "film.jiles_atherton");
+  if (s.film.ensemble == sensor::Ensemble::kEdgeQuadrature && s.solver == FilmSolver::kLlg)
+    throw std::invalid_argument(src + ": keys 'film.ensemble' = edge_quadrature and "
+                                "'film.solver' = llg cannot be combined yet (the LLG film has one "
+                                "shape field); expected film.solver: quasi_static");
   sensor::BridgeOptions b = s.bridge;
   b.kind = s.sensor;
   check(b.IsValid(&why), "bridge");

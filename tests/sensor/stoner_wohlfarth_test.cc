@@ -303,5 +303,53 @@ TEST(StonerWohlfarth, MomentsAreTheWeightedAveragesOfTheGrains) {
   EXPECT_NEAR(m.mxx + m.myy, 1.0, 1e-12);  // unit vectors
 }
 
+// The edge-domain quadrature's local shape fields average to the closed-form width average of
+// the mid-plane transverse demagnetizing factor,
+//   <N> = (2 / (pi w)) [w atan(t / (2w)) + (t / 4) ln(1 + 4 w^2 / t^2)],
+// which for a long thin strip is close to Aharoni's prism factor N_y.
+TEST(StonerWohlfarth, EdgeQuadratureAveragesTheStripsDemagnetizingField) {
+  FilmOptions o;
+  o.ensemble = Ensemble::kEdgeQuadrature;
+  o.width_m = 20e-6;
+  o.thickness_m = 30e-9;
+  o.length_m = 1.0;  // a long strip: N_x ~ 0
+  o.edge_nodes = 256;
+  o.hk_nodes = 3;
+  o.axis_nodes = 3;
+  const SwFilm film(o);
+  ASSERT_EQ(film.size(), 256 * 9);
+  double mean_n = 0, sum_w = 0;
+  for (const auto& g : film.grains()) {
+    mean_n += g.weight * (film.shape_field_A_per_m() + g.shape_A_per_m) / o.ms_A_per_m;
+    sum_w += g.weight;
+  }
+  const double w = o.width_m, t = o.thickness_m;
+  const double closed =
+      2 / (kPi * w) * (w * std::atan(t / (2 * w)) + t / 4 * std::log(1 + 4 * w * w / (t * t)));
+  std::printf("[ measured ] strip <N> quadrature %.6g, closed form %.6g, Aharoni N_y %.6g\n",
+              mean_n, closed, PrismDemagFactors(o.length_m, w, t).y());
+  EXPECT_NEAR(sum_w, 1.0, 1e-12);
+  EXPECT_NEAR(mean_n, closed, 2e-3 * closed);
+  EXPECT_NEAR(mean_n, PrismDemagFactors(o.length_m, w, t).y(), 0.1 * closed);
+  // The fast solver still follows the reference with per-grain shape fields.
+  QuasiStaticSolver fast(film);
+  ReferenceQuasiStaticSolver ref(film);
+  fast.Reset(0.0);
+  ref.Reset(0.0);
+  double worst = 0;
+  int jumps = 0;
+  for (const auto& h : ScaleLikeField(400)) {
+    const int jf = fast.Step(0.1 * h), jr = ref.Step(0.1 * h);  // 1.2 mT: edges switch
+    EXPECT_EQ(jf, jr);
+    jumps += jr;
+    const std::vector<double> tf = fast.theta();
+    for (int i = 0; i < film.size(); ++i) worst = std::max(worst, std::abs(tf[i] - ref.theta()[i]));
+  }
+  EXPECT_GT(jumps, 0);
+  EXPECT_LT(worst, 1e-9);
+  o.hard_fraction = 0.1;  // not a parameter of the edge model
+  EXPECT_THROW(SwFilm{o}, std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace xmr::sensor
