@@ -181,7 +181,10 @@ struct EncoderModel::Impl {
       return;
     }
     Eigen::Vector2d hv;
-    if (s.field_source == FieldSourceKind::kRotating) {
+    if (s.field_source == FieldSourceKind::kStep) {
+      hv = s.step_field_A_per_m *
+           Eigen::Vector2d(std::cos(s.step_direction_rad), std::sin(s.step_direction_rad));
+    } else if (s.field_source == FieldSourceKind::kRotating) {
       hv = s.rotating_field_A_per_m * Eigen::Vector2d(std::cos(pos), std::sin(pos));
     } else {  // linear: the motion coordinate sweeps the amplitude along the direction
       const double u = (xel - linear_centre) / (180.0 * s.calibration.span_periods);
@@ -372,7 +375,10 @@ EncoderState::EncoderState(const EncoderModel& model, double x0, double t0,
         IntoFilm(h[static_cast<size_t>(m.layout.groups[g].loc)], std::cos(orient),
                  std::sin(orient)) +
         m.layout.groups[g].bias;
-    const double th0 = std::atan2(h0.y(), h0.x());
+    // Every film starts along the field, or for the step source along its initial angle.
+    const double th0 = m.s.field_source == FieldSourceKind::kStep
+                           ? m.s.step_initial_angle_rad - orient
+                           : std::atan2(h0.y(), h0.x());
     if (m.s.film_model == FilmModel::kJilesAtherton) {
       // The film starts demagnetized (M = 0) in zero field and follows its virgin curve to the
       // first sample's field (the model is rate-independent: the ramp's duration is immaterial).

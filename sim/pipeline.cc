@@ -71,6 +71,13 @@ void Motion(const Scenario& s, std::vector<double>* cal, std::vector<double>* va
 
 MotionSamples MotionOf(const Scenario& s) {
   MotionSamples m;
+  if (s.field_source == FieldSourceKind::kStep) {  // no calibration sweep: a time series
+    for (int k = 0; k < s.step_samples; ++k) {
+      m.x_el_deg.push_back(0.0);
+      m.time_s.push_back(s.step_duration_s * k / (s.step_samples - 1));
+    }
+    return m;
+  }
   std::vector<double> val;
   Motion(s, &m.x_el_deg, &val);
   m.calibration = m.x_el_deg.size();
@@ -108,7 +115,7 @@ void Simulate(const Scenario& s, SampleSink& sink, const SimulateOptions& o) {
   // decodes the sweep itself and everything after it.
   std::vector<EncoderSample> cal(ncal);
   state.StepMany(motion.x_el_deg.data(), motion.time_s.data(), ncal, cal.data());
-  if (s.ellipse_correction) {
+  if (s.ellipse_correction && ncal > 0) {
     std::vector<double> a(ncal), b(ncal);
     for (size_t k = 0; k < ncal; ++k) {
       a[k] = cal[k].signals_V.x();
@@ -174,6 +181,10 @@ compensator::HmeResult HmeBefore(const Simulation& sim) {
 
 RunReport CalibrateAndCompensate(Simulation* sim) {
   const Scenario& s = sim->scenario;
+  if (s.field_source == FieldSourceKind::kStep)
+    throw std::invalid_argument("scenario '" + s.name +
+                                "': key 'field_source' = step is a film dynamics check with no "
+                                "position to calibrate; expected `xmrsim simulate`");
   RunReport r;
   cmp::CalibrationOptions co;
   co.num_domains = s.domains;

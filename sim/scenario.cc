@@ -152,7 +152,8 @@ const std::vector<Key>& Keys() {
                                       [](S& s) -> FieldSourceKind& { return s.field_source; },
                                       {{"scale", FieldSourceKind::kScale},
                                        {"rotating", FieldSourceKind::kRotating},
-                                       {"linear", FieldSourceKind::kLinear}}));
+                                       {"linear", FieldSourceKind::kLinear},
+                                       {"step", FieldSourceKind::kStep}}));
     // Scale and read head.
     k.push_back(Num(
         "scale.pole_length_mm", [](S& s) -> double& { return s.scale.pole_length_m; }, 1e-3, 0,
@@ -213,6 +214,20 @@ const std::vector<Key>& Keys() {
     k.push_back(Num(
         "linear.amplitude_mT", [](S& s) -> double& { return s.linear_amplitude_A_per_m; },
         kMilliTesla, 0, 1e4, true));
+    k.push_back(Num(
+        "step.field_mT", [](S& s) -> double& { return s.step_field_A_per_m; }, kMilliTesla, 0,
+        1e4));
+    k.push_back(Num(
+        "step.direction_deg", [](S& s) -> double& { return s.step_direction_rad; }, kDeg, -360,
+        360));
+    k.push_back(Num(
+        "step.initial_angle_deg", [](S& s) -> double& { return s.step_initial_angle_rad; }, kDeg,
+        -360, 360));
+    k.push_back(Num(
+        "step.duration_ns", [](S& s) -> double& { return s.step_duration_s; }, 1e-9, 0, 1e9,
+        true));
+    k.push_back(Int(
+        "step.samples", [](S& s) -> int& { return s.step_samples; }, 2, 10000000));
     // Film.
     k.push_back(
         Enum<FilmSolver>("film.solver", [](S& s) -> FilmSolver& { return s.solver; },

@@ -18,7 +18,10 @@
 
 namespace xmr::sim {
 
-enum class FieldSourceKind { kScale, kRotating, kLinear };
+// kStep: a uniform field switched on at t = 0 on a film magnetized along step.initial_angle_deg,
+// sampled every step.duration_ns / step.samples: the ringdown of precession (film dynamics
+// checks; `simulate` only, there is no position to calibrate).
+enum class FieldSourceKind { kScale, kRotating, kLinear, kStep };
 enum class ScaleModel { kSeries, kStrips, kCuboids };
 enum class FilmSolver { kQuasiStatic, kLlg };
 // The film's magnetization model: the Stoner-Wohlfarth grain ensemble (solved by `solver`) or
@@ -61,6 +64,11 @@ struct Scenario {
   double rotating_field_A_per_m = 16e3;
   double rotating_frequency_Hz = 10.0;  // field turns per second (time axis only)
   double linear_direction_rad = 0.0;
+  double step_field_A_per_m = 10e-3 / 1.25663706212e-6;  // step.field_mT
+  double step_direction_rad = 0.0;                       // step.direction_deg
+  double step_initial_angle_rad = 0.5235987755982988;    // step.initial_angle_deg (30 deg)
+  double step_duration_s = 50e-9;                        // step.duration_ns
+  int step_samples = 2000;                               // step.samples
   double linear_amplitude_A_per_m = 4e3;
   // Film, bridges, electronics.
   sensor::FilmOptions film;

@@ -219,6 +219,55 @@ TEST(Encoder, JilesAthertonFilmRunsEndToEnd) {
   EXPECT_LE(r.after.hme, r.before.hme * 1.0001);  // the guard: never worse
 }
 
+// Precession through a scenario: the step field source switches on a field along x on a film
+// magnetized at 30 deg; the in-plane magnetization angle rings down at the precession frequency.
+double RingdownFrequency(const Simulation& sim) {
+  const SegmentData& v = sim.validation;
+  std::vector<double> crossings;
+  for (size_t k = 1; k < v.time_s.size(); ++k) {
+    const double a = v.magnetization_deg[k - 1], b = v.magnetization_deg[k];
+    if ((a > 0) != (b > 0)) crossings.push_back(v.time_s[k - 1] + (v.time_s[k] - v.time_s[k - 1]) * a / (a - b));
+  }
+  if (crossings.size() < 4) return NAN;
+  return (crossings.size() - 1) / (2.0 * (crossings.back() - crossings.front()));
+}
+
+TEST(Encoder, StepSourceRingsDownAtTheLarmorAndKittelFrequencies) {
+  // Kittel's frequency is the small-amplitude limit: the thin film starts 2 deg off the field.
+  auto common = [](int angle_deg) {
+    return "field_source: step\nstep:\n  field_mT: 10\n  initial_angle_deg: " +
+           std::to_string(angle_deg) +
+           "\n  duration_ns: 50\n  samples: 2000\nelectronics:\n  ellipse_correction: false\n";
+  };
+  // A cube (N = 1/3 each: the demagnetizing field is along m) of one grain without anisotropy.
+  const Scenario cube = io::ParseScenario(
+      common(30) + "film:\n  solver: llg\n  grains: 1\n  hard_fraction: 0\n  hk_median_mT: 0\n"
+                   "  length_um: 1\n  width_um: 1\n  thickness_nm: 1000\n",
+      "cube.yaml");
+  const double h = 10e-3 / 1.25663706212e-6, alpha = cube.film.damping;
+  const double larmor = 2.211e5 * h / (2 * 3.141592653589793 * (1 + alpha * alpha));
+  const double f_cube = RingdownFrequency(Simulate(cube));
+  // A thin square film: Kittel's f = gamma/(2 pi) sqrt((H + (Ny - Nx) Ms)(H + (Nz - Nx) Ms)).
+  const Scenario film = io::ParseScenario(
+      common(2) + "film:\n  solver: llg\n  grains: 1\n  hard_fraction: 0\n  hk_median_mT: 0\n"
+                  "  length_um: 1000\n  width_um: 1000\n  thickness_nm: 30\n  damping: 0.001\n",
+      "film.yaml");
+  const sensor::SwFilm f1(film.film);
+  const Eigen::Vector3d n = f1.demag_factors();
+  const double ms = film.film.ms_A_per_m;
+  const double af = film.film.damping;  // light: the film rings for alpha gamma Ms/2 ~ 90 ns
+  const double kittel = 2.211e5 / (2 * 3.141592653589793 * (1 + af * af)) *
+                        std::sqrt((h + (n.y() - n.x()) * ms) * (h + (n.z() - n.x()) * ms));
+  const double f_film = RingdownFrequency(Simulate(film));
+  std::printf("[ measured ] ringdown %.2f MHz (Larmor %.2f), thin film %.4f GHz (Kittel %.4f)\n",
+              f_cube / 1e6, larmor / 1e6, f_film / 1e9, kittel / 1e9);
+  EXPECT_NEAR(f_cube, larmor, 2e-3 * larmor);
+  EXPECT_NEAR(f_film, kittel, 5e-3 * kittel);
+  Scenario run = cube;
+  Simulation sim = Simulate(run);
+  EXPECT_THROW(CalibrateAndCompensate(&sim), std::invalid_argument);  // nothing to calibrate
+}
+
 TEST(Encoder, BadStepsAreRefused) {
   const Scenario s = Small();
   const EncoderModel model(s);
