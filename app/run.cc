@@ -29,6 +29,10 @@ json ReportJson(const Simulation& sim, const RunReport& r) {
          {"hme_after", r.after.hme},
          {"gain", r.gain},
          {"status", r.status},
+         {"working_range",
+          {{"min_amplitude_ratio", r.min_amplitude_ratio},
+           {"threshold", s.min_amplitude_ratio},
+           {"in_range", r.in_range}}},
          {"model", r.model_chosen},
          {"mean_reversal_before", r.before.mean_reversal},
          {"mean_reversal_after", r.after.mean_reversal},
@@ -103,7 +107,15 @@ int RunScenario(const RunCommand& c, std::ostream& out) {
   PrintHme(out, "before", r.before, "deg");
   if (r.refined) PrintHme(out, "paper ", r.paper_after, "deg");
   PrintHme(out, "after ", r.after, "deg");
-  if (r.status != "ok") out << "status: " << r.status << " (" << r.calibration.verdict << ")\n";
+  if (!r.in_range)
+    std::cerr << "xmrsim: warning: outside the working range: the readings' vector length fell "
+                 "to "
+              << r.min_amplitude_ratio << " of a saturated film's (limit "
+              << sc.min_amplitude_ratio
+              << ", key electronics.min_amplitude_ratio): the field is too weak\n";
+  if (r.status != "ok")
+    out << "status: " << r.status << " ("
+        << (r.in_range ? r.calibration.verdict : "the field is too weak for the film") << ")\n";
   out << "gain = " << std::setprecision(4) << 100.0 * r.gain << " %\n"
       << "suitability: " << r.suitability.verdict << "\n";
   if (!report.empty()) {

@@ -196,7 +196,24 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
   co.common_mode_periods = s.CommonModePeriods();
   r.mode = cmp::ParseMode(s.mode, s.model_input);
   co.mode = r.mode;
+  // The working-range monitor, before anything is calibrated.
+  r.min_amplitude_ratio = HUGE_VAL;
+  for (const SegmentData* d : {&sim->calibration, &sim->validation})
+    for (double a : d->amplitude_ratio) r.min_amplitude_ratio = std::min(r.min_amplitude_ratio, a);
+  r.in_range = !(r.min_amplitude_ratio < s.min_amplitude_ratio);
   r.calibration = cmp::Calibrate(sim->calibration.x_deg, sim->calibration.y_deg, co);
+  if (!r.calibration.success && !r.in_range) {
+    // Out of range and not even calibratable: report the point as such, uncompensated.
+    cmp::HmeOptions ho;
+    ho.period_length_m = s.period_length_m();
+    sim->calibration.y_comp_deg = sim->calibration.y_deg;
+    sim->validation.y_comp_deg = sim->validation.y_deg;
+    r.before = r.after = cmp::ComputeHme(sim->validation.x_deg, sim->validation.y_deg, ho);
+    r.final_params = cmp::LaggingDomainParams{{1.0}, {0.0}, 360.0, {}};
+    r.gain = 0;
+    r.status = "field_too_weak";
+    return r;
+  }
   if (!r.calibration.success)
     throw std::runtime_error("scenario '" + s.name +
                              "': calibration failed: " + r.calibration.message);
@@ -289,6 +306,7 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
   if (!r.before.valid || !r.after.valid)
     throw std::runtime_error("HME: " + r.before.message + " / " + r.after.message);
   r.gain = cmp::Gain(r.before.hme, r.after.hme);
+  if (!r.in_range) r.status = "field_too_weak";
   cmp::SuitabilityOptions so;
   so.settle_length = r.calibration.length;
   r.suitability = cmp::Suitability(sim->calibration.x_deg, sim->calibration.y_deg, so);

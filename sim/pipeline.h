@@ -74,9 +74,14 @@ struct RunReport {
   compensator::CompensationMode mode = compensator::CompensationMode::kFeedOutput;
   compensator::HmeResult before, after;
   double gain = 0.0;
-  // "ok", or "not_compensated": the calibration refused its model (it would not reduce the
-  // hysteresis of its own sweep); the identity model ran, so after == before and gain == 0.
+  // "ok"; "not_compensated": the calibration refused its model (it would not reduce the
+  // hysteresis of its own sweep), the identity model ran, so after == before and gain == 0;
+  // "field_too_weak": the working-range monitor tripped (the readings' vector length fell below
+  // scenario.min_amplitude_ratio of a saturated film's): the point is outside the encoder's
+  // working range, whatever the compensation did (identity when the calibration failed).
   std::string status = "ok";
+  double min_amplitude_ratio = 0;  // over the whole run (calibration sweep and validation)
+  bool in_range = true;
   // The paper's suitability test on the calibration sweep: how constant the hysteresis is.
   compensator::SuitabilityResult suitability;
   // With scenario.refine: before/after are rated on the second half of the validation run;

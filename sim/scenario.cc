@@ -352,6 +352,9 @@ const std::vector<Key>& Keys() {
         1e3, 0, 1e9, true));
     k.push_back(
         Bool("electronics.ellipse_correction", [](S& s) -> bool& { return s.ellipse_correction; }));
+    k.push_back(Num(
+        "electronics.min_amplitude_ratio", [](S& s) -> double& { return s.min_amplitude_ratio; },
+        1, 0, 1));
     // Motion.
     k.push_back(Num(
         "motion.speed_mm_per_s", [](S& s) -> double& { return s.speed_m_per_s; }, 1e-3, 0, 1e7,

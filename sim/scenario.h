@@ -78,6 +78,10 @@ struct Scenario {
   sensor::BridgeOptions bridge;
   sensor::ElectronicsOptions electronics;
   bool ellipse_correction = true;
+  // The working-range monitor (what an encoder IC watches): the readings' vector length over a
+  // saturated film's amplitude must stay above this on the whole run, else the run's status is
+  // "field_too_weak" (electronics.min_amplitude_ratio; 0 = no monitor).
+  double min_amplitude_ratio = 0.5;
   // Motion.
   double speed_m_per_s = 0.01;  // [m/s] for the scale; [electrical periods/s] x period otherwise
   MotionSegment calibration{3.0, 1.0, 0, 0, MotionProfile::kRandom, 3, "", {}};

@@ -339,6 +339,30 @@ TEST_F(SimCli, DefaultRunStaysInSmallMemory) {
   EXPECT_LT(mb, 64.0);
 }
 
+// The working-range monitor: at 4 mm the scale's field (0.4 mT) no longer saturates the film;
+// the readings' vector length collapses and the point is flagged rather than rated "ok".
+TEST_F(SimCli, PointsOutsideTheWorkingRangeAreFlagged) {
+  const std::string sc = Small();
+  auto r = Run("sweep " + sc + " --set scale.distance_mm=1.3:4.0:2 -o " + P("wr"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string csv = Slurp(dir_ / "wr" / "sweep.csv");
+  EXPECT_NE(csv.find("\n1.3,"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",field_too_weak\n"), std::string::npos) << csv;
+  const size_t line13 = csv.find("\n1.3,");
+  EXPECT_EQ(csv.substr(line13, csv.find('\n', line13 + 1) - line13).find("field_too_weak"),
+            std::string::npos)
+      << csv;
+  std::ofstream(P("far.yaml")) << "scale:\n  distance_mm: 4\n";
+  auto run = Run("run " + P("far.yaml") + " -o " + P("far"));
+  ASSERT_EQ(run.code, 0) << run.err;
+  EXPECT_NE(run.err.find("warning: outside the working range"), std::string::npos) << run.err;
+  EXPECT_NE(run.out.find("status: field_too_weak"), std::string::npos) << run.out;
+  const auto rep = nlohmann::json::parse(Slurp(dir_ / "far" / "report.json"));
+  EXPECT_EQ(rep["status"], "field_too_weak");
+  EXPECT_FALSE(rep["working_range"]["in_range"].get<bool>());
+  EXPECT_LT(rep["working_range"]["min_amplitude_ratio"].get<double>(), 0.5);
+}
+
 TEST_F(SimCli, SimulateStreamsTheSameFileOnAnyThreadCount) {
   const std::string sc = Small();
   auto r1 = Run("simulate " + sc + " -o " + P("one.h5"));
