@@ -80,18 +80,40 @@ std::vector<SwGrain> EdgeQuadrature(const FilmOptions& o, double film_hs) {
   auto local_n = [&](double ye) {
     return (std::atan(t / (2 * ye)) + std::atan(t / (2 * (w - ye)))) / kPi;
   };
-  // Nodes in the distance from the edge: [0, y0] as one node at y0/2, then log-spaced cells.
   struct Node {
     double n, weight;
   };
   std::vector<Node> across;
+  // Cells [a, b] of distance from the edge, each one node at its geometric centre.
+  auto add_cells = [&](double a, double b, int cells) {
+    if (!(b > a) || cells < 1) return;
+    const double l0 = std::log(a), dl = (std::log(b) - l0) / cells;
+    for (int j = 0; j < cells; ++j) {
+      const double ca = std::exp(l0 + j * dl), cb = std::exp(l0 + (j + 1) * dl);
+      across.push_back({local_n(std::sqrt(ca * cb)), (cb - ca) / half});
+    }
+  };
   const double y0 = std::min(t / 20, 0.5 * half);
-  across.push_back({local_n(0.5 * y0), y0 / half});
-  const int ne = std::max(1, o.edge_nodes - 1);
-  const double l0 = std::log(y0), dl = (std::log(half) - l0) / ne;
-  for (int j = 0; j < ne; ++j) {
-    const double a = std::exp(l0 + j * dl), b = std::exp(l0 + (j + 1) * dl);
-    across.push_back({local_n(std::sqrt(a * b)), (b - a) / half});
+  across.push_back({local_n(0.5 * y0), y0 / half});  // the outermost t/20: one node
+  if (o.window_hi_A_per_m > 0 && o.window_lo_A_per_m > 0) {
+    // The distance from the edge where the local field is H_s (N decreases away from the edge).
+    auto at_field = [&](double hs) {
+      const double n = hs / o.ms_A_per_m;
+      if (n >= local_n(y0)) return y0;
+      if (n <= local_n(half)) return half;
+      double lo = y0, hi = half;
+      for (int it = 0; it < 200; ++it) {
+        const double mid = std::sqrt(lo * hi);
+        (local_n(mid) > n ? lo : hi) = mid;
+      }
+      return std::sqrt(lo * hi);
+    };
+    const double ya = at_field(o.window_hi_A_per_m), yb = at_field(o.window_lo_A_per_m);
+    add_cells(y0, ya, 4);
+    add_cells(ya, yb, std::max(1, o.edge_nodes - 9));
+    add_cells(yb, half, 4);
+  } else {
+    add_cells(y0, half, std::max(1, o.edge_nodes - 1));
   }
   std::vector<SwGrain> grains;
   for (const Node& node : across)

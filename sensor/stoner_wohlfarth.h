@@ -72,7 +72,12 @@ struct FilmOptions {
   // Edge quadrature: nodes across the half width (log-spaced in the distance from the edge,
   // from t/20; the strip within t/20 of the edge is one node), over ln H_K and over the easy
   // axis (equal-probability strata of the normal distributions). Grains = product.
-  int edge_nodes = 32, hk_nodes = 5, axis_nodes = 5;
+  int edge_nodes = 64, hk_nodes = 3, axis_nodes = 3;
+  // The field magnitudes the film will see [A/m] (0 = unknown). When known, edge_nodes are
+  // spent where the hysteresis is, on local shape fields from window_lo to window_hi (uniform
+  // in ln H_s: the rotating-field window H < H_s < 2H of every field met, with a margin), and 8
+  // nodes cover the rest of the strip, whose grains follow the field or stay pinned smoothly.
+  double window_lo_A_per_m = 0, window_hi_A_per_m = 0;
   uint64_t seed = 1;
   bool IsValid(std::string* why) const;
 };

@@ -141,13 +141,20 @@ struct EncoderModel::Impl {
         e_per_turn(sc.sensor == sensor::BridgeKind::kAmr ? 2 : 1) {
     if (layout.groups.size() > static_cast<size_t>(kMaxFilms))
       throw std::invalid_argument("scenario '" + s.name + "': more than 8 films");
+    if (s.field_source == FieldSourceKind::kScale) field = MakeScale(s);
+    linear_centre = 360.0 * (s.calibration.span_periods + 1.0) - 180.0 * s.calibration.span_periods;
+    double lo = 0, hi = 0;
+    if (s.film.ensemble == sensor::Ensemble::kEdgeQuadrature) FieldRange(&lo, &hi);
     for (size_t g = 0; g < layout.groups.size(); ++g) {
       sensor::FilmOptions fo = s.film;
       fo.seed = s.seed * 1000003ull + g;
+      if (hi > 0) {  // the hysteretic window of every field met, with a margin
+        fo.window_lo_A_per_m = lo / 1.25;
+        fo.window_hi_A_per_m = 2.5 * hi;
+      }
       films.emplace_back(fo);
     }
-    if (s.field_source == FieldSourceKind::kScale) field = MakeScale(s);
-    linear_centre = 360.0 * (s.calibration.span_periods + 1.0) - 180.0 * s.calibration.span_periods;
+
   }
   Scenario s;
   sensor::Bridges bridges;
@@ -162,6 +169,33 @@ struct EncoderModel::Impl {
     if (s.field_source == FieldSourceKind::kScale)
       return (xel / e_per_turn + 90.0) / 180.0 * s.scale.pole_length_m;  // field angle = xel/e
     return xel / e_per_turn * kPi / 180.0;
+  }
+  // The smallest and largest in-plane field magnitude the films can meet [A/m]: the scale's
+  // field over two pole pairs (and a whole runout period) at every film location.
+  void FieldRange(double* lo, double* hi) const {
+    *lo = HUGE_VAL;
+    *hi = 0;
+    const size_t nl = layout.locations.size();
+    std::vector<Eigen::Vector2d> hl(nl);
+    Eigen::Vector3d centre;
+    const double span = std::max(4.0 * s.scale.pole_length_m, s.head.runout_period_m);
+    const int n = 512;
+    for (int k = 0; k < n; ++k) {
+      const double pos = span * k / n;
+      const double x = s.field_source == FieldSourceKind::kScale
+                           ? ElectricalOf(pos)
+                           : (s.field_source == FieldSourceKind::kLinear
+                                  ? linear_centre + 180.0 * s.calibration.span_periods *
+                                                        (2.0 * k / (n - 1) - 1.0)
+                                  : 0.0);
+      Fields(x, s.field_source == FieldSourceKind::kScale ? pos : PositionOf(x), hl.data(),
+             &centre);
+      for (const auto& h : hl) {
+        *lo = std::min(*lo, h.norm());
+        *hi = std::max(*hi, h.norm());
+      }
+    }
+    *lo = std::max(*lo, 1e-3 * *hi);  // a linear sweep passes through zero
   }
   double ElectricalOf(double pos) const {
     if (s.field_source == FieldSourceKind::kScale)

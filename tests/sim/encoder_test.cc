@@ -268,6 +268,32 @@ TEST(Encoder, StepSourceRingsDownAtTheLarmorAndKittelFrequencies) {
   EXPECT_THROW(CalibrateAndCompensate(&sim), std::invalid_argument);  // nothing to calibrate
 }
 
+// The edge-domain film (20 um x 30 nm permalloy strips on amr_default's scale): its quadrature
+// spends the edge nodes on the hysteretic window of the fields met, so doubling them moves HME
+// by under 3% and the gain by under 3 points; and HME rises with the distance.
+TEST(Encoder, EdgeDomainFilmConvergesAndItsHysteresisGrowsWithDistance) {
+  auto at = [](double d_mm, int nodes) {
+    Scenario s = io::ParseScenario(
+        "film:\n  ensemble: edge_quadrature\n  hard_fraction: 0\n  width_um: 20\n"
+        "  thickness_nm: 30\n  length_um: 100\ncompensator:\n  domains: 4\n",
+        "edge.yaml");
+    s.film.edge_nodes = nodes;
+    SetScenarioValue(&s, "scale.distance_mm", d_mm);
+    Simulation sim = Simulate(s);
+    return CalibrateAndCompensate(&sim);
+  };
+  double last = 0;
+  for (double d : {0.3, 1.3, 2.4}) {
+    const RunReport a = at(d, 64), b = at(d, 128);
+    std::printf("[ measured ] %.1f mm: HME %.4f / %.4f deg, gain %.1f / %.1f %% (64 / 128 nodes)\n",
+                d, a.before.hme, b.before.hme, 100 * a.gain, 100 * b.gain);
+    EXPECT_NEAR(a.before.hme, b.before.hme, 0.03 * b.before.hme) << d << " mm";
+    EXPECT_NEAR(a.gain, b.gain, 0.03) << d << " mm";
+    EXPECT_GT(a.before.hme, last) << d << " mm";
+    last = a.before.hme;
+  }
+}
+
 TEST(Encoder, BadStepsAreRefused) {
   const Scenario s = Small();
   const EncoderModel model(s);
