@@ -269,8 +269,21 @@ Hdf5Log ReadHdf5Segment(const std::string& path, const std::string& segment) {
     if (g.nameExists("y_comp")) log.y_comp = ReadVector(g, "y_comp", path);
     if (g.nameExists("time")) log.time = ReadVector(g, "time", path);
     if (g.nameExists("position")) log.position = ReadVector(g, "position", path);
-    if (log.x.size() != log.y.size())
-      throw std::invalid_argument(path + ": x and y differ in length");
+    // Every dataset read must have x's length: a shorter one would be read past its end.
+    const size_t n = log.x.size();
+    auto same_length = [&](const std::vector<double>& v, const char* name) {
+      if (!v.empty() && v.size() != n)
+        throw std::invalid_argument(path + ": dataset '/" + segment + "/" + name + "' has " +
+                                    std::to_string(v.size()) + " samples; expected " +
+                                    std::to_string(n) + " (the length of 'x')");
+    };
+    if (log.y.size() != n)
+      throw std::invalid_argument(path + ": dataset '/" + segment + "/y' has " +
+                                  std::to_string(log.y.size()) + " samples; expected " +
+                                  std::to_string(n) + " (the length of 'x')");
+    same_length(log.y_comp, "y_comp");
+    same_length(log.time, "time");
+    same_length(log.position, "position");
     return log;
   } catch (const H5::Exception& e) {
     throw IoError(path, "cannot read HDF5: " + e.getDetailMsg());

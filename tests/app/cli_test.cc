@@ -363,6 +363,23 @@ TEST_F(SimCli, PointsOutsideTheWorkingRangeAreFlagged) {
   EXPECT_LT(rep["working_range"]["min_amplitude_ratio"].get<double>(), 0.5);
 }
 
+// An HDF5 log whose optional datasets are shorter than x (a colleague's export) was read past
+// their end; now the reader names the dataset, its length and the expected one.
+TEST_F(SimCli, ShortOptionalHdf5DatasetsAreRefused) {
+  if (std::system("/usr/bin/python3 -c 'import h5py, numpy' 2>/dev/null") != 0)
+    GTEST_SKIP() << "no h5py";
+  const std::string bad = P("short.h5");
+  const std::string make =
+      "/usr/bin/python3 -c \"import h5py, numpy as np; f = h5py.File('" + bad +
+      "', 'w'); g = f.create_group('validation'); x = np.linspace(0, 720, 200) % 360; "
+      "g['x'] = x; g['y'] = x; g['time'] = np.arange(50.0)\"";
+  ASSERT_EQ(std::system(make.c_str()), 0);
+  auto r = Run("hme " + bad);
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.err.find("'/validation/time' has 50 samples; expected 200"), std::string::npos)
+      << r.err;
+}
+
 TEST_F(SimCli, SimulateStreamsTheSameFileOnAnyThreadCount) {
   const std::string sc = Small();
   auto r1 = Run("simulate " + sc + " -o " + P("one.h5"));
