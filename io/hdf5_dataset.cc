@@ -110,6 +110,16 @@ std::vector<double> ReadVector(H5::Group& g, const std::string& name, const std:
     throw std::invalid_argument(path + ": dataset '" + name + "' is not 1-D");
   hsize_t n = 0;
   sp.getSimpleExtentDims(&n);
+  // Bounded work: a small file may declare a huge dataset. Refuse beyond the documented limit,
+  // and a dataset that stores less than a byte per declared sample (no real log compresses so).
+  if (n > kMaxHdf5LogSamples)
+    throw std::invalid_argument(path + ": dataset '" + name + "' declares " + std::to_string(n) +
+                                " samples; the limit is " + std::to_string(kMaxHdf5LogSamples));
+  const hsize_t stored = H5Dget_storage_size(ds.getId());
+  if (n > 0 && stored < n)
+    throw std::invalid_argument(path + ": dataset '" + name + "' declares " + std::to_string(n) +
+                                " samples but stores " + std::to_string(stored) +
+                                " bytes; expected a complete dataset");
   std::vector<double> v(n);
   if (n) ds.read(v.data(), H5::PredType::NATIVE_DOUBLE);
   return v;

@@ -43,6 +43,9 @@ void WriteSimulationHdf5(const std::string& path, const sim::Simulation& sim, bo
 void SimulateToHdf5(const std::string& path, const sim::Scenario& scenario, bool overwrite,
                     const sim::SimulateOptions& options);
 
+// The largest dataset a log may declare (samples per dataset; 800 MB of doubles).
+constexpr unsigned long long kMaxHdf5LogSamples = 100000000ull;
+
 // Reads one segment's reference x and output y (and y_comp when present) [deg].
 struct Hdf5Log {
   std::vector<double> x, y, y_comp, time, position;

@@ -378,6 +378,25 @@ TEST_F(SimCli, ShortOptionalHdf5DatasetsAreRefused) {
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.err.find("'/validation/time' has 50 samples; expected 200"), std::string::npos)
       << r.err;
+  // Small files that declare 2^28 samples (beyond the limit) or 2^26 (within it, but chunked
+  // with nothing written) are refused before anything is allocated.
+  for (const int bits : {28, 26}) {
+    const std::string huge = P("huge" + std::to_string(bits) + ".h5");
+    const std::string make_huge =
+        "/usr/bin/python3 -c \"import h5py; f = h5py.File('" + huge +
+        "', 'w'); g = f.create_group('validation'); "
+        "g.create_dataset('x', shape=(2**" + std::to_string(bits) + ",), chunks=(1024,), "
+        "dtype='f8'); g.create_dataset('y', shape=(2**" + std::to_string(bits) +
+        ",), chunks=(1024,), dtype='f8')\"";
+    ASSERT_EQ(std::system(make_huge.c_str()), 0);
+    ASSERT_LT(fs::file_size(huge), 100000u);
+    auto h = Run("hme " + huge);
+    EXPECT_EQ(h.code, 2);
+    EXPECT_NE(h.err.find(bits == 28 ? "declares 268435456 samples; the limit is 100000000"
+                                    : "declares 67108864 samples but stores 0 bytes"),
+              std::string::npos)
+        << h.err;
+  }
 }
 
 TEST_F(SimCli, SimulateStreamsTheSameFileOnAnyThreadCount) {
