@@ -81,6 +81,7 @@ struct RunCommand {
   bool force = false;
   int threads = 1;       // across grain blocks; the same bits for any count
   bool progress = true;  // on a terminal only
+  double max_samples = 1e7;
 };
 
 struct SimulateCommand {
@@ -88,6 +89,7 @@ struct SimulateCommand {
   bool force = false;
   int threads = 1;
   bool progress = true;
+  double max_samples = 1e7;
 };
 
 struct SweepCommand {
@@ -96,6 +98,7 @@ struct SweepCommand {
   int threads = 1;
   bool force = false;
   bool progress = true;
+  double max_samples = 1e7, max_points = 1e5;
 };
 
 int RunCalibrate(const CalibrateCommand& c, std::ostream& out);

@@ -132,6 +132,9 @@ int main(int argc, char** argv) {
   r->add_option("-j,--threads", run.threads,
                 "threads across the film's grains (the same dataset for any count)")
       ->capture_default_str();
+  r->add_option("--max-samples", run.max_samples,
+                "refuse a motion of more samples (about 1.2 GB per 10^7 samples in memory)")
+      ->capture_default_str();
   bool run_quiet = false;
   r->add_flag("--quiet", run_quiet, "no progress bar (drawn only on a terminal)");
 
@@ -142,6 +145,8 @@ int main(int argc, char** argv) {
   m->add_flag("--force", simc.force, "replace an existing output file");
   m->add_option("-j,--threads", simc.threads,
                 "threads across the film's grains (the same dataset for any count)")
+      ->capture_default_str();
+  m->add_option("--max-samples", simc.max_samples, "refuse a motion of more samples")
       ->capture_default_str();
   bool sim_quiet = false;
   m->add_flag("--quiet", sim_quiet, "no progress bar (drawn only on a terminal)");
@@ -156,6 +161,10 @@ int main(int argc, char** argv) {
   w->add_option("-j,--threads", sw.threads, "worker threads")->capture_default_str();
   w->add_option("-o,--output-dir", sw.output_dir, "folder for sweep.csv and the plot")->required();
   w->add_flag("--force", sw.force, "replace existing output files");
+  w->add_option("--max-samples", sw.max_samples, "refuse a point whose motion has more samples")
+      ->capture_default_str();
+  w->add_option("--max-points", sw.max_points, "refuse a grid of more points")
+      ->capture_default_str();
   bool quiet = false;
   w->add_flag("--quiet", quiet, "no progress bar (drawn only on a terminal)");
 

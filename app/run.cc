@@ -84,6 +84,7 @@ json ReportJson(const Simulation& sim, const RunReport& r) {
 int RunScenario(const RunCommand& c, std::ostream& out) {
   namespace fs = std::filesystem;
   const Scenario sc = c.scenario.empty() ? DefaultScenario() : LoadScenario(c.scenario);
+  MotionOf(sc, c.max_samples);  // bounded work: refused before the output folder exists
   std::string h5, report;
   if (!c.output_dir.empty()) {
     PrepareOutputFolder(c.output_dir);
@@ -95,6 +96,7 @@ int RunScenario(const RunCommand& c, std::ostream& out) {
   CheckThreads(c.threads, "run");
   SimulateOptions so;
   so.encoder.threads = c.threads;
+  so.max_samples = c.max_samples;
   so.progress = TerminalProgress("simulate", c.progress);
   Simulation sim = Simulate(sc, so);
   EndProgress(so.progress);

@@ -17,8 +17,9 @@ int RunSimulate(const SimulateCommand& c, std::ostream& out) {
   CheckThreads(c.threads, "simulate");
   SimulateOptions o;
   o.encoder.threads = c.threads;
+  o.max_samples = c.max_samples;
   o.progress = TerminalProgress("simulate", c.progress);
-  const MotionSamples motion = MotionOf(sc);
+  const MotionSamples motion = MotionOf(sc, c.max_samples);
   // The dataset streams into the file as the encoder runs (no y_comp: nothing is compensated).
   SimulateToHdf5(c.output, sc, c.force, o);
   EndProgress(o.progress);

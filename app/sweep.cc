@@ -1,11 +1,13 @@
 #include "sim/sweep.h"
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <stdexcept>
 
 #include "app/commands.h"
+#include "common/format.h"
 #include "app/support.h"
 #include "io/scenario_yaml.h"
 
@@ -15,18 +17,25 @@ using namespace xmr::io;
 namespace {
 
 // KEY=START:STOP:COUNT -> the axis; the key is checked against the base scenario.
-sim::SweepAxis ParseSet(const std::string& set, const sim::Scenario& base) {
+sim::SweepAxis ParseSet(const std::string& set, const sim::Scenario& base, double max_points) {
   const auto eq = set.find('=');
   sim::SweepAxis a;
   a.key = set.substr(0, eq);
-  double lo = 0, hi = 0;
-  int n = 0;
+  double lo = 0, hi = 0, count = 0;
   char c1 = 0, c2 = 0, extra = 0;
   if (eq == std::string::npos ||
-      std::sscanf(set.c_str() + eq + 1, "%lf%c%lf%c%d%c", &lo, &c1, &hi, &c2, &n, &extra) != 5 ||
-      c1 != ':' || c2 != ':' || n < 1)
+      std::sscanf(set.c_str() + eq + 1, "%lf%c%lf%c%lf%c", &lo, &c1, &hi, &c2, &count, &extra) !=
+          5 ||
+      c1 != ':' || c2 != ':' || !(count >= 1) || count != std::floor(count) ||
+      !std::isfinite(lo) || !std::isfinite(hi))
     throw std::invalid_argument("--set '" + set +
-                                "'; expected KEY=START:STOP:COUNT with COUNT >= 1");
+                                "'; expected KEY=START:STOP:COUNT with finite START and STOP "
+                                "and a whole COUNT >= 1");
+  if (!(count <= max_points))  // before a value is allocated
+    throw std::invalid_argument("--set '" + set + "': " + WholeNumber(count) +
+                                " values; the limit is " + WholeNumber(max_points) +
+                                " points (raise it with --max-points)");
+  const int n = static_cast<int>(count);
   for (int i = 0; i < n; ++i) a.values.push_back(n == 1 ? lo : lo + (hi - lo) * i / (n - 1));
   sim::Scenario probe = base;
   sim::SetScenarioValue(&probe, a.key, a.values.front());  // unknown keys fail before any work
@@ -42,7 +51,11 @@ int RunSweep(const SweepCommand& c, std::ostream& out) {
     throw std::invalid_argument("sweep: give at least one --set KEY=START:STOP:COUNT");
   CheckThreads(c.threads, "sweep");
   std::vector<sim::SweepAxis> axes;
-  for (const auto& set : c.sets) axes.push_back(ParseSet(set, base));
+  for (const auto& set : c.sets) axes.push_back(ParseSet(set, base, c.max_points));
+  sim::SweepLimits limits;
+  limits.max_points = c.max_points;
+  limits.max_samples = c.max_samples;
+  sim::CheckSweepLimits(base, axes, limits);  // before the output folder exists
   const size_t total = sim::SweepSize(axes);
   PrepareOutputFolder(c.output_dir);
   const std::string csv = (fs::path(c.output_dir) / "sweep.csv").string();
@@ -50,7 +63,7 @@ int RunSweep(const SweepCommand& c, std::ostream& out) {
   CheckOutputPath(csv, c.force);
   CheckOutputPath(resolved, c.force);
   const auto progress = TerminalProgress("sweep", c.progress);
-  const auto points = sim::RunSweep(base, axes, c.threads, progress);
+  const auto points = sim::RunSweep(base, axes, c.threads, progress, limits);
   EndProgress(progress);
   WriteAtomically(csv, c.force, [&](std::ostream& os) {
     for (const auto& a : axes) os << a.key << ",";

@@ -2,6 +2,7 @@
 // Number formatting shared by every writer.
 
 #include <charconv>
+#include <cmath>
 #include <string>
 
 namespace xmr {
@@ -10,6 +11,13 @@ namespace xmr {
 inline std::string FormatDouble(double v) {
   char buf[64];
   auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+// A count or limit in messages: rounded, in plain digits ("10000000", not "1e+07").
+inline std::string WholeNumber(double v) {
+  char buf[64];
+  auto r = std::to_chars(buf, buf + sizeof buf, std::nearbyint(v), std::chars_format::fixed, 0);
   return std::string(buf, r.ptr);
 }
 

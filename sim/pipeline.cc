@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "common/constants.h"
+#include "common/format.h"
 #include "compensator/angle.h"
 #include "fitting/refine.h"
 #include "sensor/decoder.h"
@@ -69,7 +70,38 @@ void Motion(const Scenario& s, std::vector<double>* cal, std::vector<double>* va
 
 }  // namespace
 
-MotionSamples MotionOf(const Scenario& s) {
+double EstimateSamples(const Scenario& s) {
+  if (s.field_source == FieldSourceKind::kStep) return s.step_samples;
+  const double span_c = 360.0 * s.calibration.span_periods;
+  const double cal = (2.0 * span_c + std::abs(s.calibration.turn_deg)) / s.calibration.step_deg + 3;
+  const MotionSegment& v = s.validation;
+  const double span = 360.0 * v.span_periods, approach = span / v.step_deg + 2;
+  double val = 0;
+  switch (v.profile) {
+    case MotionProfile::kRandom:  // every move at most the span
+      val = static_cast<double>(v.moves) * (span / v.step_deg + 1);
+      break;
+    case MotionProfile::kConstant:  // mid -> lo -> top -> mid: twice the span per cycle
+      val = static_cast<double>(v.cycles) * (2.0 * span / v.step_deg + 3) + 1;
+      break;
+    case MotionProfile::kSinusoidal:
+      val = static_cast<double>(v.cycles) * std::max(8.0, std::ceil(kPi * span / v.step_deg)) + 1;
+      break;
+    case MotionProfile::kCsv:
+      val = static_cast<double>(v.trajectory_deg.size());
+      break;
+  }
+  return cal + approach + val;
+}
+
+MotionSamples MotionOf(const Scenario& s, double max_samples) {
+  const double est = EstimateSamples(s);
+  if (!(est <= max_samples))
+    throw std::invalid_argument(
+        "scenario '" + s.name + "': its motion asks for about " + WholeNumber(est) +
+        " samples (keys motion.calibration.* and motion.validation.*: span, step, moves, "
+        "cycles); the limit is " + WholeNumber(max_samples) +
+        " (raise it with --max-samples)");
   MotionSamples m;
   if (s.field_source == FieldSourceKind::kStep) {  // no calibration sweep: a time series
     for (int k = 0; k < s.step_samples; ++k) {
@@ -106,8 +138,8 @@ std::vector<std::string> FilmDescriptions(const Scenario& s) {
 }
 
 void Simulate(const Scenario& s, SampleSink& sink, const SimulateOptions& o) {
+  const MotionSamples motion = MotionOf(s, o.max_samples);  // refused before any work
   const EncoderModel model(s);
-  const MotionSamples motion = MotionOf(s);
   const size_t n = motion.x_el_deg.size(), ncal = motion.calibration;
   if (n == 0) throw std::invalid_argument("scenario '" + s.name + "': the motion has no samples");
   EncoderState state(model, motion.x_el_deg[0], motion.time_s[0], o.encoder);

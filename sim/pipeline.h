@@ -46,8 +46,17 @@ class SampleSink {
   virtual void Append(Segment segment, const EncoderSample* samples, size_t n) = 0;
 };
 
+// The most samples a run may ask for by default (calibration sweep + validation run): 10^7
+// samples take about 5 minutes per 1,000 grains on one core and 1.2 GB in `run`.
+constexpr double kDefaultMaxSamples = 1e7;
+
+// An upper bound of the samples the scenario's motion asks for, computed from its keys without
+// generating it (so that a typo such as a 1e-9 deg step is refused at once).
+double EstimateSamples(const Scenario& scenario);
+
 struct SimulateOptions {
   EncoderOptions encoder;  // threads and kernels: the same bits for any choice
+  double max_samples = kDefaultMaxSamples;  // refused beyond (std::invalid_argument)
   size_t chunk = 4096;     // validation samples per Append
   // Called after every chunk with the samples done and the total (progress reports).
   std::function<void(size_t done, size_t total)> progress;
@@ -59,7 +68,8 @@ struct MotionSamples {
   std::vector<double> x_el_deg, time_s;
   size_t calibration = 0;  // the first `calibration` samples are the sweep
 };
-MotionSamples MotionOf(const Scenario& scenario);
+// Throws std::invalid_argument when EstimateSamples exceeds max_samples.
+MotionSamples MotionOf(const Scenario& scenario, double max_samples = kDefaultMaxSamples);
 // EncoderModel::FilmDescription of every film of the scenario's chip.
 std::vector<std::string> FilmDescriptions(const Scenario& scenario);
 

@@ -1,9 +1,11 @@
 #include "sim/sweep.h"
 
+#include <cmath>
 #include <limits>
 #include <mutex>
 #include <stdexcept>
 
+#include "common/format.h"
 #include "common/parallel.h"
 #include "sim/pipeline.h"
 
@@ -20,8 +22,37 @@ size_t SweepSize(const std::vector<SweepAxis>& axes) {
   return total;
 }
 
+void CheckSweepLimits(const Scenario& base, const std::vector<SweepAxis>& axes,
+                      const SweepLimits& limits) {
+  const size_t total = SweepSize(axes);
+  if (!(static_cast<double>(total) <= limits.max_points))
+    throw std::invalid_argument("sweep: the grid has " + std::to_string(total) +
+                                " points; the limit is " + WholeNumber(limits.max_points) +
+                                " (raise it with --max-points)");
+  // Every point's work, estimated before any is done.
+  for (size_t i = 0; i < total; ++i) {
+    Scenario s = base;
+    size_t rem = i;
+    std::string where;
+    for (size_t a = axes.size(); a-- > 0;) {
+      const double v = axes[a].values[rem % axes[a].values.size()];
+      rem /= axes[a].values.size();
+      SetScenarioValue(&s, axes[a].key, v);
+      where = axes[a].key + "=" + FormatDouble(v) + (where.empty() ? "" : ", ") + where;
+    }
+    const double est = EstimateSamples(s);
+    if (!(est <= limits.max_samples))
+      throw std::invalid_argument("sweep: the point " + where + " asks for about " +
+                                  WholeNumber(est) + " samples; the limit is " +
+                                  WholeNumber(limits.max_samples) +
+                                  " per point (raise it with --max-samples)");
+  }
+}
+
 std::vector<SweepPoint> RunSweep(const Scenario& base, const std::vector<SweepAxis>& axes,
-                                 int threads, const std::function<void(size_t, size_t)>& progress) {
+                                 int threads, const std::function<void(size_t, size_t)>& progress,
+                                 const SweepLimits& limits) {
+  CheckSweepLimits(base, axes, limits);
   const size_t total = SweepSize(axes);
   std::vector<SweepPoint> points(total);
   std::mutex m;
@@ -37,7 +68,9 @@ std::vector<SweepPoint> RunSweep(const Scenario& base, const std::vector<SweepAx
     try {
       Scenario s = base;
       for (size_t a = 0; a < axes.size(); ++a) SetScenarioValue(&s, axes[a].key, pt.values[a]);
-      Simulation sim = Simulate(s);
+      SimulateOptions so;
+      so.max_samples = limits.max_samples;
+      Simulation sim = Simulate(s, so);
       pt.hme_before = HmeBefore(sim).hme;  // reported even when the calibration fails
       const RunReport r = CalibrateAndCompensate(&sim);
       pt.hme_after = r.after.hme;

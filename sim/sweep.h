@@ -28,10 +28,26 @@ struct SweepPoint {
 // is empty or the product overflows.
 size_t SweepSize(const std::vector<SweepAxis>& axes);
 
-// Runs every point (the last axis varies fastest) on `threads` threads. A failing point records
-// its error and the sweep goes on. progress(done, total) is called after each point, serialized.
+// The most points a sweep may have by default.
+constexpr double kDefaultMaxSweepPoints = 1e5;
+
+struct SweepLimits {
+  double max_points = kDefaultMaxSweepPoints;
+  double max_samples = 1e7;  // per point (pipeline.h kDefaultMaxSamples)
+};
+
+// The grid's size and every point's samples against the limits (std::invalid_argument naming
+// the point); cheap: nothing is simulated.
+void CheckSweepLimits(const Scenario& base, const std::vector<SweepAxis>& axes,
+                      const SweepLimits& limits);
+
+// Runs every point (the last axis varies fastest) on `threads` threads. Before any work, the
+// grid's size and every point's samples (EstimateSamples) are checked against `limits`
+// (std::invalid_argument naming the point). A failing point records its error and the sweep
+// goes on. progress(done, total) is called after each point, serialized.
 std::vector<SweepPoint> RunSweep(const Scenario& base, const std::vector<SweepAxis>& axes,
                                  int threads,
-                                 const std::function<void(size_t, size_t)>& progress = {});
+                                 const std::function<void(size_t, size_t)>& progress = {},
+                                 const SweepLimits& limits = {});
 
 }  // namespace xmr::sim

@@ -399,6 +399,42 @@ TEST_F(SimCli, ShortOptionalHdf5DatasetsAreRefused) {
   }
 }
 
+// Bounded work: a typo that asks for 10^12 samples or 10^9 sweep points is refused at once,
+// with what was asked, the limit and the flag that raises it, and no output.
+TEST_F(SimCli, HugeRunsAndSweepsAreRefusedUpFront) {
+  std::ofstream(P("tiny.yaml")) << "motion:\n  calibration:\n    step_deg: 1e-9\n";
+  auto r = Run("simulate " + P("tiny.yaml") + " -o " + P("tiny.h5"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("samples (keys motion.calibration.*"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("the limit is 10000000 (raise it with --max-samples)"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(dir_ / "tiny.h5"));
+  auto run = Run("run " + P("tiny.yaml") + " -o " + P("tinyrun"));
+  EXPECT_EQ(run.code, 2);
+  EXPECT_FALSE(fs::exists(dir_ / "tinyrun"));  // no folder left behind
+  const std::string sc = Small();
+  auto low = Run("simulate " + sc + " --max-samples 100 -o " + P("low.h5"));
+  EXPECT_EQ(low.code, 2);
+  EXPECT_NE(low.err.find("the limit is 100 "), std::string::npos) << low.err;
+  auto points = Run("sweep " + sc + " --set scale.distance_mm=0.2:1.5:1000000000 -o " + P("sw"));
+  EXPECT_EQ(points.code, 2);
+  EXPECT_NE(points.err.find("1000000000 values; the limit is 100000 points"), std::string::npos)
+      << points.err;
+  auto grid = Run("sweep " + sc +
+                  " --set scale.distance_mm=0.2:1.5:1000 --set film.grains=1:8:1000 -o " +
+                  P("sw"));
+  EXPECT_EQ(grid.code, 2);
+  EXPECT_NE(grid.err.find("the grid has 1000000 points; the limit is 100000"), std::string::npos)
+      << grid.err;
+  auto step = Run("sweep " + sc + " --set motion.validation.step_deg=1e-9:1:2 -o " + P("sw"));
+  EXPECT_EQ(step.code, 2);
+  EXPECT_NE(step.err.find("the point motion.validation.step_deg=1e-09 asks for about"),
+            std::string::npos)
+      << step.err;
+  EXPECT_FALSE(fs::exists(dir_ / "sw"));
+}
+
 TEST_F(SimCli, SimulateStreamsTheSameFileOnAnyThreadCount) {
   const std::string sc = Small();
   auto r1 = Run("simulate " + sc + " -o " + P("one.h5"));

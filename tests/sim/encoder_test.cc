@@ -294,6 +294,22 @@ TEST(Encoder, EdgeDomainFilmConvergesAndItsHysteresisGrowsWithDistance) {
   }
 }
 
+// The work estimate bounds the motion from above (so the limit never lets more through) and is
+// not loose enough to refuse what fits.
+TEST(Encoder, SampleEstimateBoundsEveryMotionProfile) {
+  for (const char* extra : {"name: plain\n", "motion:\n  validation:\n    profile: constant\n    cycles: 2\n",
+                            "motion:\n  validation:\n    profile: sinusoidal\n    cycles: 2\n",
+                            "sensor: tmr\nelectronics:\n  gain: 1\n"}) {
+    const Scenario s = io::ParseScenario(extra, "s.yaml");
+    const double est = EstimateSamples(s);
+    const double n = static_cast<double>(MotionOf(s).x_el_deg.size());
+    EXPECT_GE(est, n) << extra;
+    EXPECT_LE(est, 3 * n) << extra;
+  }
+  const Scenario s = io::ParseScenario("name: plain\n", "s.yaml");
+  EXPECT_THROW(MotionOf(s, 100.0), std::invalid_argument);
+}
+
 TEST(Encoder, BadStepsAreRefused) {
   const Scenario s = Small();
   const EncoderModel model(s);
