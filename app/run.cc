@@ -112,8 +112,7 @@ int RunScenario(const RunCommand& c, std::ostream& out) {
   if (!r.in_range)
     std::cerr << "xmrsim: warning: outside the working range: the readings' vector length fell "
                  "to "
-              << r.min_amplitude_ratio << " of a saturated film's (limit "
-              << sc.min_amplitude_ratio
+              << r.min_amplitude_ratio << " of a saturated film's (limit " << sc.min_amplitude_ratio
               << ", key electronics.min_amplitude_ratio): the field is too weak\n";
   if (r.status != "ok")
     out << "status: " << r.status << " ("

@@ -89,8 +89,8 @@ std::function<void(size_t, size_t)> TerminalProgress(const std::string& label, b
   if (!enabled || !isatty(STDERR_FILENO)) return {};
   return [label](size_t d, size_t n) {
     const int w = 30, filled = n ? static_cast<int>(w * d / n) : w;
-    std::cerr << "\r" << label << " [" << std::string(filled, '#')
-              << std::string(w - filled, '.') << "] " << d << "/" << n << std::flush;
+    std::cerr << "\r" << label << " [" << std::string(filled, '#') << std::string(w - filled, '.')
+              << "] " << d << "/" << n << std::flush;
   };
 }
 

@@ -2,8 +2,8 @@
 // What the subcommands share: logs as tables (CSV or a simulator HDF5 segment), HME printing,
 // and the plot scripts. Internal to the command line.
 
-#include <nlohmann/json.hpp>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <ostream>
 #include <string>
 #include <vector>

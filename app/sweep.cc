@@ -7,8 +7,8 @@
 #include <stdexcept>
 
 #include "app/commands.h"
-#include "common/format.h"
 #include "app/support.h"
+#include "common/format.h"
 #include "io/scenario_yaml.h"
 
 namespace xmr::app {
@@ -26,8 +26,8 @@ sim::SweepAxis ParseSet(const std::string& set, const sim::Scenario& base, doubl
   if (eq == std::string::npos ||
       std::sscanf(set.c_str() + eq + 1, "%lf%c%lf%c%lf%c", &lo, &c1, &hi, &c2, &count, &extra) !=
           5 ||
-      c1 != ':' || c2 != ':' || !(count >= 1) || count != std::floor(count) ||
-      !std::isfinite(lo) || !std::isfinite(hi))
+      c1 != ':' || c2 != ':' || !(count >= 1) || count != std::floor(count) || !std::isfinite(lo) ||
+      !std::isfinite(hi))
     throw std::invalid_argument("--set '" + set +
                                 "'; expected KEY=START:STOP:COUNT with finite START and STOP "
                                 "and a whole COUNT >= 1");

@@ -26,8 +26,7 @@ enum class SimdLevel { kBaseline, kAvx2, kAvx512 };
 inline SimdLevel SupportedSimd(SimdLevel want) {
 #if XMR_X86_KERNELS
   if (want == SimdLevel::kAvx512 && !__builtin_cpu_supports("x86-64-v4")) want = SimdLevel::kAvx2;
-  if (want == SimdLevel::kAvx2 && !__builtin_cpu_supports("x86-64-v3"))
-    want = SimdLevel::kBaseline;
+  if (want == SimdLevel::kAvx2 && !__builtin_cpu_supports("x86-64-v3")) want = SimdLevel::kBaseline;
   return want;
 #else
   (void)want;

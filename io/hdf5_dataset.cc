@@ -6,8 +6,8 @@
 #include <vector>
 
 #include "common/errors.h"
-#include "compensator/angle.h"
 #include "common/version.h"
+#include "compensator/angle.h"
 #include "io/files.h"
 #include "io/scenario_yaml.h"
 
@@ -84,13 +84,11 @@ void OpenSegment(H5::H5File& f, const char* name, const char* what,
   s->y = MakeColumn(g, "y", 1, "deg", "decoded sensor output, electrical angle, [0, 360)");
   s->with_y_comp = with_y_comp;
   if (with_y_comp)
-    s->y_comp =
-        MakeColumn(g, "y_comp", 1, "deg", "compensated output, electrical angle, [0, 360)");
+    s->y_comp = MakeColumn(g, "y_comp", 1, "deg", "compensated output, electrical angle, [0, 360)");
   s->field = MakeColumn(g, "field", 3, "A/m",
                         "applied field at the chip centre (x along, y across, z up)");
   s->magnetization = MakeColumn(g, "magnetization_angle", films.size(), "deg",
-                                "mean magnetization angle of each film (column), film frame",
-                                true);
+                                "mean magnetization angle of each film (column), film frame", true);
   std::string list;
   for (const auto& d : films) list += (list.empty() ? "" : "; ") + d;
   StringAttr(s->magnetization.ds, "films", list);
@@ -98,8 +96,8 @@ void OpenSegment(H5::H5File& f, const char* name, const char* what,
                             "vector length of the readings over a saturated film's amplitude");
   s->saturation =
       MakeColumn(g, "film_saturation", 1, "1", "smallest |<m>| over the films (1 = saturated)");
-  s->signals = MakeColumn(g, "signals", 2, "V",
-                          "ADC readings of bridge channels A (cos) and B (sin)");
+  s->signals =
+      MakeColumn(g, "signals", 2, "V", "ADC readings of bridge channels A (cos) and B (sin)");
 }
 
 std::vector<double> ReadVector(H5::Group& g, const std::string& name, const std::string& path) {
@@ -177,8 +175,7 @@ void Hdf5DatasetWriter::Append(sim::Segment segment, const sim::EncoderSample* p
   if (s.with_y_comp)
     throw std::logic_error("HDF5 writer: a compensated dataset is written by AppendSegment");
   const size_t nf = impl_->films;
-  std::vector<double> t(n), pos(n), x(n), y(n), m(n * nf), amp(n), sat(n), field(3 * n),
-      sig(2 * n);
+  std::vector<double> t(n), pos(n), x(n), y(n), m(n * nf), amp(n), sat(n), field(3 * n), sig(2 * n);
   for (size_t k = 0; k < n; ++k) {
     t[k] = p[k].time_s;
     pos[k] = p[k].position;

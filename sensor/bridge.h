@@ -59,7 +59,8 @@ class Bridges {
   double Resistance(int e, const FilmMoments& film, const Eigen::Vector2d& h) const;
   double Resistance(int e, const FilmState& film, const Eigen::Vector2d& h) const;
   // (V_A, V_B) / Vcc for one film (and in-plane field) per element, in layout order.
-  Eigen::Vector2d Output(const FilmMoments* const* films, const Eigen::Vector2d* const* fields) const;
+  Eigen::Vector2d Output(const FilmMoments* const* films,
+                         const Eigen::Vector2d* const* fields) const;
   Eigen::Vector2d Output(const std::vector<FilmState>& films,
                          const std::vector<Eigen::Vector2d>& fields) const;
   // Peak output / Vcc of an ideal bridge: dR/(2 R0 + dR) (AMR) or TMR/(2 + TMR).

@@ -124,8 +124,8 @@ std::vector<SwGrain> EdgeQuadrature(const FilmOptions& o, double film_hs) {
         const double za = o.axis_nodes == 1 ? 0.0 : NormalQuantile((a + 0.5) / o.axis_nodes);
         const double psi = (o.easy_axis_mean_deg + o.easy_axis_sigma_deg * za) * kPi / 180.0;
         // The grain's shape field is the local one; the film's H_s is its average.
-        grains.push_back({hk, psi, node.weight / (o.hk_nodes * o.axis_nodes),
-                          o.ms_A_per_m * node.n - film_hs});
+        grains.push_back(
+            {hk, psi, node.weight / (o.hk_nodes * o.axis_nodes), o.ms_A_per_m * node.n - film_hs});
       }
     }
   return grains;
@@ -217,8 +217,7 @@ double SwFilm::Torque(int i, double th, const Eigen::Vector2d& h) const {
 double SwFilm::Stiffness(int i, double th, const Eigen::Vector2d& h) const {
   const auto& g = grains_[i];
   return g.hk_A_per_m * std::cos(2 * (th - g.easy_axis_rad)) +
-         (hs_ + g.shape_A_per_m) * std::cos(2 * th) +
-         (h.x() * std::cos(th) + h.y() * std::sin(th));
+         (hs_ + g.shape_A_per_m) * std::cos(2 * th) + (h.x() * std::cos(th) + h.y() * std::sin(th));
 }
 
 double AstroidSwitchingField(double psi) {

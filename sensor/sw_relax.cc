@@ -161,16 +161,15 @@ int RelaxBaseline(const GrainArrays& g, double hs, double hx, double hy, const G
   return RelaxRange<V2>(g, hs, hx, hy, from, to, b, e);
 }
 #if XMR_X86_KERNELS
-__attribute__((target("arch=x86-64-v3"))) int RelaxAvx2(const GrainArrays& g, double hs,
-                                                        double hx, double hy,
-                                                        const GrainStates& from, GrainStates& to,
-                                                        size_t b, size_t e) {
+__attribute__((target("arch=x86-64-v3"))) int RelaxAvx2(const GrainArrays& g, double hs, double hx,
+                                                        double hy, const GrainStates& from,
+                                                        GrainStates& to, size_t b, size_t e) {
   return RelaxRange<V4>(g, hs, hx, hy, from, to, b, e);
 }
 __attribute__((target("arch=x86-64-v4"))) int RelaxAvx512(const GrainArrays& g, double hs,
                                                           double hx, double hy,
-                                                          const GrainStates& from,
-                                                          GrainStates& to, size_t b, size_t e) {
+                                                          const GrainStates& from, GrainStates& to,
+                                                          size_t b, size_t e) {
   return RelaxRange<V8>(g, hs, hx, hy, from, to, b, e);
 }
 #endif

@@ -31,10 +31,10 @@ constexpr SimdLevel kDefaultGrainKernels = SimdLevel::kAvx2;
 
 // Grain parameters as arrays, padded to a multiple of 16 lanes (the padding never runs).
 struct GrainArrays {
-  size_t n = 0;                          // grains
-  std::vector<double> hk, cpsi, spsi;    // H_K [A/m]; cos, sin of the easy axis
-  std::vector<double> shape;             // local shape field along the strip [A/m]
-  std::vector<double> weight;            // volume share [1] (0 in the padding)
+  size_t n = 0;                        // grains
+  std::vector<double> hk, cpsi, spsi;  // H_K [A/m]; cos, sin of the easy axis
+  std::vector<double> shape;           // local shape field along the strip [A/m]
+  std::vector<double> weight;          // volume share [1] (0 in the padding)
 };
 
 // Grain states, the same padding.
@@ -43,8 +43,8 @@ struct GrainStates {
 };
 
 // Relaxes grains [begin, end) (begin a multiple of 16) in the in-plane field (hx, hy) [A/m] with
-// the film's shape field hs [A/m] (plus each grain's local one), starting from `from` and writing to `to` (they may be the same).
-// Returns how many grains jumped irreversibly.
+// the film's shape field hs [A/m] (plus each grain's local one), starting from `from` and writing
+// to `to` (they may be the same). Returns how many grains jumped irreversibly.
 int RelaxGrains(const GrainArrays& g, double hs, double hx, double hy, const GrainStates& from,
                 GrainStates& to, size_t begin, size_t end, SimdLevel level);
 

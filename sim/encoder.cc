@@ -71,10 +71,10 @@ FilmLayout LayOutFilms(const Scenario& s, const sensor::Bridges& bridges) {
     }
     // An edge-domain film is a strip along its element (AMR: the element's orientation), so
     // its shape anisotropy turns with it; drawn-grain films share the chip's x axis.
-    const double orient = s.film.ensemble == sensor::Ensemble::kEdgeQuadrature &&
-                                  s.sensor == sensor::BridgeKind::kAmr
-                              ? el[e].axis_rad
-                              : 0.0;
+    const double orient =
+        s.film.ensemble == sensor::Ensemble::kEdgeQuadrature && s.sensor == sensor::BridgeKind::kAmr
+            ? el[e].axis_rad
+            : 0.0;
     size_t g = 0;
     while (g < f.groups.size() &&
            (f.groups[g].loc != f.loc_of[e] || (f.groups[g].bias - bias).norm() > 1e-9 ||
@@ -154,7 +154,6 @@ struct EncoderModel::Impl {
       }
       films.emplace_back(fo);
     }
-
   }
   Scenario s;
   sensor::Bridges bridges;
@@ -405,10 +404,9 @@ EncoderState::EncoderState(const EncoderModel& model, double x0, double t0,
   m.Fields(x0, m.PositionOf(x0), h.data(), &centre);
   for (size_t g = 0; g < m.films.size(); ++g) {
     const double orient = m.layout.groups[g].orient;
-    const Eigen::Vector2d h0 =
-        IntoFilm(h[static_cast<size_t>(m.layout.groups[g].loc)], std::cos(orient),
-                 std::sin(orient)) +
-        m.layout.groups[g].bias;
+    const Eigen::Vector2d h0 = IntoFilm(h[static_cast<size_t>(m.layout.groups[g].loc)],
+                                        std::cos(orient), std::sin(orient)) +
+                               m.layout.groups[g].bias;
     // Every film starts along the field, or for the step source along its initial angle.
     const double th0 = m.s.field_source == FieldSourceKind::kStep
                            ? m.s.step_initial_angle_rad - orient
@@ -440,10 +438,10 @@ EncoderState::EncoderState(const EncoderModel& model, double x0, double t0,
     io.max_step_s = 0;  // steps end at every sample (the stop time): no absolute bound
     io.max_order = 2;   // A-stable: steps of a sample over the ringing of hard grains
     st.llg.emplace_back(m.films[g], io);
-    st.llg.back().Reset(t0, Eigen::Vector3d(h0.x(), h0.y(), 0.0),
-                        std::vector<Eigen::Vector3d>(
-                            static_cast<size_t>(m.films[g].size()),
-                            Eigen::Vector3d(std::cos(th0), std::sin(th0), 0)));
+    st.llg.back().Reset(
+        t0, Eigen::Vector3d(h0.x(), h0.y(), 0.0),
+        std::vector<Eigen::Vector3d>(static_cast<size_t>(m.films[g].size()),
+                                     Eigen::Vector3d(std::cos(th0), std::sin(th0), 0)));
   }
 }
 

@@ -28,13 +28,13 @@ constexpr int kMaxFilms = 8;
 
 // One sample of the encoder.
 struct EncoderSample {
-  double time_s = 0;                                   // [s]
-  double position = 0;                                 // head position [m] (uniform fields: the
-                                                       // field angle [rad])
-  double x_el_deg = 0;                                 // reference electrical angle [deg], unwrapped
-  Eigen::Vector3d field = Eigen::Vector3d::Zero();     // applied field at the chip centre [A/m]
-  Eigen::Vector2d signals_V = Eigen::Vector2d::Zero(); // ADC readings of channels A, B [V]
-  double y_deg = 0;             // decoded output [deg], [0, 360)
+  double time_s = 0;                                // [s]
+  double position = 0;                              // head position [m] (uniform fields: the
+                                                    // field angle [rad])
+  double x_el_deg = 0;                              // reference electrical angle [deg], unwrapped
+  Eigen::Vector3d field = Eigen::Vector3d::Zero();  // applied field at the chip centre [A/m]
+  Eigen::Vector2d signals_V = Eigen::Vector2d::Zero();  // ADC readings of channels A, B [V]
+  double y_deg = 0;                                     // decoded output [deg], [0, 360)
   // Mean magnetization angle of every film, film frame [deg] (the first films() entries).
   std::array<double, kMaxFilms> magnetization_deg{};
   // What an encoder IC can monitor: the readings' vector length over the nominal amplitude of a
@@ -52,7 +52,7 @@ class EncoderModel {
   EncoderModel& operator=(const EncoderModel&) = delete;
 
   const Scenario& scenario() const;
-  int films() const;   // distinct films on the chip (location and bias), <= kMaxFilms
+  int films() const;  // distinct films on the chip (location and bias), <= kMaxFilms
   // "film f: elements ..., at (x, y, z) um, bias (x, y) A/m" for dataset attributes.
   std::string FilmDescription(int f) const;
   int grains() const;  // over all films

@@ -1,7 +1,7 @@
 #include "sim/pipeline.h"
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <memory>
 #include <stdexcept>
 
@@ -100,8 +100,8 @@ MotionSamples MotionOf(const Scenario& s, double max_samples) {
     throw std::invalid_argument(
         "scenario '" + s.name + "': its motion asks for about " + WholeNumber(est) +
         " samples (keys motion.calibration.* and motion.validation.*: span, step, moves, "
-        "cycles); the limit is " + WholeNumber(max_samples) +
-        " (raise it with --max-samples)");
+        "cycles); the limit is " +
+        WholeNumber(max_samples) + " (raise it with --max-samples)");
   MotionSamples m;
   if (s.field_source == FieldSourceKind::kStep) {  // no calibration sweep: a time series
     for (int k = 0; k < s.step_samples; ++k) {

@@ -22,7 +22,7 @@ struct SegmentData {
   std::vector<double> y_deg;           // decoded output [deg], [0, 360)
   std::vector<double> y_comp_deg;      // compensated output [deg] (after Run)
   std::vector<Eigen::Vector3d> field;  // applied field at the chip centre [A/m]
-  int films = 1;                           // films on the chip (EncoderModel::films)
+  int films = 1;                       // films on the chip (EncoderModel::films)
   std::vector<double> magnetization_deg;   // [sample * films + film] mean magnetization angle,
                                            // film frame [deg]
   std::vector<double> amplitude_ratio;     // readings' vector length / saturated amplitude [1]
@@ -55,9 +55,9 @@ constexpr double kDefaultMaxSamples = 1e7;
 double EstimateSamples(const Scenario& scenario);
 
 struct SimulateOptions {
-  EncoderOptions encoder;  // threads and kernels: the same bits for any choice
+  EncoderOptions encoder;                   // threads and kernels: the same bits for any choice
   double max_samples = kDefaultMaxSamples;  // refused beyond (std::invalid_argument)
-  size_t chunk = 4096;     // validation samples per Append
+  size_t chunk = 4096;                      // validation samples per Append
   // Called after every chunk with the samples done and the total (progress reports).
   std::function<void(size_t done, size_t total)> progress;
 };

@@ -224,18 +224,16 @@ const std::vector<Key>& Keys() {
         "step.initial_angle_deg", [](S& s) -> double& { return s.step_initial_angle_rad; }, kDeg,
         -360, 360));
     k.push_back(Num(
-        "step.duration_ns", [](S& s) -> double& { return s.step_duration_s; }, 1e-9, 0, 1e9,
-        true));
+        "step.duration_ns", [](S& s) -> double& { return s.step_duration_s; }, 1e-9, 0, 1e9, true));
     k.push_back(Int(
         "step.samples", [](S& s) -> int& { return s.step_samples; }, 2, 10000000));
     // Film.
     k.push_back(
         Enum<FilmSolver>("film.solver", [](S& s) -> FilmSolver& { return s.solver; },
                          {{"quasi_static", FilmSolver::kQuasiStatic}, {"llg", FilmSolver::kLlg}}));
-    k.push_back(Enum<FilmModel>(
-        "film.model", [](S& s) -> FilmModel& { return s.film_model; },
-        {{"stoner_wohlfarth", FilmModel::kStonerWohlfarth},
-         {"jiles_atherton", FilmModel::kJilesAtherton}}));
+    k.push_back(Enum<FilmModel>("film.model", [](S& s) -> FilmModel& { return s.film_model; },
+                                {{"stoner_wohlfarth", FilmModel::kStonerWohlfarth},
+                                 {"jiles_atherton", FilmModel::kJilesAtherton}}));
     k.push_back(Num(
         "film.jiles_atherton.ms_kA_per_m",
         [](S& s) -> double& { return s.jiles_atherton.ms_A_per_m; }, 1e3, 0, 1e5, true));
@@ -267,10 +265,10 @@ const std::vector<Key>& Keys() {
     k.push_back(Num(
         "film.hard_hk_sigma", [](S& s) -> double& { return s.film.hard_hk_sigma; }, 1, 0, 5));
     k.push_back(Bool("film.stratified", [](S& s) -> bool& { return s.film.stratified; }));
-    k.push_back(Enum<sensor::Ensemble>(
-        "film.ensemble", [](S& s) -> sensor::Ensemble& { return s.film.ensemble; },
-        {{"grains", sensor::Ensemble::kGrains},
-         {"edge_quadrature", sensor::Ensemble::kEdgeQuadrature}}));
+    k.push_back(Enum<sensor::Ensemble>("film.ensemble",
+                                       [](S& s) -> sensor::Ensemble& { return s.film.ensemble; },
+                                       {{"grains", sensor::Ensemble::kGrains},
+                                        {"edge_quadrature", sensor::Ensemble::kEdgeQuadrature}}));
     k.push_back(Int(
         "film.edge_nodes", [](S& s) -> int& { return s.film.edge_nodes; }, 1, 10000));
     k.push_back(Int(
@@ -353,8 +351,8 @@ const std::vector<Key>& Keys() {
     k.push_back(
         Bool("electronics.ellipse_correction", [](S& s) -> bool& { return s.ellipse_correction; }));
     k.push_back(Num(
-        "electronics.min_amplitude_ratio", [](S& s) -> double& { return s.min_amplitude_ratio; },
-        1, 0, 1));
+        "electronics.min_amplitude_ratio", [](S& s) -> double& { return s.min_amplitude_ratio; }, 1,
+        0, 1));
     // Motion.
     k.push_back(Num(
         "motion.speed_mm_per_s", [](S& s) -> double& { return s.speed_m_per_s; }, 1e-3, 0, 1e7,
@@ -453,7 +451,8 @@ void ValidateModules(const Scenario& s, const std::string& src) {
   if (s.film_model == FilmModel::kJilesAtherton)
     check(s.jiles_atherton.IsValid(&why), "film.jiles_atherton");
   if (s.film.ensemble == sensor::Ensemble::kEdgeQuadrature && s.solver == FilmSolver::kLlg)
-    throw std::invalid_argument(src + ": keys 'film.ensemble' = edge_quadrature and "
+    throw std::invalid_argument(src +
+                                ": keys 'film.ensemble' = edge_quadrature and "
                                 "'film.solver' = llg cannot be combined yet (the LLG film has one "
                                 "shape field); expected film.solver: quasi_static");
   sensor::BridgeOptions b = s.bridge;

@@ -168,14 +168,14 @@ constexpr size_t kMaxLaneDomains = 64;
 // chains side by side hide the latency of subtract-max-min, and wider vectors need fewer
 // instructions.
 
-using simd::V2;
-using simd::V4;
-using simd::V8;
 using simd::Load;
 using simd::Max;
 using simd::Min;
 using simd::Splat;
 using simd::Store;
+using simd::V2;
+using simd::V4;
+using simd::V8;
 
 // clamp(x, -f, f) for f > 0. On 8 lanes (used only by the AVX-512 kernels) this is one VRANGEPD
 // (imm 2: the smaller magnitude of x and f, with the sign of x), the same value bit for bit. It

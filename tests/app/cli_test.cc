@@ -382,12 +382,13 @@ TEST_F(SimCli, ShortOptionalHdf5DatasetsAreRefused) {
   // with nothing written) are refused before anything is allocated.
   for (const int bits : {28, 26}) {
     const std::string huge = P("huge" + std::to_string(bits) + ".h5");
-    const std::string make_huge =
-        "/usr/bin/python3 -c \"import h5py; f = h5py.File('" + huge +
-        "', 'w'); g = f.create_group('validation'); "
-        "g.create_dataset('x', shape=(2**" + std::to_string(bits) + ",), chunks=(1024,), "
-        "dtype='f8'); g.create_dataset('y', shape=(2**" + std::to_string(bits) +
-        ",), chunks=(1024,), dtype='f8')\"";
+    const std::string make_huge = "/usr/bin/python3 -c \"import h5py; f = h5py.File('" + huge +
+                                  "', 'w'); g = f.create_group('validation'); "
+                                  "g.create_dataset('x', shape=(2**" +
+                                  std::to_string(bits) +
+                                  ",), chunks=(1024,), "
+                                  "dtype='f8'); g.create_dataset('y', shape=(2**" +
+                                  std::to_string(bits) + ",), chunks=(1024,), dtype='f8')\"";
     ASSERT_EQ(std::system(make_huge.c_str()), 0);
     ASSERT_LT(fs::file_size(huge), 100000u);
     auto h = Run("hme " + huge);
@@ -406,8 +407,7 @@ TEST_F(SimCli, HugeRunsAndSweepsAreRefusedUpFront) {
   auto r = Run("simulate " + P("tiny.yaml") + " -o " + P("tiny.h5"));
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("samples (keys motion.calibration.*"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("the limit is 10000000 (raise it with --max-samples)"),
-            std::string::npos)
+  EXPECT_NE(r.err.find("the limit is 10000000 (raise it with --max-samples)"), std::string::npos)
       << r.err;
   EXPECT_FALSE(fs::exists(dir_ / "tiny.h5"));
   auto run = Run("run " + P("tiny.yaml") + " -o " + P("tinyrun"));
@@ -422,8 +422,7 @@ TEST_F(SimCli, HugeRunsAndSweepsAreRefusedUpFront) {
   EXPECT_NE(points.err.find("1000000000 values; the limit is 100000 points"), std::string::npos)
       << points.err;
   auto grid = Run("sweep " + sc +
-                  " --set scale.distance_mm=0.2:1.5:1000 --set film.grains=1:8:1000 -o " +
-                  P("sw"));
+                  " --set scale.distance_mm=0.2:1.5:1000 --set film.grains=1:8:1000 -o " + P("sw"));
   EXPECT_EQ(grid.code, 2);
   EXPECT_NE(grid.err.find("the grid has 1000000 points; the limit is 100000"), std::string::npos)
       << grid.err;

@@ -165,8 +165,8 @@ TEST(Llg, SlowDriveAtOrderTwoNeedsNoStepBound) {
   double worst = 0;
   for (size_t k = 0; k < a.m.size(); ++k)
     for (int i = 0; i < 6; ++i) worst = std::max(worst, (a.m[k][i] - b.m[k][i]).norm());
-  std::printf("[ measured ] %ld steps free, %ld bounded to 1 us; worst |dm| %.3g\n",
-              a.stats.steps, b.stats.steps, worst);
+  std::printf("[ measured ] %ld steps free, %ld bounded to 1 us; worst |dm| %.3g\n", a.stats.steps,
+              b.stats.steps, worst);
   EXPECT_LT(worst, 1e-4);
   EXPECT_LT(a.stats.steps * 3, b.stats.steps);
   IntegratorOptions bad;

@@ -97,7 +97,8 @@ TEST(Encoder, StepByPositionFollowsTheSameTrajectory) {
   ASSERT_EQ(sim.validation.y_deg.size(), hand.validation.y_deg.size());
   double worst = 0;
   for (size_t k = 0; k < sim.validation.y_deg.size(); ++k)
-    worst = std::max(worst, std::abs(std::remainder(sim.validation.y_deg[k] - hand.validation.y_deg[k], 360.0)));
+    worst = std::max(
+        worst, std::abs(std::remainder(sim.validation.y_deg[k] - hand.validation.y_deg[k], 360.0)));
   EXPECT_LT(worst, 0.01);  // an ADC step at most (16 bits over the range)
   const EncoderModel model(s);
   for (double x : {-400.0, 0.0, 123.456, 1e4})
@@ -114,8 +115,8 @@ TEST(Encoder, DatasetsAreTheSameForAnyThreadCountAndKernelLevel) {
       o.encoder.kernels = level;
       o.chunk = 1000;  // chunks that do not divide the run
       const Simulation sim = Simulate(s, o);
-      const std::string what = std::string(ToString(level)) + ", " + std::to_string(threads) +
-                               " threads";
+      const std::string what =
+          std::string(ToString(level)) + ", " + std::to_string(threads) + " threads";
       ExpectSameBits(ref.calibration, sim.calibration, what.c_str());
       ExpectSameBits(ref.validation, sim.validation, what.c_str());
     }
@@ -196,8 +197,7 @@ TEST(Encoder, JilesAthertonBenchmarkLoopThroughAScenario) {
            (std::cos(c.magnetization_deg[k] * 3.141592653589793 / 180.0) > 0 ? 1.0 : -1.0);
   };
   for (size_t k = 1; k < c.x_deg.size(); ++k) {
-    const double h0 = c.field[k - 1].x(), h1 = c.field[k].x(), m0 = m_along(k - 1),
-                 m1 = m_along(k);
+    const double h0 = c.field[k - 1].x(), h1 = c.field[k].x(), m0 = m_along(k - 1), m1 = m_along(k);
     if (!(h1 < h0)) continue;  // the descending branch
     if (h0 > 0 && h1 <= 0) mr = m0 + (m1 - m0) * (0 - h0) / (h1 - h0);
     if (m0 > 0 && m1 <= 0) hc = -(h0 + (h1 - h0) * m0 / (m0 - m1));
@@ -226,7 +226,8 @@ double RingdownFrequency(const Simulation& sim) {
   std::vector<double> crossings;
   for (size_t k = 1; k < v.time_s.size(); ++k) {
     const double a = v.magnetization_deg[k - 1], b = v.magnetization_deg[k];
-    if ((a > 0) != (b > 0)) crossings.push_back(v.time_s[k - 1] + (v.time_s[k] - v.time_s[k - 1]) * a / (a - b));
+    if ((a > 0) != (b > 0))
+      crossings.push_back(v.time_s[k - 1] + (v.time_s[k] - v.time_s[k - 1]) * a / (a - b));
   }
   if (crossings.size() < 4) return NAN;
   return (crossings.size() - 1) / (2.0 * (crossings.back() - crossings.front()));
@@ -241,16 +242,18 @@ TEST(Encoder, StepSourceRingsDownAtTheLarmorAndKittelFrequencies) {
   };
   // A cube (N = 1/3 each: the demagnetizing field is along m) of one grain without anisotropy.
   const Scenario cube = io::ParseScenario(
-      common(30) + "film:\n  solver: llg\n  grains: 1\n  hard_fraction: 0\n  hk_median_mT: 0\n"
-                   "  length_um: 1\n  width_um: 1\n  thickness_nm: 1000\n",
+      common(30) +
+          "film:\n  solver: llg\n  grains: 1\n  hard_fraction: 0\n  hk_median_mT: 0\n"
+          "  length_um: 1\n  width_um: 1\n  thickness_nm: 1000\n",
       "cube.yaml");
   const double h = 10e-3 / 1.25663706212e-6, alpha = cube.film.damping;
   const double larmor = 2.211e5 * h / (2 * 3.141592653589793 * (1 + alpha * alpha));
   const double f_cube = RingdownFrequency(Simulate(cube));
   // A thin square film: Kittel's f = gamma/(2 pi) sqrt((H + (Ny - Nx) Ms)(H + (Nz - Nx) Ms)).
   const Scenario film = io::ParseScenario(
-      common(2) + "film:\n  solver: llg\n  grains: 1\n  hard_fraction: 0\n  hk_median_mT: 0\n"
-                  "  length_um: 1000\n  width_um: 1000\n  thickness_nm: 30\n  damping: 0.001\n",
+      common(2) +
+          "film:\n  solver: llg\n  grains: 1\n  hard_fraction: 0\n  hk_median_mT: 0\n"
+          "  length_um: 1000\n  width_um: 1000\n  thickness_nm: 30\n  damping: 0.001\n",
       "film.yaml");
   const sensor::SwFilm f1(film.film);
   const Eigen::Vector3d n = f1.demag_factors();
@@ -297,9 +300,10 @@ TEST(Encoder, EdgeDomainFilmConvergesAndItsHysteresisGrowsWithDistance) {
 // The work estimate bounds the motion from above (so the limit never lets more through) and is
 // not loose enough to refuse what fits.
 TEST(Encoder, SampleEstimateBoundsEveryMotionProfile) {
-  for (const char* extra : {"name: plain\n", "motion:\n  validation:\n    profile: constant\n    cycles: 2\n",
-                            "motion:\n  validation:\n    profile: sinusoidal\n    cycles: 2\n",
-                            "sensor: tmr\nelectronics:\n  gain: 1\n"}) {
+  for (const char* extra :
+       {"name: plain\n", "motion:\n  validation:\n    profile: constant\n    cycles: 2\n",
+        "motion:\n  validation:\n    profile: sinusoidal\n    cycles: 2\n",
+        "sensor: tmr\nelectronics:\n  gain: 1\n"}) {
     const Scenario s = io::ParseScenario(extra, "s.yaml");
     const double est = EstimateSamples(s);
     const double n = static_cast<double>(MotionOf(s).x_el_deg.size());

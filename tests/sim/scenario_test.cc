@@ -99,7 +99,8 @@ TEST(Simulation, SameScenarioAndSeedGiveABitIdenticalFile) {
         "g=f['validation']; assert g['x'].attrs['units']==b'deg' or g['x'].attrs['units']=='deg'; "
         "assert g['field'].shape[1]==3 and g['signals'].shape[1]==2; "
         "assert g['magnetization_angle'].shape==(g['x'].shape[0],1); "
-        "assert 'film 0: elements 0,1,2,3,4,5,6,7' in str(g['magnetization_angle'].attrs['films']); "
+        "assert 'film 0: elements 0,1,2,3,4,5,6,7' in "
+        "str(g['magnetization_angle'].attrs['films']); "
         "assert 0.5<g['amplitude_ratio'][0]<1.01 and 0<g['film_saturation'][0]<=1; "
         "assert 'scenario' in f.attrs and 'seed' in f.attrs\" " +
         a;
