@@ -359,7 +359,11 @@ int QuasiStaticSolver::Step(const Eigen::Vector2d& h) {
 
 int QuasiStaticSolver::Run(const Eigen::Vector2d* h, size_t n, FilmMoments* out, int threads) {
   const size_t blocks = (g_.n + kMomentBlock - 1) / kMomentBlock;
-  if (film_.options().coupling_A_per_m != 0 || threads <= 1 || blocks <= 1 || n == 0) {
+  // Threads pay off over a run of fields, not per field: a short run (a single Step of the
+  // streaming encoder) stays on the calling thread. Both paths give the same bits.
+  constexpr size_t kMinParallelFields = 64;
+  if (film_.options().coupling_A_per_m != 0 || threads <= 1 || blocks <= 1 ||
+      n < kMinParallelFields) {
     int jumps = 0;
     for (size_t k = 0; k < n; ++k) {
       jumps += Step(h[k]);

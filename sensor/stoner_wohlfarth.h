@@ -133,8 +133,8 @@ class QuasiStaticSolver {
   // Moves to the in-plane field h [A/m]; returns how many grains jumped irreversibly.
   int Step(const Eigen::Vector2d& h);
   // Steps through h[0..n) and writes the film's moments after each step to out[0..n); returns
-  // the jumps. Without coupling the grain blocks run on `threads` threads; the result is the
-  // same bits as n calls of Step whatever the thread count.
+  // the jumps. Without coupling and for n >= 64 the grain blocks run on `threads` threads; the
+  // result is the same bits as n calls of Step whatever the thread count.
   int Run(const Eigen::Vector2d* h, size_t n, FilmMoments* out, int threads = 1);
   std::vector<double> theta() const;  // unwrapped angles [rad]
   const GrainStates& states() const { return st_; }

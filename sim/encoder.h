@@ -90,7 +90,8 @@ class EncoderState {
   // The same in the scenario's position coordinate (see EncoderModel::PositionOf).
   EncoderSample Step(double position, double t_s);
   // n samples at once: the same bits as n calls of StepElectrical; with options.threads > 1
-  // the grain blocks of each film run in parallel over the n samples.
+  // the grain blocks of each film run in parallel over the n samples (from 64 samples on: a
+  // single Step runs on the calling thread).
   void StepMany(const double* x_el_deg, const double* t_s, size_t n, EncoderSample* out);
 
   // The decoder's Lissajous correction (fitted on a calibration sweep); until set, y is
