@@ -229,6 +229,43 @@ constexpr int kWholeSweepGridPoints = 60;
 constexpr double kWholeSweepGoldenTolerance = 1e-6;
 constexpr int kGoldenSectionIterations = 80;
 constexpr double kGoldenSectionTolerance = 1e-12;  // of l_max
+
+// The minimum of f over [lo, hi]: the best of `points` evenly spaced grid points, refined by a
+// golden-section search in the bracket around it (to tol * hi, at most kGoldenSectionIterations
+// steps); the grid point is kept when the refinement does not beat it.
+struct GridMinimum {
+  double x, f;    // the minimizer and its value
+  double grid_f;  // the best grid value (HUGE_VAL: f was nowhere finite on the grid)
+};
+template <class F>
+GridMinimum MinimizeOnGrid(F&& f, double lo_x, double hi_x, int points, double tol) {
+  std::vector<double> grid(points), value(points);
+  size_t best = 0;
+  for (int g = 0; g < points; ++g) {
+    grid[g] = lo_x + (hi_x - lo_x) * g / (points - 1);
+    value[g] = f(grid[g]);
+    if (value[g] < value[best]) best = g;
+  }
+  double lo = grid[best > 0 ? best - 1 : 0];
+  double hi = grid[best + 1 < static_cast<size_t>(points) ? best + 1 : best];
+  const double gr = (std::sqrt(5.0) - 1.0) / 2.0;
+  double c = hi - gr * (hi - lo), d = lo + gr * (hi - lo);
+  double fc = f(c), fd = f(d);
+  for (int it = 0; it < kGoldenSectionIterations && (hi - lo) > tol * hi_x; ++it) {
+    if (fc <= fd) {
+      hi = d, d = c, fd = fc;
+      c = hi - gr * (hi - lo);
+      fc = f(c);
+    } else {
+      lo = c, c = d, fc = fd;
+      d = lo + gr * (hi - lo);
+      fd = f(d);
+    }
+  }
+  GridMinimum m{fc <= fd ? c : d, std::min({fc, fd, value[best]}), value[best]};
+  if (value[best] < std::min(fc, fd)) m.x = grid[best];
+  return m;
+}
 // The shortest L gives each of the N segments this many median sampling steps.
 constexpr double kSamplesPerSegmentAtShortestL = 3.0;
 // The model needs L below the period (a lag range of a whole period means no hysteresis).
@@ -391,33 +428,10 @@ bool DetectLength(const PostTurnBranch& b, int n_dom, double period, Calibration
                     " after the turn (and L below " + Num(kLongestLOfPeriod) +
                     " of the period), the model input travels " + Num(b.s_max) + b.limit_note,
                 b.index.back());
-  std::vector<double> grid(kLengthGridPoints), sse(kLengthGridPoints);
-  size_t best = 0;
-  for (int g = 0; g < kLengthGridPoints; ++g) {
-    grid[g] = l_min + (l_max - l_min) * g / (kLengthGridPoints - 1);
-    sse[g] = mse(grid[g]);
-    if (sse[g] < sse[best]) best = g;
-  }
-  double lo = grid[best > 0 ? best - 1 : 0];
-  double hi = grid[best + 1 < static_cast<size_t>(kLengthGridPoints) ? best + 1 : best];
-  const double gr = (std::sqrt(5.0) - 1.0) / 2.0;
-  double c = hi - gr * (hi - lo), d = lo + gr * (hi - lo);
-  double fc = mse(c), fd = mse(d);
-  for (int it = 0; it < kGoldenSectionIterations && (hi - lo) > kGoldenSectionTolerance * l_max;
-       ++it) {
-    if (fc <= fd) {
-      hi = d, d = c, fd = fc;
-      c = hi - gr * (hi - lo);
-      fc = mse(c);
-    } else {
-      lo = c, c = d, fc = fd;
-      d = lo + gr * (hi - lo);
-      fd = mse(d);
-    }
-  }
-  double l = fc <= fd ? c : d;
-  const double best_sse = std::min({fc, fd, sse[best]});
-  if (sse[best] < std::min(fc, fd)) l = grid[best];
+  const GridMinimum m =
+      MinimizeOnGrid(mse, l_min, l_max, kLengthGridPoints, kGoldenSectionTolerance);
+  double l = m.x;
+  const double best_sse = m.f;
   *fit = FitSegments(b.s, b.d, b.pre_travel, n_dom, l);
   // The SSE is flat between sample positions; the kinks of the fitted lines place L finer.
   const double l_kink = LengthFromKinks(*fit, n_dom);
@@ -503,38 +517,15 @@ bool FitWholeSweepModel(const std::vector<double>& xu, const std::vector<double>
       const WholeSweepFit f = fit_at(l);
       return f.ok && f.used > 0 ? f.sse / static_cast<double>(f.used) : HUGE_VAL;
     };
-    std::vector<double> grid(kWholeSweepGridPoints), cost(kWholeSweepGridPoints);
-    size_t best = 0;
-    for (int g = 0; g < kWholeSweepGridPoints; ++g) {
-      grid[g] = l_min + (l_max - l_min) * g / (kWholeSweepGridPoints - 1);
-      cost[g] = sse(grid[g]);
-      if (cost[g] < cost[best]) best = g;
-    }
-    double lo = grid[best > 0 ? best - 1 : 0];
-    double hi = grid[best + 1 < static_cast<size_t>(kWholeSweepGridPoints) ? best + 1 : best];
-    const double gr = (std::sqrt(5.0) - 1.0) / 2.0;
-    double c = hi - gr * (hi - lo), d = lo + gr * (hi - lo);
-    double fc = sse(c), fd = sse(d);
-    for (int it = 0;
-         it < kGoldenSectionIterations && (hi - lo) > kWholeSweepGoldenTolerance * l_max; ++it) {
-      if (fc <= fd) {
-        hi = d, d = c, fd = fc;
-        c = hi - gr * (hi - lo);
-        fc = sse(c);
-      } else {
-        lo = c, c = d, fc = fd;
-        d = lo + gr * (hi - lo);
-        fd = sse(d);
-      }
-    }
-    if (!(cost[best] < HUGE_VAL))
+    const GridMinimum m =
+        MinimizeOnGrid(sse, l_min, l_max, kWholeSweepGridPoints, kWholeSweepGoldenTolerance);
+    if (!(m.grid_f < HUGE_VAL))
       return Fail(s,
                   "the sweep is too short to saturate: for no L up to " + Num(l_max) +
                       " is the error flat after L (post-turn travel " + Num(branch.s_max) +
                       branch.limit_note + ")",
                   n - 1);
-    length = fc <= fd ? c : d;
-    if (cost[best] < std::min(fc, fd)) length = grid[best];
+    length = m.x;
     fit = fit_at(length);
   }
   if (!fit.ok)
