@@ -16,6 +16,17 @@ namespace cmp = xmr::compensator;
 using nlohmann::json;
 using namespace xmr::io;
 
+namespace {
+
+// A held-out log must be rateable by itself; its faults are its own, not the sweep's.
+void CheckHoldout(const std::string& path, const std::vector<double>& x,
+                  const std::vector<double>& y, const cmp::HmeOptions& o) {
+  const cmp::HmeResult r = cmp::ComputeHme(x, y, o);
+  if (!r.valid) throw std::invalid_argument(path + " (--holdout): " + r.message);
+}
+
+}  // namespace
+
 int RunCalibrate(const CalibrateCommand& c, std::ostream& out) {
   const double period = c.format.Period();
   if (c.domains < 1)
@@ -38,7 +49,7 @@ int RunCalibrate(const CalibrateCommand& c, std::ostream& out) {
   o.min_self_check_gain = c.min_self_check_gain;
   if (!o.IsValid(&why)) throw std::invalid_argument("--min-self-check-gain: " + why);
   CheckOutputPath(c.output, c.force);
-  const CsvTable t = LoadTable(c.input, "calibration");
+  const CsvTable t = LoadTable(c.input, "calibration", c.format);
   const auto x = t.Numeric(c.format.x_column);
   const auto y = t.Numeric(c.format.y_column);
   cmp::CalibrationSummary s = cmp::Calibrate(x, y, o);
@@ -68,10 +79,11 @@ int RunCalibrate(const CalibrateCommand& c, std::ostream& out) {
     cmp::CalibrationOptions op = o;
     op.position_model = true;
     const cmp::CalibrationSummary ps = cmp::Calibrate(x, y, op);
-    const CsvTable h = LoadTable(c.holdout, "validation");
+    const CsvTable h = LoadTable(c.holdout, "validation", c.format);
     const auto hx = h.Numeric(c.format.x_column), hy = h.Numeric(c.format.y_column);
     cmp::HmeOptions ho;
     ho.period = period;
+    CheckHoldout(c.holdout, hx, hy, ho);
     auto hme_after = [&](const cmp::LaggingDomainParams& p) {
       std::vector<double> yc(hy.size());
       cmp::CompensateLog(p, sp.mode, hy, yc, {});
@@ -98,8 +110,11 @@ int RunCalibrate(const CalibrateCommand& c, std::ostream& out) {
     ro.input = o.input;
     ro.period = period;
     if (!c.holdout.empty()) {
-      const CsvTable h = LoadTable(c.holdout, "validation");
+      const CsvTable h = LoadTable(c.holdout, "validation", c.format);
       const fitting::Trace hold{h.Numeric(c.format.x_column), h.Numeric(c.format.y_column)};
+      cmp::HmeOptions ho;
+      ho.period = period;
+      CheckHoldout(c.holdout, hold.x, hold.y, ho);
       fitting::SelectionOptions so;
       so.max_domains = c.max_domains > 0 ? c.max_domains : c.domains;
       so.mode = sp.mode;
@@ -131,8 +146,14 @@ int RunCalibrate(const CalibrateCommand& c, std::ostream& out) {
   }
   sp.unit = c.format.unit;
   sp.source = std::filesystem::path(c.input).filename().string();
-  if (sp.mode == cmp::CompensationMode::kInverse)
-    cmp::InverseOf(sp.params);  // throws if impossible
+  if (sp.mode == cmp::CompensationMode::kInverse) {
+    try {
+      cmp::InverseOf(sp.params);  // throws if impossible
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(c.input + ": --mode inverse: " + e.what() +
+                                  "; try --mode feed_output");
+    }
+  }
   WriteAtomically(c.output, c.force, [&](std::ostream& os) {
     json pj = json::parse(ParamsToJson(sp, &s));
     if (!refinement.is_null()) pj["refinement"] = refinement;

@@ -23,6 +23,7 @@ struct LogFormat {
   std::string x_column = "x";     // reference
   std::string y_column = "y";     // sensor output
   double period_length_mm = 0.0;  // one period's length [mm], to report micrometres; 0 = none
+  double max_samples = 1e7;       // refuse a log of more rows (bounded work)
   double Period() const;          // validated; throws on an unknown unit
 };
 
@@ -81,7 +82,7 @@ struct RunCommand {
   bool force = false;
   int threads = 1;       // across grain blocks; the same bits for any count
   bool progress = true;  // on a terminal only
-  double max_samples = 1e7;
+  double max_samples = 1e7, max_grain_steps = 1e11;
 };
 
 struct SimulateCommand {
@@ -89,7 +90,7 @@ struct SimulateCommand {
   bool force = false;
   int threads = 1;
   bool progress = true;
-  double max_samples = 1e7;
+  double max_samples = 1e7, max_grain_steps = 1e11;
 };
 
 struct SweepCommand {
@@ -98,8 +99,12 @@ struct SweepCommand {
   int threads = 1;
   bool force = false;
   bool progress = true;
-  double max_samples = 1e7, max_points = 1e5;
+  double max_samples = 1e7, max_points = 1e5, max_grain_steps = 1e11;
 };
+
+// True after an HDF5 write failed: HDF5's clean-up at exit would crash, so main reports the
+// error and ends with _Exit.
+bool MustEndWithoutCleanUp();
 
 int RunCalibrate(const CalibrateCommand& c, std::ostream& out);
 int RunCompensate(const CompensateCommand& c, std::ostream& out);

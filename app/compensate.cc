@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -26,7 +27,7 @@ int RunCompensate(const CompensateCommand& c, std::ostream& out) {
   if (c.format.period >= 0 && c.format.period != sp.params.period)
     throw std::invalid_argument("--period differs from the calibrated period in " + c.params);
   CheckOutputPath(c.output, c.force);
-  const CsvTable t = LoadTable(c.input, "validation");
+  const CsvTable t = LoadTable(c.input, "validation", c.format);
   for (const char* col : {"y_comp", "e_hat"}) {
     if (t.HasColumn(col))
       throw std::invalid_argument(c.input + ": already has a column '" + col +
@@ -34,6 +35,7 @@ int RunCompensate(const CompensateCommand& c, std::ostream& out) {
   }
   const auto y = t.Numeric(c.format.y_column);
   if (c.threads < 0) throw std::invalid_argument("--threads must be >= 0 (0 = every core)");
+  if (c.threads > 0) CheckThreads(c.threads, "compensate");
   const int threads = c.threads > 0
                           ? c.threads
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -44,6 +46,11 @@ int RunCompensate(const CompensateCommand& c, std::ostream& out) {
   const double period = sp.params.period;
   for (size_t k = 0; k < y.size(); ++k)
     eh[k] = period > 0 ? cmp::WrapSymmetric(y[k] - yc[k], period) : y[k] - yc[k];
+  for (size_t k = 0; k < y.size(); ++k)  // never a non-finite value in an output
+    if (!std::isfinite(yc[k]) || !std::isfinite(eh[k]))
+      throw std::invalid_argument(
+          LineOf(t, k) + ": the compensated value is not finite (y = " + FormatDouble(y[k]) +
+          ", model " + c.params + "); nothing written");
   WriteAtomically(c.output, c.force, [&](std::ostream& os) {
     for (const auto& h : t.header) os << h << ",";
     os << "y_comp,e_hat\n";

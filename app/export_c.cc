@@ -29,8 +29,14 @@ int RunExportC(const ExportCCommand& c, std::ostream& out) {
   o.model_input = sp.model_input;
   o.mode = sp.mode;
   // The firmware core runs the feed-output kernel; the inverse mode's model is exported as such.
-  const cmp::LaggingDomainParams p =
-      sp.mode == cmp::CompensationMode::kInverse ? cmp::InverseOf(sp.params) : sp.params;
+  cmp::LaggingDomainParams p = sp.params;
+  if (sp.mode == cmp::CompensationMode::kInverse) {
+    try {
+      p = cmp::InverseOf(sp.params);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(c.params + ": mode inverse: " + e.what());
+    }
+  }
   CheckOutputPath(c.output, c.force);
   const std::string header = cmp::ExportCHeader(p, o);
   WriteAtomically(c.output, c.force, [&](std::ostream& os) { os << header; });

@@ -14,7 +14,7 @@ using namespace xmr::io;
 
 int RunHme(const HmeCommand& c, std::ostream& out) {
   const double period = c.format.Period();
-  const CsvTable t = LoadTable(c.input, "validation");
+  const CsvTable t = LoadTable(c.input, "validation", c.format);
   const auto x = t.Numeric(c.format.x_column);
   std::vector<std::string> cols;
   if (!c.column.empty())

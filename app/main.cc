@@ -2,21 +2,50 @@
 #include <glog/logging.h>
 
 #include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdlib>
 #include <exception>
 #include <iostream>
+#include <sstream>
 
 #include "app/commands.h"
 #include "common/version.h"
+#include "io/files.h"
 
 namespace {
+
+// A finite number within [lo, hi]; CLI11 puts the option's name before the message.
+CLI::Validator Finite(double lo, double hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& text) -> std::string {
+        double v = 0;
+        size_t used = 0;
+        try {
+          v = std::stod(text, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        std::ostringstream m;
+        m << "'" << xmr::io::Echo(text) << "'; expected a finite number from " << lo << " to "
+          << hi;
+        if (used == 0 || used != text.size() || !std::isfinite(v) || v < lo || v > hi)
+          return m.str();
+        return "";
+      },
+      "NUMBER", "finite");
+}
 
 void AddFormat(CLI::App* app, xmr::app::LogFormat* f, bool with_x = true) {
   app->add_option("--unit", f->unit, "unit of the x and y columns: deg, rad, mm, um, m")
       ->capture_default_str();
   app->add_option("--period", f->period,
-                  "period of x and y in --unit (0 = no wrapping; default from --unit)");
+                  "period of x and y in --unit (0 = no wrapping; default from --unit)")
+      ->check(Finite(0, 1e12));
   if (with_x) app->add_option("--x-column", f->x_column, "reference column")->capture_default_str();
   app->add_option("--y-column", f->y_column, "sensor-output column")->capture_default_str();
+  app->add_option("--max-samples", f->max_samples, "refuse a log of more rows (bounded memory)")
+      ->check(Finite(1, 1e12))
+      ->capture_default_str();
 }
 
 }  // namespace
@@ -37,8 +66,11 @@ int main(int argc, char** argv) {
                                "calibrate the Lagging-domain model on one sweep (CSV: x, y)");
   c->add_option("sweep", cal.input, "calibration sweep CSV")->required();
   c->add_option("-o,--output", cal.output, "PARAMS.json to write")->required();
-  c->add_option("-N,--domains", cal.domains, "number of domains N")->capture_default_str();
-  c->add_option("-L,--length", cal.length, "saturation length L in --unit (default: detected)");
+  c->add_option("-N,--domains", cal.domains, "number of domains N")
+      ->check(CLI::Range(1, 4096))
+      ->capture_default_str();
+  c->add_option("-L,--length", cal.length, "saturation length L in --unit (default: detected)")
+      ->check(Finite(0, 1e12));
   c->add_option("--input", cal.model_input, "signal fed to the model: output or reference")
       ->check(CLI::IsMember({"output", "reference"}))
       ->capture_default_str();
@@ -46,10 +78,12 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"auto", "feed_output", "inverse"}))
       ->capture_default_str();
   c->add_option("--filter", cal.filter_window, "Hamming smoothing window [samples], 0 = off")
+      ->check(CLI::Range(0, 100000))
       ->capture_default_str();
   c->add_flag("--refine", cal.refine, "refine phi and w with Ceres after the paper's calibration");
   c->add_option("--max-domains", cal.max_domains,
-                "with --holdout: search N = 1..max (default: --domains)");
+                "with --holdout: search N = 1..max (default: --domains)")
+      ->check(CLI::Range(0, 64));
   c->add_option("--holdout", cal.holdout,
                 "held-out log (CSV or HDF5) that scores the N and L search");
   c->add_option("--method", cal.method,
@@ -69,6 +103,7 @@ int main(int argc, char** argv) {
   c->add_option("--min-self-check-gain", cal.min_self_check_gain,
                 "below this gain on its own sweep the model is refused: the identity model is "
                 "written and the exit status is 3 (negative: never refuse)")
+      ->check(Finite(-1e6, 1))
       ->capture_default_str();
   c->add_flag("--force", cal.force, "replace an existing output file");
   AddFormat(c, &cal.format);
@@ -83,6 +118,7 @@ int main(int argc, char** argv) {
   p->add_flag("--force", comp.force, "replace an existing output file");
   p->add_option("-j,--threads", comp.threads,
                 "threads of the batch path for long logs (0 = every core; same result for any)")
+      ->check(CLI::Range(0, 4096))
       ->capture_default_str();
   AddFormat(p, &comp.format, false);
 
@@ -91,9 +127,11 @@ int main(int argc, char** argv) {
   h->add_option("log", hme.input, "log CSV")->required();
   h->add_option("--column", hme.column,
                 "output column to rate (default: y, and y_comp when present)");
-  h->add_option("--grid-step", hme.grid_step, "common grid step in --unit (default: median step)");
+  h->add_option("--grid-step", hme.grid_step, "common grid step in --unit (default: median step)")
+      ->check(Finite(0, 1e12));
   h->add_option("--period-length-mm", hme.format.period_length_mm,
-                "length of one period [mm], to report um");
+                "length of one period [mm], to report um")
+      ->check(Finite(0, 1e6));
   h->add_flag("--json", hme.json, "print JSON");
   AddFormat(h, &hme.format);
 
@@ -102,8 +140,10 @@ int main(int argc, char** argv) {
                                "the paper's test: is the up-down error difference constant?");
   s->add_option("sweep", suit.input, "straight up-and-down movement CSV")->required();
   s->add_option("--settle", suit.settle_length,
-                "travel after the turn to leave out in --unit (default: detected)");
+                "travel after the turn to leave out in --unit (default: detected)")
+      ->check(Finite(0, 1e12));
   s->add_option("--max-spread", suit.max_relative_spread, "largest std/|mean| still suitable")
+      ->check(Finite(1e-9, 1e6))
       ->capture_default_str();
   s->add_flag("--json", suit.json, "print JSON");
   AddFormat(s, &suit.format);
@@ -134,6 +174,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   r->add_option("--max-samples", run.max_samples,
                 "refuse a motion of more samples (about 1.2 GB per 10^7 samples in memory)")
+      ->check(Finite(1, 1e12))
+      ->capture_default_str();
+  r->add_option("--max-grain-steps", run.max_grain_steps,
+                "refuse more grain updates (samples x grains; 10^11 is about 30 min on a core)")
+      ->check(Finite(1, 1e18))
       ->capture_default_str();
   bool run_quiet = false;
   r->add_flag("--quiet", run_quiet, "no progress bar (drawn only on a terminal)");
@@ -147,6 +192,11 @@ int main(int argc, char** argv) {
                 "threads across the film's grains (the same dataset for any count)")
       ->capture_default_str();
   m->add_option("--max-samples", simc.max_samples, "refuse a motion of more samples")
+      ->check(Finite(1, 1e12))
+      ->capture_default_str();
+  m->add_option("--max-grain-steps", simc.max_grain_steps,
+                "refuse more grain updates (samples x grains; 10^11 is about 30 min on a core)")
+      ->check(Finite(1, 1e18))
       ->capture_default_str();
   bool sim_quiet = false;
   m->add_flag("--quiet", sim_quiet, "no progress bar (drawn only on a terminal)");
@@ -162,17 +212,35 @@ int main(int argc, char** argv) {
   w->add_option("-o,--output-dir", sw.output_dir, "folder for sweep.csv and the plot")->required();
   w->add_flag("--force", sw.force, "replace existing output files");
   w->add_option("--max-samples", sw.max_samples, "refuse a point whose motion has more samples")
+      ->check(Finite(1, 1e12))
+      ->capture_default_str();
+  w->add_option("--max-grain-steps", sw.max_grain_steps,
+                "refuse a point of more grain updates (samples x grains)")
+      ->check(Finite(1, 1e18))
       ->capture_default_str();
   w->add_option("--max-points", sw.max_points, "refuse a grid of more points")
+      ->check(Finite(1, 1e9))
       ->capture_default_str();
   bool quiet = false;
   w->add_flag("--quiet", quiet, "no progress bar (drawn only on a terminal)");
 
   try {
     app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
+  } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // One line in the project's form (CLI11 names the option), and the one exit status of bad
+    // input (2) instead of CLI11's own codes.
+    std::string sub;
+    for (const auto* cmd : app.get_subcommands()) sub = " " + cmd->get_name();
+    std::cerr << "xmrsim: error: " << e.what() << " (see xmrsim" << sub << " --help)\n";
+    return 2;
   }
+  xmr::io::RemoveTemporaryFilesOnSignals();
   try {
     if (*c) return RunCalibrate(cal, std::cout);
     if (*p) return RunCompensate(comp, std::cout);
@@ -191,8 +259,21 @@ int main(int argc, char** argv) {
       sw.progress = !quiet;
       return RunSweep(sw, std::cout);
     }
+  } catch (const std::bad_alloc&) {
+    std::cerr << "xmrsim: error: out of memory: the input or scenario asks for more memory than "
+                 "this machine has (see the limits in README.md)\n";
+    return 2;
+  } catch (const std::length_error& e) {
+    std::cerr << "xmrsim: error: an input asks for an array too large to hold (" << e.what()
+              << "; see the limits in README.md)\n";
+    return 2;
   } catch (const std::exception& e) {
     std::cerr << "xmrsim: error: " << e.what() << "\n";
+    if (MustEndWithoutCleanUp()) {  // HDF5's own clean-up at exit would crash (see there)
+      std::cout.flush();
+      std::cerr.flush();
+      std::_Exit(2);
+    }
     return 2;
   }
   return 0;

@@ -2,6 +2,7 @@
 #include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <stdexcept>
 
 #include "app/commands.h"
@@ -84,23 +85,33 @@ json ReportJson(const Simulation& sim, const RunReport& r) {
 int RunScenario(const RunCommand& c, std::ostream& out) {
   namespace fs = std::filesystem;
   const Scenario sc = c.scenario.empty() ? DefaultScenario() : LoadScenario(c.scenario);
-  MotionOf(sc, c.max_samples);  // bounded work: refused before the output folder exists
+  const std::string where = c.scenario.empty() ? "scenario amr_default (built in)" : c.scenario;
+  // Refused before the output folder exists.
+  WithContext(where, [&] { CheckWork(sc, c.max_samples, c.max_grain_steps); });
+  CheckThreads(c.threads, "run");
   std::string h5, report;
+  std::optional<OutputFolder> folder;  // removed again if this run made it and fails
+  const std::vector<std::string> plots = {"error_vs_position.png", "calibration.png"};
   if (!c.output_dir.empty()) {
-    PrepareOutputFolder(c.output_dir);
+    folder.emplace(c.output_dir);
     h5 = (fs::path(c.output_dir) / "dataset.h5").string();
     report = (fs::path(c.output_dir) / "report.json").string();
     CheckOutputPath(h5, c.force);
     CheckOutputPath(report, c.force);
+    for (const auto& p : plots) CheckOutputPath((fs::path(c.output_dir) / p).string(), c.force);
   }
-  CheckThreads(c.threads, "run");
   SimulateOptions so;
   so.encoder.threads = c.threads;
   so.max_samples = c.max_samples;
+  so.max_grain_steps = c.max_grain_steps;
   so.progress = TerminalProgress("simulate", c.progress);
-  Simulation sim = Simulate(sc, so);
-  EndProgress(so.progress);
-  const RunReport r = CalibrateAndCompensate(&sim);
+  Simulation sim;
+  RunReport r;
+  WithContext(where, [&] {
+    sim = Simulate(sc, so);
+    EndProgress(so.progress);
+    r = CalibrateAndCompensate(&sim);
+  });
   out << "xmrsim run: scenario " << sc.name << " ("
       << (sc.sensor == sensor::BridgeKind::kAmr ? "AMR" : "TMR") << ", distance "
       << sc.head.distance_m * 1e3 << " mm, seed " << sc.seed << ")\n"
@@ -123,7 +134,8 @@ int RunScenario(const RunCommand& c, std::ostream& out) {
     WriteSimulationHdf5(h5, sim, c.force);
     WriteAtomically(report, c.force,
                     [&](std::ostream& os) { os << ReportJson(sim, r).dump(2) << "\n"; });
-    Plot("plot_run.py", {h5, report, c.output_dir});
+    folder->Keep();
+    Plot("plot_run.py", {h5, report}, c.output_dir, plots, c.force);
     out << "wrote " << h5 << ", " << report << " and plots in " << c.output_dir << "\n";
   }
   return 0;

@@ -18,10 +18,12 @@ int RunSimulate(const SimulateCommand& c, std::ostream& out) {
   SimulateOptions o;
   o.encoder.threads = c.threads;
   o.max_samples = c.max_samples;
+  o.max_grain_steps = c.max_grain_steps;
+  WithContext(c.scenario, [&] { CheckWork(sc, c.max_samples, c.max_grain_steps); });
   o.progress = TerminalProgress("simulate", c.progress);
   const MotionSamples motion = MotionOf(sc, c.max_samples);
   // The dataset streams into the file as the encoder runs (no y_comp: nothing is compensated).
-  SimulateToHdf5(c.output, sc, c.force, o);
+  WithContext(c.scenario, [&] { SimulateToHdf5(c.output, sc, c.force, o); });
   EndProgress(o.progress);
   out << "simulated " << motion.calibration << " + " << motion.x_el_deg.size() - motion.calibration
       << " samples of " << sc.name << "; wrote " << c.output << "\n";

@@ -17,7 +17,7 @@ int RunSuitability(const SuitabilityCommand& c, std::ostream& out) {
   o.period = c.format.Period();
   o.settle_length = c.settle_length;
   o.max_relative_spread = c.max_relative_spread;
-  const CsvTable t = LoadTable(c.input, "calibration");
+  const CsvTable t = LoadTable(c.input, "calibration", c.format);
   const auto r = cmp::Suitability(t.Numeric(c.format.x_column), t.Numeric(c.format.y_column), o);
   if (!r.valid) throw std::invalid_argument(c.input + ": " + r.message);
   if (c.json) {

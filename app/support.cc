@@ -1,5 +1,7 @@
 #include "app/support.h"
 
+#include <spawn.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -9,6 +11,7 @@
 #include <iostream>
 #include <thread>
 
+#include "common/errors.h"
 #include "io/hdf5_dataset.h"
 
 namespace xmr::app {
@@ -37,9 +40,16 @@ std::string LineOf(const CsvTable& t, size_t idx) {
 
 // A log as a table: a CSV file, or one segment of a simulator HDF5 dataset (columns time,
 // position, x, y, and y_comp when the dataset was compensated).
-CsvTable LoadTable(const std::string& path, const char* segment) {
-  if (!IsHdf5Path(path)) return ReadCsv(path);
+CsvTable LoadTable(const std::string& path, const char* segment, const LogFormat& f) {
+  if (!(f.max_samples >= 1) || !(f.max_samples <= 1e12))
+    throw std::invalid_argument("--max-samples " + FormatDouble(f.max_samples) +
+                                "; expected 1 to 1e12");
+  if (!IsHdf5Path(path)) return ReadCsv(path, static_cast<size_t>(f.max_samples));
   const Hdf5Log log = ReadHdf5Segment(path, segment);
+  if (static_cast<double>(log.x.size()) > f.max_samples)
+    throw std::invalid_argument(
+        path + ":/" + segment + ": " + WholeNumber(static_cast<double>(log.x.size())) +
+        " samples; the limit is " + WholeNumber(f.max_samples) + " (raise it with --max-samples)");
   const bool compensated = !log.y_comp.empty() && log.y_comp != log.y;  // `simulate` stores y
   CsvTable t;
   t.path = path + ":/" + segment;
@@ -106,6 +116,22 @@ void CheckThreads(int threads, const char* command) {
                                 " (4 x the hardware threads)");
 }
 
+bool MustEndWithoutCleanUp() { return Hdf5WriteFailed(); }
+
+void WithContext(const std::string& where, const std::function<void()>& work) {
+  try {
+    work();
+  } catch (const IoError&) {
+    throw;  // names its file already
+  } catch (const std::invalid_argument& e) {
+    const std::string m = e.what();
+    if (m.rfind(where, 0) == 0) throw;
+    throw std::invalid_argument(where + ": " + m);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(where + ": " + e.what());
+  }
+}
+
 std::string ToolsDir() {
   namespace fs = std::filesystem;
   if (const char* env = std::getenv("XMRSIM_TOOLS_DIR"); env && *env) return env;
@@ -119,18 +145,55 @@ std::string ToolsDir() {
   return "";
 }
 
-void Plot(const std::string& script, const std::vector<std::string>& args) {
+void Plot(const std::string& script, const std::vector<std::string>& args,
+          const std::string& out_dir, const std::vector<std::string>& outputs, bool force) {
+  namespace fs = std::filesystem;
   const std::string dir = ToolsDir();
   if (dir.empty()) {
     std::cerr << "xmrsim: warning: plots not written (no share/xmrsim/tools beside the binary; "
                  "set XMRSIM_TOOLS_DIR)\n";
     return;
   }
-  std::string cmd = "/usr/bin/python3 '" + dir + "/" + script + "'";
-  for (const auto& a : args) cmd += " '" + a + "'";
-  cmd += " 2>&1";
-  if (std::system(cmd.c_str()) != 0)
-    std::cerr << "xmrsim: warning: plots not written (" << script << " failed)\n";
+  // The script draws into a fresh folder beside the outputs; finished plots are renamed into
+  // place, so that a failed or interrupted plot never leaves a partial PNG under its name.
+  std::string tmpl = (fs::path(out_dir) / ".plots-XXXXXX").string();
+  if (!mkdtemp(tmpl.data())) {
+    std::cerr << "xmrsim: warning: plots not written (cannot create a folder in " << out_dir
+              << ")\n";
+    return;
+  }
+  // No shell: the arguments are passed as they are, whatever characters a path holds.
+  std::vector<std::string> argv_s = {"/usr/bin/python3", dir + "/" + script};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  argv_s.push_back(tmpl);
+  std::vector<char*> argv;
+  for (auto& a : argv_s) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  std::cout.flush();
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_adddup2(&fa, STDOUT_FILENO, STDERR_FILENO);
+  pid_t pid = 0;
+  int status = 0;
+  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  const bool ok =
+      rc == 0 && waitpid(pid, &status, 0) == pid && WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  if (!ok) std::cerr << "xmrsim: warning: plots not written (" << script << " failed)\n";
+  for (const auto& name : outputs) {
+    const fs::path from = fs::path(tmpl) / name, to = fs::path(out_dir) / name;
+    std::error_code ec;
+    if (!ok || !fs::is_regular_file(from, ec)) continue;
+    try {
+      CheckOutputPath(to.string(), force);
+      fs::rename(from, to, ec);
+      if (ec) throw IoError(to.string(), "cannot rename the plot into place: " + ec.message());
+    } catch (const std::exception& e) {
+      std::cerr << "xmrsim: warning: plot not written: " << e.what() << "\n";
+    }
+  }
+  std::error_code ec;
+  fs::remove_all(tmpl, ec);
 }
 
 }  // namespace xmr::app

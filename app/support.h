@@ -20,7 +20,7 @@ using io::CsvTable;
 std::string LineOf(const CsvTable& t, size_t idx);
 // A log as a table: a CSV file, or one segment of a simulator HDF5 dataset (columns time,
 // position, x, y, and y_comp when the dataset was compensated).
-CsvTable LoadTable(const std::string& path, const char* segment);
+CsvTable LoadTable(const std::string& path, const char* segment, const LogFormat& f);
 compensator::HmeOptions HmeOptionsFor(const LogFormat& f, double period);
 void PrintHme(std::ostream& out, const char* label, const compensator::HmeResult& r,
               const std::string& unit);
@@ -37,7 +37,13 @@ void CheckThreads(int threads, const char* command);
 // The folder of the plot scripts, found relative to the running binary: <bin>/../share/xmrsim/
 // tools when installed, <build>/share/xmrsim/tools in the build tree; XMRSIM_TOOLS_DIR overrides.
 std::string ToolsDir();
-// Runs a plot script with Debian's python3; a missing matplotlib is a warning, not an error.
-void Plot(const std::string& script, const std::vector<std::string>& args);
+// Runs `work`; a library error from inside the simulation (an ellipse fit, CVODE) is rethrown
+// with `where` (the scenario file) in front, so that every message names its input.
+void WithContext(const std::string& where, const std::function<void()>& work);
+// Runs a plot script with Debian's python3 (no shell), its last argument a temporary folder in
+// out_dir; then moves each of `outputs` (checked with CheckOutputPath(force)) into out_dir. A
+// missing matplotlib is a warning, not an error.
+void Plot(const std::string& script, const std::vector<std::string>& args,
+          const std::string& out_dir, const std::vector<std::string>& outputs, bool force);
 
 }  // namespace xmr::app

@@ -42,6 +42,13 @@ sim::SweepAxis ParseSet(const std::string& set, const sim::Scenario& base, doubl
   return a;
 }
 
+// The plot's file name part for a key, as tools/plot_sweep.py names it.
+std::string PlotKeyName(std::string key) {
+  for (auto& ch : key)
+    if (ch == '.') ch = '_';
+  return key;
+}
+
 }  // namespace
 
 int RunSweep(const SweepCommand& c, std::ostream& out) {
@@ -55,13 +62,16 @@ int RunSweep(const SweepCommand& c, std::ostream& out) {
   sim::SweepLimits limits;
   limits.max_points = c.max_points;
   limits.max_samples = c.max_samples;
-  sim::CheckSweepLimits(base, axes, limits);  // before the output folder exists
+  limits.max_grain_steps = c.max_grain_steps;
+  WithContext(c.scenario, [&] { sim::CheckSweepLimits(base, axes, limits); });  // before any folder
   const size_t total = sim::SweepSize(axes);
-  PrepareOutputFolder(c.output_dir);
+  OutputFolder folder(c.output_dir);  // removed again if this sweep made it and fails
   const std::string csv = (fs::path(c.output_dir) / "sweep.csv").string();
   const std::string resolved = (fs::path(c.output_dir) / "sweep_scenario.yaml").string();
+  const std::string plot = "hme_vs_" + PlotKeyName(axes.front().key) + ".png";
   CheckOutputPath(csv, c.force);
   CheckOutputPath(resolved, c.force);
+  CheckOutputPath((fs::path(c.output_dir) / plot).string(), c.force);
   const auto progress = TerminalProgress("sweep", c.progress);
   const auto points = sim::RunSweep(base, axes, c.threads, progress, limits);
   EndProgress(progress);
@@ -82,7 +92,8 @@ int RunSweep(const SweepCommand& c, std::ostream& out) {
     for (const auto& set : c.sets) os << " " << set;
     os << "\n" << ScenarioToYaml(base);
   });
-  Plot("plot_sweep.py", {csv, c.output_dir});
+  folder.Keep();
+  Plot("plot_sweep.py", {csv}, c.output_dir, {plot}, c.force);
   out << "swept " << total << " points with " << c.threads << " thread(s); wrote " << csv << "\n";
   return 0;
 }

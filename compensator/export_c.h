@@ -11,6 +11,8 @@
 namespace xmr::compensator {
 
 enum class CFormat { kFloat, kQ32, kQ16 };
+// XMR_LD_MAX_DOMAINS of compensator/lagging_domain_core.h.
+inline constexpr int kCoreMaxDomains = 16;
 CFormat ParseCFormat(const std::string& s);  // "float" | "q32" | "q16"; throws otherwise
 const char* ToString(CFormat f);
 
@@ -30,7 +32,10 @@ struct ExportCOptions {
 
 // The header text. `feed_output_params` is the model the core runs (for the inverse mode, the
 // caller passes InverseOf(params)). Throws std::invalid_argument when the model does not fit the
-// format (fixed point needs a period and sum |w| < 1.9) or the name is not a C identifier.
+// format: non-finite or out-of-range values, lags that round to 0 or to equal values, Q31
+// weights with |w| >= 1, fixed point without a period or with sum |w| >= 1.9, N above the core's
+// XMR_LD_MAX_DOMAINS, or a name that is not a C identifier. Text (file names, unit) is reduced
+// to printable ASCII without comment delimiters.
 std::string ExportCHeader(const LaggingDomainParams& feed_output_params, const ExportCOptions& o);
 
 }  // namespace xmr::compensator

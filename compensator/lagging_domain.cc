@@ -70,12 +70,23 @@ bool LaggingDomainParams::IsValid(std::string* why) const {
         msg << "w[" << i << "] = " << w[i] << "; expected a finite weight";
         break;
       }
+      if (phi[i] > kMaxLag) {
+        msg << "phi[" << i << "] = " << phi[i] << "; expected a lag <= " << kMaxLag;
+        break;
+      }
       if (period > 0.0 && 2.0 * phi[i] >= period) {
         msg << "phi[" << i << "] = " << phi[i] << " spans half the period " << period
             << " or more; expected phi < period / 2";
         break;
       }
     }
+    double abs_sum = 0;
+    for (double v : w) abs_sum += std::abs(v);
+    if (msg.str().empty() && phi.size() > static_cast<size_t>(kMaxDomains))
+      msg << "the model has " << phi.size() << " domains; expected N <= " << kMaxDomains;
+    else if (msg.str().empty() && !(abs_sum <= kMaxTotalWeight))
+      msg << "sum |w_i| = " << abs_sum << "; expected <= " << kMaxTotalWeight
+          << " (a film's weights sum to less than 1)";
     const size_t m = modulation.size();
     if (msg.str().empty() && m > 0) {
       if (!(period > 0.0))

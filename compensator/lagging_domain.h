@@ -56,8 +56,14 @@ struct LaggingDomainParams {
   double total_weight() const;
   // Hysteresis width of the saturated loop, 2 sum_i w_i phi_i [input unit].
   double loop_width() const;
-  // True when the parameters describe a usable model; otherwise *why says what is wrong.
+  // True when the parameters describe a usable model; otherwise *why says what is wrong:
+  // finite values, lags strictly ascending in (0, min(period / 2, kMaxLag)], sum |w_i| <=
+  // kMaxTotalWeight (a calibrated film model has sum |w| < 1; more would amplify the lag and is
+  // no hysteresis model), N <= kMaxDomains.
   bool IsValid(std::string* why) const;
+  static constexpr double kMaxTotalWeight = 16.0;
+  static constexpr double kMaxLag = 1e12;
+  static constexpr int kMaxDomains = 4096;
 };
 
 // Parameters of the exact inverse of the forward model y = x + sum w_i (P_phi_i[x] - x), in the

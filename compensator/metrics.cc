@@ -252,9 +252,14 @@ void Judge(const std::vector<double>& diff, const SuitabilityOptions& opt, Suita
   r->suitable = r->relative_spread <= opt.max_relative_spread;
   std::ostringstream v;
   v.precision(3);
-  v << (r->suitable ? "suitable" : "not suitable") << ": the up-down difference " << r->mean
-    << " varies by " << r->spread << " (std), " << 100 * r->relative_spread << "% of its mean"
-    << (r->suitable ? " (<= " : " (> ") << 100 * opt.max_relative_spread << "%)";
+  if (std::abs(r->mean) > 0) {
+    v << (r->suitable ? "suitable" : "not suitable") << ": the up-down difference " << r->mean
+      << " varies by " << r->spread << " (std), " << 100 * r->relative_spread << "% of its mean"
+      << (r->suitable ? " (<= " : " (> ") << 100 * opt.max_relative_spread << "%)";
+  } else {  // y = x: nothing to compensate, and no ratio to state
+    v << "not suitable: the up-down difference is 0 everywhere (spread " << r->spread
+      << "); the log shows no hysteresis to compensate";
+  }
   if (!r->suitable)
     v << "; the hysteresis is not constant over the range, so the Lagging-domain model fits poorly";
   r->verdict = v.str();

@@ -4,9 +4,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <charconv>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -39,7 +42,82 @@ std::vector<std::string> SplitCsvLine(const std::string& line) {
   return cells;
 }
 
+// One line of at most `max` bytes (without the newline); false at the end of the stream.
+bool ReadBoundedLine(std::istream& in, std::string* line, size_t max, const std::string& path,
+                     size_t no) {
+  line->clear();
+  std::streambuf* sb = in.rdbuf();
+  for (;;) {
+    const int c = sb->sbumpc();
+    if (c == std::char_traits<char>::eof()) return !line->empty();
+    if (c == '\n') return true;
+    if (line->size() >= max)
+      throw std::invalid_argument(path + ":" + std::to_string(no) + ": a line longer than " +
+                                  std::to_string(max) + " bytes; expected CSV rows of numbers");
+    line->push_back(static_cast<char>(c));
+  }
+}
+
+// The temporary files of the atomic writers, removed by the signal handler. Fixed storage and
+// lock-free slots: a handler may only call async-signal-safe functions (unlink, raise).
+constexpr int kTempSlots = 64;
+constexpr size_t kTempPathMax = 4096;
+char g_temp_path[kTempSlots][kTempPathMax];
+std::atomic<int> g_temp_state[kTempSlots];  // 0 free, 1 being filled, 2 live
+
+int RegisterTemp(const std::string& path) {
+  if (path.size() >= kTempPathMax) return -1;
+  for (int i = 0; i < kTempSlots; ++i) {
+    int expect = 0;
+    if (g_temp_state[i].compare_exchange_strong(expect, 1)) {
+      std::memcpy(g_temp_path[i], path.c_str(), path.size() + 1);
+      g_temp_state[i].store(2);
+      return i;
+    }
+  }
+  return -1;  // more than 64 writers at once: that file is not cleaned up on a signal
+}
+
+void UnregisterTemp(int slot) {
+  if (slot >= 0) g_temp_state[slot].store(0);
+}
+
+extern "C" void RemoveTempsAndDie(int sig) {
+  for (int i = 0; i < kTempSlots; ++i)
+    if (g_temp_state[i].load() == 2) unlink(g_temp_path[i]);
+  std::signal(sig, SIG_DFL);
+  std::raise(sig);
+}
+
+// An echoed cell or value: at most ~80 characters.
+std::string Cut(const std::string& t) {
+  return t.size() <= 80 ? t : t.substr(0, 77) + "... (" + std::to_string(t.size()) + " bytes)";
+}
+
 }  // namespace
+
+std::string Echo(const std::string& text) { return Cut(text); }
+
+void RemoveTemporaryFilesOnSignals() {
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
+    struct sigaction sa {};
+    sa.sa_handler = RemoveTempsAndDie;
+    sigemptyset(&sa.sa_mask);
+    sigaction(sig, &sa, nullptr);
+  }
+}
+
+OutputFolder::OutputFolder(const std::string& dir) : dir_(dir) {
+  std::error_code ec;
+  created_ = !std::filesystem::exists(dir, ec);
+  PrepareOutputFolder(dir);
+}
+
+OutputFolder::~OutputFolder() {
+  if (!created_ || kept_) return;
+  std::error_code ec;
+  if (std::filesystem::is_empty(dir_, ec)) std::filesystem::remove(dir_, ec);
+}
 
 size_t CsvTable::Column(const std::string& name) const {
   for (size_t i = 0; i < header.size(); ++i)
@@ -68,29 +146,32 @@ std::vector<double> CsvTable::Numeric(const std::string& name) const {
     auto res = std::from_chars(b, e, d);
     if (t.empty() || res.ec != std::errc() || res.ptr != e) {
       throw std::invalid_argument(path + ":" + std::to_string(line[r]) + ": column '" + name +
-                                  "': '" + t +
+                                  "': '" + Cut(t) +
                                   "' is not a number; expected a finite decimal value");
     }
     if (!std::isfinite(d)) {
       throw std::invalid_argument(path + ":" + std::to_string(line[r]) + ": column '" + name +
-                                  "': '" + t + "' is not finite; expected a finite decimal value");
+                                  "': '" + Cut(t) +
+                                  "' is not finite; expected a finite decimal value");
     }
     v[r] = d;
   }
   return v;
 }
 
-CsvTable ReadCsv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw IoError(path, "cannot open for reading");
-  if (std::filesystem::is_directory(path))
+CsvTable ReadCsv(const std::string& path, size_t max_rows) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
     throw std::invalid_argument(path + ": is a folder, expected a CSV file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError(path, "cannot open for reading");
   CsvTable t;
   t.path = path;
   std::string line;
   size_t no = 0;
-  while (std::getline(in, line)) {
+  while (ReadBoundedLine(in, &line, kMaxCsvLineBytes, path, no + 1)) {
     ++no;
+    if (no == 1 && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);  // Excel's BOM
     const std::string s = Trim(line);
     if (s.empty() || s[0] == '#') continue;
     auto cells = SplitCsvLine(line);
@@ -100,6 +181,12 @@ CsvTable ReadCsv(const std::string& path) {
         if (cells[i].empty())
           throw std::invalid_argument(path + ":" + std::to_string(no) + ": header column " +
                                       std::to_string(i + 1) + " has no name");
+        for (size_t j = 0; j < i; ++j)
+          if (cells[j] == cells[i])
+            throw std::invalid_argument(path + ":" + std::to_string(no) + ": columns " +
+                                        std::to_string(j + 1) + " and " + std::to_string(i + 1) +
+                                        " are both named '" + Cut(cells[i]) +
+                                        "'; expected unique column names");
       }
       continue;
     }
@@ -108,6 +195,11 @@ CsvTable ReadCsv(const std::string& path) {
                                   std::to_string(cells.size()) + " cells; expected " +
                                   std::to_string(t.header.size()) + " as in the header");
     }
+    if (t.rows.size() >= max_rows)
+      throw std::invalid_argument(
+          path + ":" + std::to_string(no) + ": more than " +
+          WholeNumber(static_cast<double>(max_rows)) + " data rows; the limit is " +
+          WholeNumber(static_cast<double>(max_rows)) + " (raise it with --max-samples)");
     t.rows.push_back(std::move(cells));
     t.line.push_back(no);
   }
@@ -134,6 +226,10 @@ void CheckOutputPath(const std::string& path, bool overwrite) {
   if (stat(path.c_str(), &st) == 0) {
     if (S_ISDIR(st.st_mode))
       throw std::invalid_argument(path + ": is a folder; expected a file path to write");
+    if (!S_ISREG(st.st_mode))
+      throw std::invalid_argument(path +
+                                  ": exists and is not a regular file (a device, FIFO or "
+                                  "socket); not replaced, even with --force");
     if ((st.st_mode & 0222) == 0)
       throw std::invalid_argument(path + ": exists and is read-only; not overwritten");
     if (!overwrite)
@@ -151,6 +247,7 @@ void WriteAtomicallyToPath(const std::string& path, bool overwrite,
   if (fd < 0) throw IoError(path, "cannot create a temporary file beside it");
   fchmod(fd, 0644);  // mkstemp makes 0600; an output file is ordinary user data
   close(fd);
+  const int slot = RegisterTemp(tmpl);  // removed on SIGINT/SIGTERM/SIGHUP
   try {
     write(tmpl);
     std::error_code ec;
@@ -158,8 +255,10 @@ void WriteAtomicallyToPath(const std::string& path, bool overwrite,
     if (ec) throw IoError(path, "cannot rename the finished file into place: " + ec.message());
   } catch (...) {
     std::remove(tmpl.c_str());
+    UnregisterTemp(slot);
     throw;
   }
+  UnregisterTemp(slot);
 }
 
 void WriteAtomically(const std::string& path, bool overwrite,

@@ -25,12 +25,22 @@ struct CsvTable {
   std::vector<double> Numeric(const std::string& name) const;
 };
 
+// Limits of a CSV log (README, "Limits"): rows (a command's --max-samples raises it) and the
+// length of one line.
+inline constexpr size_t kMaxCsvRows = 10'000'000;
+inline constexpr size_t kMaxCsvLineBytes = 1 << 20;
+
 // Reads a comma-separated file with a header row. Blank lines and lines starting with '#' are
-// skipped. Throws std::invalid_argument (unreadable, empty, ragged row) naming file and line.
-CsvTable ReadCsv(const std::string& path);
+// skipped; a UTF-8 byte-order mark (Excel) is dropped. Throws std::invalid_argument (unreadable,
+// empty, ragged row, duplicate column names, over the limits) naming file and line.
+CsvTable ReadCsv(const std::string& path, size_t max_rows = kMaxCsvRows);
+
+// A value echoed in a message, cut to about 80 characters.
+std::string Echo(const std::string& text);
 
 // Throws std::invalid_argument unless `path` can be written: its folder exists and is writable,
-// it is not a folder, it does not exist yet unless overwrite is set, and it is not read-only.
+// it is not a folder nor any other non-regular file (device, FIFO), it does not exist yet unless
+// overwrite is set, and it is not read-only.
 void CheckOutputPath(const std::string& path, bool overwrite);
 
 // Writes through a temporary file in the same folder, then renames it over `path`; on any
@@ -41,6 +51,26 @@ void WriteAtomically(const std::string& path, bool overwrite,
 // Creates an output folder (and its parents) if needed; throws std::invalid_argument naming it
 // when it cannot be created or is not a folder.
 void PrepareOutputFolder(const std::string& dir);
+
+// An output folder made for one command: created if needed, and removed again at the end of
+// scope unless Keep() was called, when this command created it and it is still empty (a failed
+// run leaves nothing behind).
+class OutputFolder {
+ public:
+  explicit OutputFolder(const std::string& dir);
+  ~OutputFolder();
+  OutputFolder(const OutputFolder&) = delete;
+  OutputFolder& operator=(const OutputFolder&) = delete;
+  void Keep() { kept_ = true; }
+
+ private:
+  std::string dir_;
+  bool created_ = false, kept_ = false;
+};
+
+// Installs handlers for SIGINT, SIGTERM and SIGHUP that remove the temporary files of writes
+// in progress (WriteAtomically*), then end the process as the signal would. Call once (main).
+void RemoveTemporaryFilesOnSignals();
 
 // The same for writers that need a file name (HDF5): `write` receives the temporary path.
 void WriteAtomicallyToPath(const std::string& path, bool overwrite,

@@ -1,7 +1,14 @@
 #include "io/hdf5_dataset.h"
 
 #include <H5Cpp.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/statvfs.h>
 
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <sstream>
 #include <stdexcept>
 #include <vector>
 
@@ -131,19 +138,74 @@ bool IsHdf5Path(const std::string& path) {
   return ext == ".h5" || ext == ".hdf5";
 }
 
+namespace {
+
+std::atomic<bool> g_hdf5_write_failed{false};
+
+// Bytes one sample takes in the file: time, position, x, y (and y_comp), field (3), signals (2),
+// amplitude_ratio, film_saturation and one magnetization angle per film.
+double BytesPerSample(size_t films, bool y_comp) {
+  return 8.0 * (4 + (y_comp ? 1 : 0) + 3 + 2 + 2 + static_cast<double>(films));
+}
+
+// Room for the last, partly filled chunk of every dataset of both segments (HDF5 allocates
+// whole chunks) and for the metadata HDF5 writes at close.
+double FixedBytes(size_t films) {
+  return 2.0 * BytesPerSample(films, true) * kHdf5ChunkRows + (1 << 20);
+}
+
+}  // namespace
+
+bool Hdf5WriteFailed() { return g_hdf5_write_failed.load(); }
+
 struct Hdf5DatasetWriter::Impl {
-  std::string display;
+  std::string path, display;
   size_t films = 1;
+  bool with_y_comp = false;
+  double remaining_samples = 0;  // still to come, at most (the scenario's estimate)
   H5::H5File file;
   SegmentColumns seg[2];
   bool closed = false;
+
+  // A full disk (or a file-size limit) is found before HDF5 writes into it: HDF5 cannot
+  // recover from a failed write (its objects stay half-closed and crash the library's clean-up
+  // at exit). Throws IoError naming the file, what is needed and what is free.
+  void CheckRoom() const {
+    const double need = remaining_samples * BytesPerSample(films, with_y_comp) + FixedBytes(films);
+    double room = HUGE_VAL;
+    const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+    struct statvfs fs {};
+    if (statvfs(dir.empty() ? "." : dir.c_str(), &fs) == 0)
+      room = static_cast<double>(fs.f_bavail) * static_cast<double>(fs.f_frsize);
+    struct stat st {};
+    const double used = stat(path.c_str(), &st) == 0 ? static_cast<double>(st.st_size) : 0.0;
+    struct rlimit rl {};
+    if (getrlimit(RLIMIT_FSIZE, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY)
+      room = std::min(room, static_cast<double>(rl.rlim_cur) - used);
+    if (!(need <= room)) {
+      std::ostringstream m;
+      m.precision(3);
+      m << "not enough room to write: about " << need / 1e6 << " MB more needed, "
+        << std::max(0.0, room) / 1e6
+        << " MB free (disk full or a file-size limit); nothing written, an existing file is kept";
+      throw IoError(display, m.str());
+    }
+  }
+  void Wrote(size_t n) { remaining_samples = std::max(0.0, remaining_samples - n); }
 };
 
 Hdf5DatasetWriter::Hdf5DatasetWriter(const std::string& path, const std::string& display,
                                      const sim::Scenario& scenario,
-                                     const std::vector<std::string>& films, bool with_y_comp)
+                                     const std::vector<std::string>& films, bool with_y_comp,
+                                     double expected_samples)
     : impl_(std::make_unique<Impl>()) {
+  impl_->path = path;
   impl_->display = display;
+  impl_->films = films.size();
+  impl_->with_y_comp = with_y_comp;
+  impl_->remaining_samples =
+      expected_samples >= 0 ? expected_samples : sim::EstimateSamples(scenario);
+  impl_->CheckRoom();  // before the file exists
   try {
     H5::Exception::dontPrint();
     H5::FileCreatPropList fcpl;
@@ -164,6 +226,7 @@ Hdf5DatasetWriter::Hdf5DatasetWriter(const std::string& path, const std::string&
                 &impl_->seg[1]);
     impl_->films = films.size();
   } catch (const H5::Exception& e) {
+    g_hdf5_write_failed = true;
     throw IoError(display, "HDF5 write failed: " + e.getDetailMsg());
   }
 }
@@ -187,6 +250,8 @@ void Hdf5DatasetWriter::Append(sim::Segment segment, const sim::EncoderSample* p
     for (int i = 0; i < 3; ++i) field[3 * k + i] = p[k].field(i);
     for (int i = 0; i < 2; ++i) sig[2 * k + i] = p[k].signals_V(i);
   }
+  impl_->CheckRoom();
+  impl_->Wrote(n);
   try {
     s.time.Append(t.data(), n);
     s.position.Append(pos.data(), n);
@@ -198,6 +263,7 @@ void Hdf5DatasetWriter::Append(sim::Segment segment, const sim::EncoderSample* p
     s.saturation.Append(sat.data(), n);
     s.signals.Append(sig.data(), n);
   } catch (const H5::Exception& e) {
+    g_hdf5_write_failed = true;
     throw IoError(impl_->display, "HDF5 write failed: " + e.getDetailMsg());
   }
 }
@@ -208,6 +274,8 @@ void Hdf5DatasetWriter::AppendSegment(sim::Segment segment, const SegmentData& d
   std::vector<double> field, sig;
   for (const auto& v : d.field) field.insert(field.end(), {v.x(), v.y(), v.z()});
   for (const auto& v : d.signals_V) sig.insert(sig.end(), {v.x(), v.y()});
+  impl_->CheckRoom();
+  impl_->Wrote(n);
   try {
     s.time.Append(d.time_s.data(), n);
     s.position.Append(d.position_m.data(), n);
@@ -227,6 +295,7 @@ void Hdf5DatasetWriter::AppendSegment(sim::Segment segment, const SegmentData& d
     s.saturation.Append(d.film_saturation.data(), n);
     s.signals.Append(sig.data(), n);
   } catch (const H5::Exception& e) {
+    g_hdf5_write_failed = true;
     throw IoError(impl_->display, "HDF5 write failed: " + e.getDetailMsg());
   }
 }
@@ -239,6 +308,7 @@ void Hdf5DatasetWriter::Close() {
     impl_->file.close();
     impl_->closed = true;
   } catch (const H5::Exception& e) {
+    g_hdf5_write_failed = true;
     throw IoError(impl_->display, "HDF5 write failed: " + e.getDetailMsg());
   }
 }
@@ -246,7 +316,9 @@ void Hdf5DatasetWriter::Close() {
 void WriteSimulationHdf5(const std::string& path, const Simulation& sim, bool overwrite) {
   WriteAtomicallyToPath(path, overwrite, [&](const std::string& tmp) {
     const bool y_comp = !sim.calibration.y_comp_deg.empty() || !sim.validation.y_comp_deg.empty();
-    Hdf5DatasetWriter w(tmp, path, sim.scenario, sim.films, y_comp);
+    Hdf5DatasetWriter w(
+        tmp, path, sim.scenario, sim.films, y_comp,
+        static_cast<double>(sim.calibration.x_deg.size() + sim.validation.x_deg.size()));
     w.AppendSegment(sim::Segment::kCalibration, sim.calibration);
     w.AppendSegment(sim::Segment::kValidation, sim.validation);
     w.Close();
@@ -256,7 +328,9 @@ void WriteSimulationHdf5(const std::string& path, const Simulation& sim, bool ov
 void SimulateToHdf5(const std::string& path, const sim::Scenario& scenario, bool overwrite,
                     const sim::SimulateOptions& options) {
   WriteAtomicallyToPath(path, overwrite, [&](const std::string& tmp) {
-    Hdf5DatasetWriter w(tmp, path, scenario, sim::FilmDescriptions(scenario), false);
+    const double samples = static_cast<double>(
+        sim::MotionOf(scenario, options.max_samples).x_el_deg.size());  // exact, for the room
+    Hdf5DatasetWriter w(tmp, path, scenario, sim::FilmDescriptions(scenario), false, samples);
     sim::Simulate(scenario, w, options);
     w.Close();
   });

@@ -19,13 +19,17 @@ namespace xmr::io {
 constexpr size_t kHdf5ChunkRows = 4096;
 
 // Writes a dataset as samples arrive (a SampleSink for Simulate), into `file` (a temporary
-// path; WriteAtomicallyToPath renames it). `display_path` names the file in errors.
+// path; WriteAtomicallyToPath renames it). `display_path` names the file in errors. The room
+// the scenario's samples need is checked on the file system (and against a file-size limit)
+// before the file is created and before every chunk: a full disk is an IoError, not a failed
+// HDF5 write.
 class Hdf5DatasetWriter final : public sim::SampleSink {
  public:
-  // films: sim::FilmDescriptions of the scenario (one column of magnetization_angle each).
+  // films: sim::FilmDescriptions of the scenario (one column of magnetization_angle each);
+  // expected_samples: the samples to come (< 0: sim::EstimateSamples, an upper bound).
   Hdf5DatasetWriter(const std::string& file, const std::string& display_path,
                     const sim::Scenario& scenario, const std::vector<std::string>& films,
-                    bool with_y_comp);
+                    bool with_y_comp, double expected_samples = -1);
   ~Hdf5DatasetWriter() override;
   void Append(sim::Segment segment, const sim::EncoderSample* samples, size_t n) override;
   // A whole segment from memory, y_comp included when the writer has it.
@@ -36,6 +40,10 @@ class Hdf5DatasetWriter final : public sim::SampleSink {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// True once an HDF5 write failed in this process. HDF5 cannot clean up a file whose write
+// failed (its clean-up at exit may crash), so the program ends with _Exit after reporting.
+bool Hdf5WriteFailed();
 
 // A simulation from memory (y_comp included when it was compensated).
 void WriteSimulationHdf5(const std::string& path, const sim::Simulation& sim, bool overwrite);

@@ -1,11 +1,16 @@
 #include "io/params_json.h"
 
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
 #include "common/errors.h"
+#include "common/format.h"
 #include "common/version.h"
+#include "io/files.h"
 
 namespace xmr::io {
 
@@ -54,45 +59,108 @@ std::string ParamsToJson(const StoredParams& p, const cmp::CalibrationSummary* s
 }
 
 StoredParams ReadParamsJson(const std::string& path) {
-  std::ifstream in(path);
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw IoError(path, "is a folder; expected a parameters file (JSON)");
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError(path, "cannot open for reading");
+  std::string text(kMaxParamsBytes + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  if (in.bad()) throw IoError(path, "read error");
+  text.resize(static_cast<size_t>(in.gcount()));
+  if (text.size() > kMaxParamsBytes)
+    throw std::invalid_argument(path + ": larger than " + std::to_string(kMaxParamsBytes) +
+                                " bytes; expected a parameters file from xmrsim calibrate");
   json j;
   try {
-    j = json::parse(in);
-  } catch (const json::parse_error& e) {
-    throw std::invalid_argument(path + ": not valid JSON: " + e.what());
+    j = json::parse(text);
+  } catch (const json::exception& e) {
+    // The line of the byte where parsing stopped (nlohmann counts from 1); a number overflow
+    // (out_of_range) carries no position: the line of its text then.
+    size_t at = text.size();
+    if (const auto* pe = dynamic_cast<const json::parse_error*>(&e))
+      at = std::min(text.size(), pe->byte > 0 ? pe->byte - 1 : 0);
+    else if (const std::string w = e.what(); w.find("parsing '") != std::string::npos) {
+      const size_t q = w.find("parsing '") + 9;
+      const std::string token = w.substr(q, w.find('\'', q) - q);
+      if (const size_t f = text.find(token); !token.empty() && f != std::string::npos) at = f;
+    }
+    const long line = 1 + std::count(text.begin(), text.begin() + static_cast<long>(at), '\n');
+    std::string what = e.what();
+    if (const auto p = what.find("] "); p != std::string::npos) what = what.substr(p + 2);
+    throw std::invalid_argument(path + ":" + std::to_string(line) +
+                                ": not valid JSON: " + Echo(what));
   }
+  if (!j.is_object())
+    throw std::invalid_argument(path + ": expected a JSON object with keys format, phi, w, ...");
+  // Every key read names itself in the message: "w: expected an array of numbers".
   auto need = [&](const char* key) -> const json& {
-    if (!j.is_object() || !j.contains(key))
-      throw std::invalid_argument(path + ": missing key '" + key + "'");
+    if (!j.contains(key)) throw std::invalid_argument(path + ": missing key '" + key + "'");
     return j[key];
+  };
+  auto text_of = [&](const char* key, const json& v) {
+    if (!v.is_string())
+      throw std::invalid_argument(path + ": key '" + key + "': expected a string, found " +
+                                  v.type_name());
+    return v.get<std::string>();
+  };
+  auto number_of = [&](const char* key, const json& v) {
+    if (!v.is_number())
+      throw std::invalid_argument(path + ": key '" + key + "': expected a number, found " +
+                                  v.type_name());
+    return v.get<double>();
+  };
+  auto numbers_of = [&](const char* key, const json& v) {
+    if (!v.is_array())
+      throw std::invalid_argument(path + ": key '" + key +
+                                  "': expected an array of numbers, found " + v.type_name());
+    if (v.size() > kMaxParamsEntries)
+      throw std::invalid_argument(path + ": key '" + key + "': " + std::to_string(v.size()) +
+                                  " entries; the limit is " + std::to_string(kMaxParamsEntries));
+    std::vector<double> out;
+    for (size_t i = 0; i < v.size(); ++i) {
+      if (!v[i].is_number())
+        throw std::invalid_argument(path + ": key '" + key + "'[" + std::to_string(i) +
+                                    "]: expected a number, found " + v[i].type_name());
+      out.push_back(v[i].get<double>());
+    }
+    return out;
   };
   StoredParams p;
   try {
-    if (need("format").get<std::string>() != "xmrsim-lagging-domain")
-      throw std::invalid_argument("key 'format' is '" + j["format"].get<std::string>() +
+    const std::string format = text_of("format", need("format"));
+    if (format != "xmrsim-lagging-domain")
+      throw std::invalid_argument("key 'format' is '" + Echo(format) +
                                   "'; expected 'xmrsim-lagging-domain'");
-    p.params.phi = need("phi").get<std::vector<double>>();
-    p.params.w = need("w").get<std::vector<double>>();
-    if (j.contains("modulation")) p.params.modulation = j["modulation"].get<std::vector<double>>();
-    p.params.period = need("period").get<double>();
-    p.length = j.value("length", 0.0);
-    p.unit = need("unit").get<std::string>();
-    p.model_input = cmp::ParseModelInput(need("model_input").get<std::string>());
-    p.mode = cmp::ParseMode(need("mode").get<std::string>(), p.model_input);
-    p.source = j.value("source", "");
-    if (need("domains").get<int>() != p.params.num_domains())
-      throw std::invalid_argument("key 'domains' = " + std::to_string(j["domains"].get<int>()) +
+    p.params.phi = numbers_of("phi", need("phi"));
+    p.params.w = numbers_of("w", need("w"));
+    if (j.contains("modulation")) p.params.modulation = numbers_of("modulation", j["modulation"]);
+    p.params.period = number_of("period", need("period"));
+    p.length = j.contains("length") ? number_of("length", j["length"]) : 0.0;
+    p.unit = text_of("unit", need("unit"));
+    if (p.unit != "deg" && p.unit != "rad" && p.unit != "mm" && p.unit != "um" && p.unit != "m")
+      throw std::invalid_argument("key 'unit' is '" + Echo(p.unit) +
+                                  "'; expected deg, rad, mm, um or m");
+    p.model_input = cmp::ParseModelInput(text_of("model_input", need("model_input")));
+    p.mode = cmp::ParseMode(text_of("mode", need("mode")), p.model_input);
+    p.source = j.contains("source") ? text_of("source", j["source"]) : "";
+    const json& d = need("domains");
+    if (!d.is_number_integer())
+      throw std::invalid_argument(std::string("key 'domains': expected a whole number, found ") +
+                                  d.type_name());
+    if (d.get<long long>() != p.params.num_domains())
+      throw std::invalid_argument("key 'domains' = " + std::to_string(d.get<long long>()) +
                                   " but 'phi' has " + std::to_string(p.params.num_domains()) +
                                   " entries");
-  } catch (const json::exception& e) {
-    throw std::invalid_argument(path + ": wrong type: " + e.what());
   } catch (const std::invalid_argument& e) {
     const std::string m = e.what();
     throw std::invalid_argument(m.rfind(path, 0) == 0 ? m : path + ": " + m);
   }
   std::string why;
   if (!p.params.IsValid(&why)) throw std::invalid_argument(path + ": " + why);
+  if (!std::isfinite(p.length) || p.length < 0)
+    throw std::invalid_argument(path + ": key 'length' = " + FormatDouble(p.length) +
+                                "; expected a finite value >= 0");
   return p;
 }
 

@@ -5,12 +5,17 @@
 //    "calibration": {...summary...}}
 // phi, length and period are in `unit`, the unit of the log's x and y columns.
 
+#include <cstddef>
 #include <string>
 
 #include "compensator/calibration.h"
 #include "compensator/lagging_domain.h"
 
 namespace xmr::io {
+
+// Limits of a parameters file: its size and the entries of phi, w and modulation.
+inline constexpr size_t kMaxParamsBytes = 16 << 20;
+inline constexpr size_t kMaxParamsEntries = 1 << 16;
 
 struct StoredParams {
   compensator::LaggingDomainParams params;
@@ -22,7 +27,10 @@ struct StoredParams {
 };
 
 std::string ParamsToJson(const StoredParams& p, const compensator::CalibrationSummary* summary);
-// Throws std::invalid_argument naming the file and the key that is missing or wrong.
+// Throws std::invalid_argument naming the file and the key that is missing or wrong (JSON
+// syntax errors name the line), or whose value the model cannot use (LaggingDomainParams::
+// IsValid: finite, ascending lags, bounded weights), and for a unit other than deg, rad, mm, um
+// or m.
 StoredParams ReadParamsJson(const std::string& path);
 
 }  // namespace xmr::io

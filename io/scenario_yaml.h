@@ -3,11 +3,18 @@
 // resolved scenario back to YAML (stored in every output). Files a scenario names (a validation
 // trajectory) are read here, relative to the scenario, so that the simulator itself reads none.
 
+#include <cstddef>
 #include <string>
 
 #include "sim/scenario.h"
 
 namespace xmr::io {
+
+// Limits of a scenario file (documented in scenarios/README.md): its size, the number of YAML
+// values and the nesting depth. Anchors, aliases and more than one document are refused.
+inline constexpr size_t kMaxScenarioBytes = 1 << 20;
+inline constexpr long kMaxScenarioNodes = 10000;
+inline constexpr int kMaxScenarioDepth = 8;
 
 // Parses a scenario file; throws std::invalid_argument naming file, line and key, and
 // xmr::IoError when the file cannot be read.

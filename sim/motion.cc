@@ -1,20 +1,26 @@
 #include "sim/motion.h"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <stdexcept>
 #include <string>
 
 namespace xmr::sim {
-namespace {
-
-void AppendLeg(std::vector<double>* v, double from, double to, double step) {
-  const double len = std::abs(to - from);
-  const long n = std::max(1L, std::lround(std::ceil(len / step - 1e-9)));
-  for (long k = 1; k <= n; ++k) v->push_back(from + (to - from) * static_cast<double>(k) / n);
+int64_t StepsOver(double length, double step, const char* what) {
+  const double n = std::ceil(std::abs(length) / step - 1e-9);
+  if (!(n <= static_cast<double>(kMaxMotionSamples)))
+    throw std::invalid_argument(std::string(what) + ": a move of " + std::to_string(length) +
+                                " in steps of " + std::to_string(step) +
+                                " takes more than 2^40 samples; expected a larger step");
+  return std::max<int64_t>(1, static_cast<int64_t>(n));
 }
 
-}  // namespace
+void AppendMove(std::vector<double>* v, double from, double to, double step) {
+  const int64_t n = StepsOver(to - from, step, "motion");
+  for (int64_t k = 1; k <= n; ++k)
+    v->push_back(from + (to - from) * static_cast<double>(k) / static_cast<double>(n));
+}
 
 std::vector<double> CalibrationSweep(double start, double turn, double end, double step) {
   if (!(step > 0) || !std::isfinite(start) || !std::isfinite(turn) || !std::isfinite(end))
@@ -22,8 +28,8 @@ std::vector<double> CalibrationSweep(double start, double turn, double end, doub
   if ((turn - start) * (end - turn) >= 0)
     throw std::invalid_argument("calibration sweep: the turn must lie beyond both start and end");
   std::vector<double> v{start};
-  AppendLeg(&v, start, turn, step);
-  AppendLeg(&v, turn, end, step);
+  AppendMove(&v, start, turn, step);
+  AppendMove(&v, turn, end, step);
   return v;
 }
 
@@ -40,7 +46,7 @@ std::vector<double> ValidationRun(double lo, double hi, double step, double min_
     for (int tries = 0; tries < 1000 && std::abs(target - pos) < min_move; ++tries)
       target = lo + (hi - lo) * UnitFromBits(rng());
     if (std::abs(target - pos) < min_move) target = pos - lo > hi - pos ? lo : hi;
-    AppendLeg(&v, pos, target, step);
+    AppendMove(&v, pos, target, step);
     pos = target;
   }
   return v;

@@ -35,19 +35,19 @@ void Motion(const Scenario& s, std::vector<double>* cal, std::vector<double>* va
       break;
     case MotionProfile::kConstant:  // back and forth over the span at constant velocity
       run = {mid};
-      for (int c = 0; c < v.cycles; ++c) {
-        for (const double target : {lo, top, mid}) {
-          const double from = run.back();
-          const int n = std::max(1, static_cast<int>(std::ceil(std::abs(target - from) / step)));
-          for (int k = 1; k <= n; ++k) run.push_back(from + (target - from) * k / n);
-        }
-      }
+      for (int c = 0; c < v.cycles; ++c)
+        for (const double target : {lo, top, mid}) AppendMove(&run, run.back(), target, step);
       break;
     case MotionProfile::kSinusoidal: {  // mid + A sin(phase), no step longer than step_deg
       const double amp = 0.5 * (top - lo);
-      const int n = std::max(8, static_cast<int>(std::ceil(2.0 * kPi * amp / step)));
-      for (int k = 0; k <= n * v.cycles; ++k)
-        run.push_back(mid + amp * std::sin(2.0 * kPi * k / n));
+      const int64_t n = std::max<int64_t>(8, StepsOver(2.0 * kPi * amp, step, "sinusoidal motion"));
+      if (n > kMaxMotionSamples / v.cycles)
+        throw std::invalid_argument("motion.validation: " + std::to_string(v.cycles) +
+                                    " cycles of " + std::to_string(n) +
+                                    " samples exceed 2^40 samples");
+      for (int64_t k = 0; k <= n * v.cycles; ++k)
+        run.push_back(mid +
+                      amp * std::sin(2.0 * kPi * static_cast<double>(k) / static_cast<double>(n)));
       break;
     }
     case MotionProfile::kCsv: {
@@ -62,9 +62,10 @@ void Motion(const Scenario& s, std::vector<double>* cal, std::vector<double>* va
   }
   // Start the validation run where the calibration ended: move there first.
   const double start = run.front();
-  const int n = std::max(1, static_cast<int>(std::ceil(std::abs(start - top) / step)));
+  const int64_t n = StepsOver(start - top, step, "motion.validation");
   val->clear();
-  for (int k = 1; k < n; ++k) val->push_back(top + (start - top) * k / n);
+  for (int64_t k = 1; k < n; ++k)
+    val->push_back(top + (start - top) * static_cast<double>(k) / static_cast<double>(n));
   val->insert(val->end(), run.begin(), run.end());
 }
 
@@ -94,7 +95,28 @@ double EstimateSamples(const Scenario& s) {
   return cal + approach + val;
 }
 
-MotionSamples MotionOf(const Scenario& s, double max_samples) {
+double EstimateGrainSteps(const Scenario& s) {
+  const EncoderModel model(s);  // cheap next to the run: it builds the grains once
+  const double cost =
+      s.solver == FilmSolver::kQuasiStatic && s.film_model == FilmModel::kStonerWohlfarth
+          ? 1.0
+          : kDynamicStepCost;
+  return EstimateSamples(s) * std::max(1, model.grains()) * cost;
+}
+
+void CheckWork(const Scenario& s, double max_samples, double max_grain_steps) {
+  MotionOf(s, max_samples, /*estimate_only=*/true);
+  const double steps = EstimateGrainSteps(s);
+  if (!(steps <= max_grain_steps))
+    throw std::invalid_argument(
+        "scenario '" + s.name + "': about " + WholeNumber(steps) +
+        " grain updates (samples x grains of keys film.grains, film.hard_grains, film.edge_nodes "
+        "x hk_nodes x axis_nodes; x" +
+        WholeNumber(kDynamicStepCost) + " for film.solver llg or jiles_atherton); the limit is " +
+        WholeNumber(max_grain_steps) + " (raise it with --max-grain-steps)");
+}
+
+MotionSamples MotionOf(const Scenario& s, double max_samples, bool estimate_only) {
   const double est = EstimateSamples(s);
   if (!(est <= max_samples))
     throw std::invalid_argument(
@@ -103,6 +125,7 @@ MotionSamples MotionOf(const Scenario& s, double max_samples) {
         "cycles); the limit is " +
         WholeNumber(max_samples) + " (raise it with --max-samples)");
   MotionSamples m;
+  if (estimate_only) return m;
   if (s.field_source == FieldSourceKind::kStep) {  // no calibration sweep: a time series
     for (int k = 0; k < s.step_samples; ++k) {
       m.x_el_deg.push_back(0.0);
@@ -138,7 +161,8 @@ std::vector<std::string> FilmDescriptions(const Scenario& s) {
 }
 
 void Simulate(const Scenario& s, SampleSink& sink, const SimulateOptions& o) {
-  const MotionSamples motion = MotionOf(s, o.max_samples);  // refused before any work
+  CheckWork(s, o.max_samples, o.max_grain_steps);  // refused before any work
+  const MotionSamples motion = MotionOf(s, o.max_samples);
   const EncoderModel model(s);
   const size_t n = motion.x_el_deg.size(), ncal = motion.calibration;
   if (n == 0) throw std::invalid_argument("scenario '" + s.name + "': the motion has no samples");

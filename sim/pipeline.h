@@ -54,10 +54,23 @@ constexpr double kDefaultMaxSamples = 1e7;
 // generating it (so that a typo such as a 1e-9 deg step is refused at once).
 double EstimateSamples(const Scenario& scenario);
 
+// The most grain updates a run may ask for by default: samples x grains over all films, an LLG
+// or Jiles-Atherton sample counted as kDynamicStepCost quasi-static ones. 10^11 is about half an
+// hour on one core at the measured 59 M grain-steps/s (bench/film_bench).
+constexpr double kDefaultMaxGrainSteps = 1e11;
+constexpr double kDynamicStepCost = 1000;  // amr_default: LLG >300 s vs 0.34 s quasi-static
+
+// samples x grains (x kDynamicStepCost for a time-integrated film), from the keys.
+double EstimateGrainSteps(const Scenario& scenario);
+// Throws std::invalid_argument naming the keys, the estimate and the limit (and the option
+// that raises it) when the scenario asks for more samples or grain updates than allowed.
+void CheckWork(const Scenario& scenario, double max_samples, double max_grain_steps);
+
 struct SimulateOptions {
   EncoderOptions encoder;                   // threads and kernels: the same bits for any choice
   double max_samples = kDefaultMaxSamples;  // refused beyond (std::invalid_argument)
-  size_t chunk = 4096;                      // validation samples per Append
+  double max_grain_steps = kDefaultMaxGrainSteps;
+  size_t chunk = 4096;  // validation samples per Append
   // Called after every chunk with the samples done and the total (progress reports).
   std::function<void(size_t done, size_t total)> progress;
 };
@@ -69,7 +82,9 @@ struct MotionSamples {
   size_t calibration = 0;  // the first `calibration` samples are the sweep
 };
 // Throws std::invalid_argument when EstimateSamples exceeds max_samples.
-MotionSamples MotionOf(const Scenario& scenario, double max_samples = kDefaultMaxSamples);
+// With estimate_only, returns no samples after the check.
+MotionSamples MotionOf(const Scenario& scenario, double max_samples = kDefaultMaxSamples,
+                       bool estimate_only = false);
 // EncoderModel::FilmDescription of every film of the scenario's chip.
 std::vector<std::string> FilmDescriptions(const Scenario& scenario);
 

@@ -541,6 +541,13 @@ void SetScenarioKey(Scenario* s, const std::string& path, const std::string& tex
 
 bool IsScenarioKey(const std::string& path) { return FindKey(path) != nullptr; }
 
+bool IsScenarioGroup(const std::string& path) {
+  const std::string prefix = path + ".";
+  for (const auto& k : Keys())
+    if (k.path.compare(0, prefix.size(), prefix) == 0) return true;
+  return false;
+}
+
 std::vector<std::pair<std::string, std::string>> ScenarioKeyValues(const Scenario& s) {
   std::vector<std::pair<std::string, std::string>> out;
   for (const auto& k : Keys()) out.emplace_back(k.path, k.print(s));

@@ -120,6 +120,8 @@ Scenario DefaultScenario();
 void SetScenarioKey(Scenario* s, const std::string& path, const std::string& text,
                     const std::string& where);
 bool IsScenarioKey(const std::string& path);
+// True when `path` ("film", "film.jiles_atherton") is the prefix of some key.
+bool IsScenarioGroup(const std::string& path);
 // Every key with its value as scenario text, in the documented order.
 std::vector<std::pair<std::string, std::string>> ScenarioKeyValues(const Scenario& s);
 // Cross-key checks (module options, ADC headroom, motion); throws naming `source`.

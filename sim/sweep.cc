@@ -46,6 +46,11 @@ void CheckSweepLimits(const Scenario& base, const std::vector<SweepAxis>& axes,
                                   WholeNumber(est) + " samples; the limit is " +
                                   WholeNumber(limits.max_samples) +
                                   " per point (raise it with --max-samples)");
+    try {
+      CheckWork(s, limits.max_samples, limits.max_grain_steps);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument("sweep: the point " + where + ": " + e.what());
+    }
   }
 }
 
@@ -70,6 +75,7 @@ std::vector<SweepPoint> RunSweep(const Scenario& base, const std::vector<SweepAx
       for (size_t a = 0; a < axes.size(); ++a) SetScenarioValue(&s, axes[a].key, pt.values[a]);
       SimulateOptions so;
       so.max_samples = limits.max_samples;
+      so.max_grain_steps = limits.max_grain_steps;
       Simulation sim = Simulate(s, so);
       pt.hme_before = HmeBefore(sim).hme;  // reported even when the calibration fails
       const RunReport r = CalibrateAndCompensate(&sim);

@@ -33,7 +33,8 @@ constexpr double kDefaultMaxSweepPoints = 1e5;
 
 struct SweepLimits {
   double max_points = kDefaultMaxSweepPoints;
-  double max_samples = 1e7;  // per point (pipeline.h kDefaultMaxSamples)
+  double max_samples = 1e7;       // per point (pipeline.h kDefaultMaxSamples)
+  double max_grain_steps = 1e11;  // per point (pipeline.h kDefaultMaxGrainSteps)
 };
 
 // The grid's size and every point's samples against the limits (std::invalid_argument naming

@@ -111,5 +111,38 @@ TEST_F(FileIo, DoublesRoundTrip) {
     EXPECT_EQ(std::stod(FormatDouble(v)), v);
 }
 
+TEST_F(FileIo, OutputFolderIsRemovedWhenAFailedCommandLeavesItEmpty) {
+  const std::string made = (dir_ / "made").string(), kept = (dir_ / "kept").string();
+  { OutputFolder f(made); }  // a command that failed: the folder it made goes again
+  EXPECT_FALSE(fs::exists(made));
+  {
+    OutputFolder f(kept);
+    f.Keep();
+  }
+  EXPECT_TRUE(fs::is_directory(kept));
+  { OutputFolder f(kept); }  // it existed before: never removed
+  EXPECT_TRUE(fs::is_directory(kept));
+  {
+    OutputFolder f(made);
+    Write("made/partial.txt", "x");
+  }  // not empty: a user's file is never removed
+  EXPECT_TRUE(fs::exists(dir_ / "made" / "partial.txt"));
+}
+
+TEST_F(FileIo, CsvLimitsBomAndDuplicateColumns) {
+  EXPECT_EQ(ReadCsv(Write("bom.csv", "\xEF\xBB\xBFx,y\n1,2\n")).header.front(), "x");
+  EXPECT_THROW(ReadCsv(Write("dup.csv", "x,x\n1,2\n")), std::invalid_argument);
+  EXPECT_THROW(ReadCsv(Write("rows.csv", "x\n1\n2\n3\n"), 2), std::invalid_argument);
+  EXPECT_EQ(ReadCsv(Write("rows3.csv", "x\n1\n2\n3\n"), 3).rows.size(), 3u);
+  EXPECT_THROW(ReadCsv(Write("line.csv", "x\n" + std::string(kMaxCsvLineBytes + 1, '1') + "\n")),
+               std::invalid_argument);
+  try {
+    ReadCsv(Write("cut.csv", "x\n" + std::string(1000, 'a') + "\n")).Numeric("x");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_LT(std::string(e.what()).size(), 300u) << e.what();  // the path is long
+  }
+}
+
 }  // namespace
 }  // namespace xmr::io

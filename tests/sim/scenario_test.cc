@@ -13,6 +13,7 @@
 #include "io/hdf5_dataset.h"
 #include "io/params_json.h"
 #include "io/scenario_yaml.h"
+#include "sim/motion.h"
 #include "sim/pipeline.h"
 #include "tests/support/amr_sensor.h"
 
@@ -42,6 +43,24 @@ TEST(Scenario, BadInputNamesFileLineAndKey) {
       "s.yaml:3: key 'motion.validation.moves' = 0; expected a whole number from 1 to 100000");
   EXPECT_EQ(Error(""), "s.yaml: empty scenario; expected a map of keys (see scenarios/README.md)");
   EXPECT_NE(Error("scale: [1, 2\n").find("s.yaml:"), std::string::npos);
+}
+
+// Motion arithmetic is checked 64-bit: counts that do not fit are refused, not wrapped (an int
+// overflow segfaulted; a float-to-int cast gave 4 samples of 10 m jumps with exit 0).
+TEST(Motion, CountsThatDoNotFitAreRefused) {
+  EXPECT_THROW(CalibrationSweep(0, 1e6, 0, 1e-9), std::invalid_argument);  // 2e15 > 2^40
+  EXPECT_THROW(ValidationRun(0, 1e6, 1e-300, 1.0, 3, 1), std::invalid_argument);
+  EXPECT_EQ(StepsOver(10.0, 1.0, "t"), 10);
+  EXPECT_EQ(StepsOver(0.0, 1.0, "t"), 1);
+  EXPECT_THROW(StepsOver(1.0, 0.0, "t"), std::invalid_argument);  // inf steps
+  Scenario s = DefaultScenario();
+  s.validation.profile = MotionProfile::kConstant;
+  s.validation.step_deg = 1e-300;
+  EXPECT_THROW(MotionOf(s, HUGE_VAL), std::invalid_argument);
+  s.validation.profile = MotionProfile::kSinusoidal;
+  s.validation.step_deg = 1e-6;
+  s.validation.cycles = 100000;
+  EXPECT_THROW(MotionOf(s, HUGE_VAL), std::invalid_argument);
 }
 
 TEST(Scenario, ResolvedYamlRoundTrips) {
