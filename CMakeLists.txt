@@ -19,6 +19,7 @@ option(XMR_BUILD_SIMULATOR
 option(XMR_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(XMR_BUILD_BENCH "Build the Google Benchmark programs" ON)
 set(XMR_SANITIZERS "" CACHE STRING "Semicolon list of sanitizers, e.g. address;undefined")
+option(XMR_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; see docs/fuzzing.md)" OFF)
 
 include(GNUInstallDirs)
 include(cmake/XmrWarnings.cmake)

@@ -165,6 +165,10 @@ CsvTable ReadCsv(const std::string& path, size_t max_rows) {
     throw std::invalid_argument(path + ": is a folder, expected a CSV file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError(path, "cannot open for reading");
+  return ParseCsv(in, path, max_rows);
+}
+
+CsvTable ParseCsv(std::istream& in, const std::string& path, size_t max_rows) {
   CsvTable t;
   t.path = path;
   std::string line;

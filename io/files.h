@@ -3,6 +3,7 @@
 // and output-path checks that refuse to overwrite a user's data silently.
 
 #include <functional>
+#include <istream>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -34,6 +35,8 @@ inline constexpr size_t kMaxCsvLineBytes = 1 << 20;
 // skipped; a UTF-8 byte-order mark (Excel) is dropped. Throws std::invalid_argument (unreadable,
 // empty, ragged row, duplicate column names, over the limits) naming file and line.
 CsvTable ReadCsv(const std::string& path, size_t max_rows = kMaxCsvRows);
+// The same from a stream; `name` stands for the file in messages.
+CsvTable ParseCsv(std::istream& in, const std::string& name, size_t max_rows = kMaxCsvRows);
 
 // A value echoed in a message, cut to about 80 characters.
 std::string Echo(const std::string& text);

@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <sstream>
 #include <stdexcept>
@@ -109,7 +110,12 @@ void OpenSegment(H5::H5File& f, const char* name, const char* what,
 
 std::vector<double> ReadVector(H5::Group& g, const std::string& name, const std::string& path) {
   if (!g.nameExists(name)) throw std::invalid_argument(path + ": missing dataset '" + name + "'");
+  if (g.childObjType(name) != H5O_TYPE_DATASET)
+    throw std::invalid_argument(path + ": '" + name + "' is not a dataset");
   H5::DataSet ds = g.openDataSet(name);
+  const H5T_class_t type = ds.getTypeClass();
+  if (type != H5T_FLOAT && type != H5T_INTEGER)
+    throw std::invalid_argument(path + ": dataset '" + name + "' does not hold numbers");
   H5::DataSpace sp = ds.getSpace();
   if (sp.getSimpleExtentNdims() != 1)
     throw std::invalid_argument(path + ": dataset '" + name + "' is not 1-D");
@@ -336,38 +342,66 @@ void SimulateToHdf5(const std::string& path, const sim::Scenario& scenario, bool
   });
 }
 
+namespace {
+
+// One segment of an open file; `path` names it in messages.
+Hdf5Log ReadSegment(H5::H5File& f, const std::string& path, const std::string& segment) {
+  if (!f.nameExists(segment))
+    throw std::invalid_argument(path + ": missing group '/" + segment + "'");
+  if (f.childObjType(segment) != H5O_TYPE_GROUP)
+    throw std::invalid_argument(path + ": '/" + segment + "' is not a group");
+  H5::Group g = f.openGroup(segment);
+  Hdf5Log log;
+  log.x = ReadVector(g, "x", path);
+  log.y = ReadVector(g, "y", path);
+  if (g.nameExists("y_comp")) log.y_comp = ReadVector(g, "y_comp", path);
+  if (g.nameExists("time")) log.time = ReadVector(g, "time", path);
+  if (g.nameExists("position")) log.position = ReadVector(g, "position", path);
+  // Every dataset read must have x's length: a shorter one would be read past its end.
+  const size_t n = log.x.size();
+  auto same_length = [&](const std::vector<double>& v, const char* name) {
+    if (!v.empty() && v.size() != n)
+      throw std::invalid_argument(path + ": dataset '/" + segment + "/" + name + "' has " +
+                                  std::to_string(v.size()) + " samples; expected " +
+                                  std::to_string(n) + " (the length of 'x')");
+  };
+  if (log.y.size() != n)
+    throw std::invalid_argument(path + ": dataset '/" + segment + "/y' has " +
+                                std::to_string(log.y.size()) + " samples; expected " +
+                                std::to_string(n) + " (the length of 'x')");
+  same_length(log.y_comp, "y_comp");
+  same_length(log.time, "time");
+  same_length(log.position, "position");
+  return log;
+}
+
+}  // namespace
+
 Hdf5Log ReadHdf5Segment(const std::string& path, const std::string& segment) {
   try {
     H5::Exception::dontPrint();
     if (!H5::H5File::isHdf5(path)) throw std::invalid_argument(path + ": not an HDF5 file");
     H5::H5File f(path, H5F_ACC_RDONLY);
-    if (!f.nameExists(segment))
-      throw std::invalid_argument(path + ": missing group '/" + segment + "'");
-    H5::Group g = f.openGroup(segment);
-    Hdf5Log log;
-    log.x = ReadVector(g, "x", path);
-    log.y = ReadVector(g, "y", path);
-    if (g.nameExists("y_comp")) log.y_comp = ReadVector(g, "y_comp", path);
-    if (g.nameExists("time")) log.time = ReadVector(g, "time", path);
-    if (g.nameExists("position")) log.position = ReadVector(g, "position", path);
-    // Every dataset read must have x's length: a shorter one would be read past its end.
-    const size_t n = log.x.size();
-    auto same_length = [&](const std::vector<double>& v, const char* name) {
-      if (!v.empty() && v.size() != n)
-        throw std::invalid_argument(path + ": dataset '/" + segment + "/" + name + "' has " +
-                                    std::to_string(v.size()) + " samples; expected " +
-                                    std::to_string(n) + " (the length of 'x')");
-    };
-    if (log.y.size() != n)
-      throw std::invalid_argument(path + ": dataset '/" + segment + "/y' has " +
-                                  std::to_string(log.y.size()) + " samples; expected " +
-                                  std::to_string(n) + " (the length of 'x')");
-    same_length(log.y_comp, "y_comp");
-    same_length(log.time, "time");
-    same_length(log.position, "position");
-    return log;
+    return ReadSegment(f, path, segment);
   } catch (const H5::Exception& e) {
     throw IoError(path, "cannot read HDF5: " + e.getDetailMsg());
+  }
+}
+
+Hdf5Log ReadHdf5SegmentFromImage(const void* data, size_t size, const std::string& name,
+                                 const std::string& segment) {
+  if (size < 8 || std::memcmp(data, "\x89HDF\r\n\x1a\n", 8) != 0)
+    throw std::invalid_argument(name + ": not an HDF5 file");
+  try {
+    H5::Exception::dontPrint();
+    H5::FileAccPropList fapl;
+    H5Pset_fapl_core(fapl.getId(), 1 << 16, false);  // in memory, never written back
+    if (H5Pset_file_image(fapl.getId(), const_cast<void*>(data), size) < 0)
+      throw std::invalid_argument(name + ": cannot use the file image");
+    H5::H5File f(name, H5F_ACC_RDONLY, H5::FileCreatPropList::DEFAULT, fapl);
+    return ReadSegment(f, name, segment);
+  } catch (const H5::Exception& e) {
+    throw IoError(name, "cannot read HDF5: " + e.getDetailMsg());
   }
 }
 

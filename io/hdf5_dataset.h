@@ -59,6 +59,10 @@ struct Hdf5Log {
   std::vector<double> x, y, y_comp, time, position;
 };
 Hdf5Log ReadHdf5Segment(const std::string& path, const std::string& segment);
+// The same from a file image in memory (HDF5's core driver; the image is not modified); `name`
+// stands for the file in messages.
+Hdf5Log ReadHdf5SegmentFromImage(const void* data, size_t size, const std::string& name,
+                                 const std::string& segment);
 bool IsHdf5Path(const std::string& path);
 
 }  // namespace xmr::io

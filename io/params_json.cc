@@ -68,6 +68,10 @@ StoredParams ReadParamsJson(const std::string& path) {
   in.read(text.data(), static_cast<std::streamsize>(text.size()));
   if (in.bad()) throw IoError(path, "read error");
   text.resize(static_cast<size_t>(in.gcount()));
+  return ParseParamsJson(text, path);
+}
+
+StoredParams ParseParamsJson(const std::string& text, const std::string& path) {
   if (text.size() > kMaxParamsBytes)
     throw std::invalid_argument(path + ": larger than " + std::to_string(kMaxParamsBytes) +
                                 " bytes; expected a parameters file from xmrsim calibrate");

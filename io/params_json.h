@@ -32,5 +32,7 @@ std::string ParamsToJson(const StoredParams& p, const compensator::CalibrationSu
 // IsValid: finite, ascending lags, bounded weights), and for a unit other than deg, rad, mm, um
 // or m.
 StoredParams ReadParamsJson(const std::string& path);
+// The same from text; `name` stands for the file in messages.
+StoredParams ParseParamsJson(const std::string& text, const std::string& name);
 
 }  // namespace xmr::io

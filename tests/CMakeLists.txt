@@ -42,6 +42,26 @@ xmr_add_test(cli_test SOURCES app/cli_test.cc app/commands_test.cc app/hostile_t
 target_compile_definitions(cli_test PRIVATE XMRSIM_BINARY="$<TARGET_FILE:xmrsim>"
                            XMR_SOURCE_DIR="${PROJECT_SOURCE_DIR}" XMR_C_COMPILER="${CMAKE_C_COMPILER}")
 add_dependencies(cli_test xmrsim)
+# Fuzz targets of the readers (tests/fuzz). Every build replays each target's shipped corpus
+# (crash inputs found by fuzzing are added to it); -DXMR_FUZZ=ON with clang also builds the
+# libFuzzer programs fuzz_<reader> (docs/fuzzing.md).
+foreach(reader csv scenario params hdf5)
+  add_executable(fuzz_${reader}_replay fuzz/fuzz_${reader}.cc fuzz/replay_main.cc)
+  target_link_libraries(fuzz_${reader}_replay PRIVATE xmr::io xmr::sim xmr::compensator)
+  target_include_directories(fuzz_${reader}_replay PRIVATE ${PROJECT_SOURCE_DIR})
+  xmr_set_warnings(fuzz_${reader}_replay)
+  add_test(NAME Fuzz.CorpusReplay.${reader}
+           COMMAND fuzz_${reader}_replay ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${reader})
+  set_tests_properties(Fuzz.CorpusReplay.${reader} PROPERTIES TIMEOUT ${XMR_TEST_TIMEOUT})
+  if(XMR_FUZZ)
+    add_executable(fuzz_${reader} fuzz/fuzz_${reader}.cc)
+    target_link_libraries(fuzz_${reader} PRIVATE xmr::io xmr::sim xmr::compensator)
+    target_include_directories(fuzz_${reader} PRIVATE ${PROJECT_SOURCE_DIR})
+    target_compile_options(fuzz_${reader} PRIVATE -fsanitize=fuzzer)
+    target_link_options(fuzz_${reader} PRIVATE -fsanitize=fuzzer)
+  endif()
+endforeach()
+
 xmr_add_test(scale_test SOURCES scale/field_test.cc LIBS xmr::scale)
 xmr_add_test(sensor_test
   SOURCES sensor/stoner_wohlfarth_test.cc sensor/llg_test.cc sensor/jiles_atherton_test.cc

@@ -1,0 +1,4 @@
+motion:
+  validation:
+    profile: csv
+    csv: /dev/null

@@ -1,0 +1,25 @@
+# tmr_default with the position model as a candidate (compensator.model: position): the weights
+# scaled by a 2nd-order Fourier series in the measured angle, which follows the hysteresis width
+# that the Neel coupling makes vary over the period. Kept only when it beats the plain model on
+# the first half of the validation run; HME is reported on the second half.
+name: tmr_position
+sensor: tmr
+scale:
+  pole_length_mm: 0.5
+  thickness_mm: 0.5
+  distance_mm: 0.45
+film:
+  hard_grains: 256
+bridge:
+  tmr_ratio: 1.0
+  free_layer_coupling_mT: 1.0
+electronics:
+  gain: 1
+motion:
+  calibration:
+    span_periods: 4
+  validation:
+    span_periods: 4
+    moves: 12
+compensator:
+  model: position

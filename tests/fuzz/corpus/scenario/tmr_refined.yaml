@@ -1,0 +1,25 @@
+# tmr_default with the Ceres refinement: N (1..6) and L are chosen on the first half of the
+# validation run, and HME is rated on the second half, for the paper's parameters and the refined
+# ones alike (report.json: refinement.paper_gain against gain).
+name: tmr_refined
+sensor: tmr
+scale:
+  pole_length_mm: 0.5
+  thickness_mm: 0.5
+  distance_mm: 0.45
+film:
+  hard_grains: 256
+bridge:
+  tmr_ratio: 1.0
+  free_layer_coupling_mT: 1.0
+electronics:
+  gain: 1
+motion:
+  calibration:
+    span_periods: 4
+  validation:
+    span_periods: 4
+    moves: 12
+compensator:
+  refine: true
+  max_domains: 6

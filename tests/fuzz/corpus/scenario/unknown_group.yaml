@@ -1,0 +1,2 @@
+scale:
+  bogus: {}

@@ -1,0 +1,52 @@
+// libFuzzer target: the parameters reader (io::ParseParamsJson) and what the commands do with
+// a model it accepts: the firmware headers in all three formats, the exact inverse, and
+// compensation of a short signal, whose every output must be finite.
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <cstdlib>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "compensator/export_c.h"
+#include "compensator/lagging_domain.h"
+#include "io/params_json.h"
+
+namespace cmp = xmr::compensator;
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  const std::string text(reinterpret_cast<const char*>(data), size);
+  xmr::io::StoredParams p;
+  try {
+    p = xmr::io::ParseParamsJson(text, "fuzz.json");
+  } catch (const std::invalid_argument&) {
+    return 0;
+  }
+  for (const auto f : {cmp::CFormat::kFloat, cmp::CFormat::kQ32, cmp::CFormat::kQ16}) {
+    cmp::ExportCOptions o;
+    o.format = f;
+    o.source = p.source;
+    o.unit = p.unit;
+    try {
+      (void)cmp::ExportCHeader(p.params, o);
+    } catch (const std::invalid_argument&) {
+    }
+  }
+  try {
+    (void)cmp::InverseOf(p.params);
+  } catch (const std::invalid_argument&) {
+  }
+  std::vector<double> y(64), yc(64);
+  for (size_t k = 0; k < y.size(); ++k) y[k] = 170.0 * std::sin(0.2 * static_cast<double>(k));
+  if (p.params.period > 0)
+    for (double& v : y) v = cmp::WrapPositive(v, p.params.period);
+  try {
+    cmp::CompensateLog(p.params, cmp::CompensationMode::kFeedOutput, y, yc, {});
+  } catch (const std::invalid_argument&) {
+    return 0;
+  }
+  for (double v : yc)
+    if (!std::isfinite(v)) std::abort();  // an accepted model gave a non-finite output
+  return 0;
+}
