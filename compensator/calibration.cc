@@ -140,8 +140,8 @@ bool CalibrationOptions::IsValid(std::string* why) const {
     m = "length L = " + Num(length) + "; expected L > 0, or 0 to detect it";
   else if (!std::isfinite(period) || period < 0)
     m = "period = " + Num(period) + "; expected >= 0";
-  else if (filter_window < 0)
-    m = "filter window = " + std::to_string(filter_window) + "; expected >= 0 samples";
+  else if (filter_window < 0 || filter_window > 100000)
+    m = "filter window = " + std::to_string(filter_window) + "; expected 0 to 100000 samples";
   else if (min_samples_per_segment < 3)
     m = "min samples per segment = " + std::to_string(min_samples_per_segment) + "; expected >= 3";
   else if (position_model && (modulation_order < 1 || modulation_order > 16))
