@@ -4,10 +4,15 @@
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/statvfs.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <cmath>
-#include <cstring>
+#include <csignal>
+#include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <sstream>
 #include <stdexcept>
@@ -113,9 +118,29 @@ std::vector<double> ReadVector(H5::Group& g, const std::string& name, const std:
   if (g.childObjType(name) != H5O_TYPE_DATASET)
     throw std::invalid_argument(path + ": '" + name + "' is not a dataset");
   H5::DataSet ds = g.openDataSet(name);
+  // Numbers of an ordinary width only: a file may declare a float of 2^35 bits, and HDF5 then
+  // allocates its conversion buffers by that width (4 GB for a 7 kB file).
   const H5T_class_t type = ds.getTypeClass();
-  if (type != H5T_FLOAT && type != H5T_INTEGER)
-    throw std::invalid_argument(path + ": dataset '" + name + "' does not hold numbers");
+  const size_t width = H5::DataType(H5Dget_type(ds.getId())).getSize();
+  if ((type != H5T_FLOAT && type != H5T_INTEGER) ||
+      !(width == 1 || width == 2 || width == 4 || width == 8) || (type == H5T_FLOAT && width < 4))
+    throw std::invalid_argument(path + ": dataset '" + name +
+                                "' does not hold numbers (expected 32- or 64-bit floats or "
+                                "integers)");
+  // Chunks are read whole: a declared chunk is bounded like the data (kMaxHdf5ChunkBytes).
+  {
+    H5::DSetCreatPropList dcpl = ds.getCreatePlist();
+    if (dcpl.getLayout() == H5D_CHUNKED) {
+      hsize_t chunk[H5S_MAX_RANK] = {};
+      const int rank = dcpl.getChunk(H5S_MAX_RANK, chunk);
+      double bytes = static_cast<double>(width);
+      for (int i = 0; i < rank; ++i) bytes *= static_cast<double>(chunk[i]);
+      if (!(bytes <= kMaxHdf5ChunkBytes))
+        throw std::invalid_argument(path + ": dataset '" + name + "' declares chunks of " +
+                                    std::to_string(static_cast<unsigned long long>(bytes)) +
+                                    " bytes; the limit is 64 MiB");
+    }
+  }
   H5::DataSpace sp = ds.getSpace();
   if (sp.getSimpleExtentNdims() != 1)
     throw std::invalid_argument(path + ": dataset '" + name + "' is not 1-D");
@@ -377,7 +402,7 @@ Hdf5Log ReadSegment(H5::H5File& f, const std::string& path, const std::string& s
 
 }  // namespace
 
-Hdf5Log ReadHdf5Segment(const std::string& path, const std::string& segment) {
+Hdf5Log ReadHdf5SegmentInThisProcess(const std::string& path, const std::string& segment) {
   try {
     H5::Exception::dontPrint();
     if (!H5::H5File::isHdf5(path)) throw std::invalid_argument(path + ": not an HDF5 file");
@@ -388,20 +413,129 @@ Hdf5Log ReadHdf5Segment(const std::string& path, const std::string& segment) {
   }
 }
 
-Hdf5Log ReadHdf5SegmentFromImage(const void* data, size_t size, const std::string& name,
-                                 const std::string& segment) {
-  if (size < 8 || std::memcmp(data, "\x89HDF\r\n\x1a\n", 8) != 0)
-    throw std::invalid_argument(name + ": not an HDF5 file");
+namespace {
+
+// The child's answer on the pipe: a tag, then the five vectors or a message.
+enum : char { kLog = 'L', kBadInput = 'A', kIo = 'I', kOther = 'E' };
+
+bool WriteAll(int fd, const void* data, size_t n) {
+  const char* p = static_cast<const char*>(data);
+  while (n > 0) {
+    const ssize_t w = write(fd, p, n);
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) return false;
+    p += w;
+    n -= static_cast<size_t>(w);
+  }
+  return true;
+}
+
+bool ReadAll(int fd, void* data, size_t n) {
+  char* p = static_cast<char*>(data);
+  while (n > 0) {
+    const ssize_t r = read(fd, p, n);
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) return false;
+    p += r;
+    n -= static_cast<size_t>(r);
+  }
+  return true;
+}
+
+[[noreturn]] void ChildReads(int fd, const std::string& path, const std::string& segment) {
+  alarm(static_cast<unsigned>(kHdf5ReadTimeoutSeconds));  // a file that makes HDF5 loop
+  char tag = kOther;
+  std::string message;
   try {
-    H5::Exception::dontPrint();
-    H5::FileAccPropList fapl;
-    H5Pset_fapl_core(fapl.getId(), 1 << 16, false);  // in memory, never written back
-    if (H5Pset_file_image(fapl.getId(), const_cast<void*>(data), size) < 0)
-      throw std::invalid_argument(name + ": cannot use the file image");
-    H5::H5File f(name, H5F_ACC_RDONLY, H5::FileCreatPropList::DEFAULT, fapl);
-    return ReadSegment(f, name, segment);
-  } catch (const H5::Exception& e) {
-    throw IoError(name, "cannot read HDF5: " + e.getDetailMsg());
+    const Hdf5Log log = ReadHdf5SegmentInThisProcess(path, segment);
+    tag = kLog;
+    bool ok = WriteAll(fd, &tag, 1);
+    for (const auto* v : {&log.x, &log.y, &log.y_comp, &log.time, &log.position}) {
+      const uint64_t n = v->size();
+      ok = ok && WriteAll(fd, &n, sizeof n) && WriteAll(fd, v->data(), n * sizeof(double));
+    }
+    _exit(ok ? 0 : 1);
+  } catch (const IoError& e) {
+    tag = kIo;
+    message = e.what();
+  } catch (const std::invalid_argument& e) {
+    tag = kBadInput;
+    message = e.what();
+  } catch (const std::exception& e) {
+    message = path + ": " + e.what();
+  }
+  const uint64_t n = message.size();
+  const bool ok = WriteAll(fd, &tag, 1) && WriteAll(fd, &n, sizeof n) &&
+                  WriteAll(fd, message.data(), message.size());
+  _exit(ok ? 0 : 1);
+}
+
+}  // namespace
+
+Hdf5Log ReadHdf5Segment(const std::string& path, const std::string& segment) {
+  // Debian's HDF5 library (1.10) crashes on some malformed files (fuzzing found them: tests/fuzz/
+  // corpus/hdf5/crash_*). The file is parsed in a child process, so that a crash, a hang or a
+  // runaway allocation inside the library is an error naming the file, never the end of ours.
+  int fds[2];
+  if (pipe(fds) != 0) throw IoError(path, "cannot create a pipe to read HDF5");
+  std::fflush(nullptr);
+  const pid_t pid = fork();
+  if (pid < 0) {
+    close(fds[0]);
+    close(fds[1]);
+    throw IoError(path, "cannot start the HDF5 reader process");
+  }
+  if (pid == 0) {
+    close(fds[0]);
+    ChildReads(fds[1], path, segment);
+  }
+  close(fds[1]);
+  char tag = 0;
+  Hdf5Log log;
+  std::string message;
+  bool ok = ReadAll(fds[0], &tag, 1);
+  if (ok && tag == kLog) {
+    for (auto* v : {&log.x, &log.y, &log.y_comp, &log.time, &log.position}) {
+      uint64_t n = 0;
+      ok = ok && ReadAll(fds[0], &n, sizeof n) && n <= kMaxHdf5LogSamples;
+      if (!ok) break;
+      v->resize(n);
+      ok = ReadAll(fds[0], v->data(), n * sizeof(double));
+    }
+  } else if (ok) {
+    uint64_t n = 0;
+    ok = ReadAll(fds[0], &n, sizeof n) && n < (1u << 20);
+    if (ok) {
+      message.resize(n);
+      ok = ReadAll(fds[0], message.data(), n);
+    }
+  }
+  close(fds[0]);
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (WIFSIGNALED(status)) {
+    const int sig = WTERMSIG(status);
+    throw IoError(path, sig == SIGALRM
+                            ? "the HDF5 library did not finish reading it in " +
+                                  std::to_string(kHdf5ReadTimeoutSeconds) +
+                                  " s; expected a well-formed HDF5 file"
+                            : "the HDF5 library crashed reading it (signal " + std::to_string(sig) +
+                                  "): the file is malformed; expected a well-formed HDF5 file");
+  }
+  if (!ok || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    throw IoError(path, "the HDF5 reader process failed");
+  const std::string rest =
+      message.rfind(path + ": ", 0) == 0 ? message.substr(path.size() + 2) : message;
+  switch (tag) {
+    case kLog:
+      return log;
+    case kBadInput:
+      throw std::invalid_argument(message);
+    case kIo:
+      throw IoError(path, rest);
+    default:
+      throw std::runtime_error(message);
   }
 }
 

@@ -53,16 +53,23 @@ void SimulateToHdf5(const std::string& path, const sim::Scenario& scenario, bool
 
 // The largest dataset a log may declare (samples per dataset; 800 MB of doubles).
 constexpr unsigned long long kMaxHdf5LogSamples = 100000000ull;
+// The largest chunk a log's dataset may declare [bytes].
+constexpr double kMaxHdf5ChunkBytes = 64.0 * (1 << 20);
 
 // Reads one segment's reference x and output y (and y_comp when present) [deg].
 struct Hdf5Log {
   std::vector<double> x, y, y_comp, time, position;
 };
+// The file is parsed in a child process (fork): a crash, hang (over kHdf5ReadTimeoutSeconds) or
+// runaway allocation of the HDF5 library on a malformed file is an IoError naming the file.
+// Throws std::invalid_argument for a file that is HDF5 but not a log (missing or mis-shaped
+// datasets, over the limits).
 Hdf5Log ReadHdf5Segment(const std::string& path, const std::string& segment);
-// The same from a file image in memory (HDF5's core driver; the image is not modified); `name`
-// stands for the file in messages.
-Hdf5Log ReadHdf5SegmentFromImage(const void* data, size_t size, const std::string& name,
-                                 const std::string& segment);
+// The same in the calling process, without that protection (the fuzz target, which must see
+// the reader's own faults).
+Hdf5Log ReadHdf5SegmentInThisProcess(const std::string& path, const std::string& segment);
+constexpr int kHdf5ReadTimeoutSeconds = 120;
+
 bool IsHdf5Path(const std::string& path);
 
 }  // namespace xmr::io

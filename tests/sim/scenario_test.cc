@@ -102,12 +102,10 @@ TEST(Simulation, SameScenarioAndSeedGiveABitIdenticalFile) {
   EXPECT_THROW(WriteSimulationHdf5(a, Simulate(s), false), std::invalid_argument);  // exists: kept
   const Hdf5Log log = ReadHdf5Segment(a, "validation");
   EXPECT_GT(log.x.size(), 10u);
-  // The same file as an image in memory (the fuzzed reader) gives the same log.
-  const Hdf5Log image = ReadHdf5SegmentFromImage(fa.data(), fa.size(), "image", "validation");
-  EXPECT_EQ(image.x, log.x);
-  EXPECT_EQ(image.y, log.y);
-  EXPECT_EQ(image.time, log.time);
-  EXPECT_THROW(ReadHdf5SegmentFromImage(fa.data(), 100, "cut", "validation"), IoError);
+  // A truncated copy is refused with an error naming it.
+  const std::string cut = (dir / "cut.h5").string();
+  std::ofstream(cut, std::ios::binary).write(fa.data(), 100);
+  EXPECT_THROW(ReadHdf5Segment(cut, "validation"), IoError);
   // Streamed into the file chunk by chunk, on any number of threads: the same file.
   const std::string c = (dir / "c.h5").string(), d = (dir / "d.h5").string();
   SimulateOptions one, two;
