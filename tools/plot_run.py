@@ -1,10 +1,18 @@
 #!/usr/bin/python3
-"""Plots of one `xmrsim run`: the error against position, up and down, before and after
-compensation (the paper's Fig. 8), and the calibration sweep with t1, t2 (Fig. 5/7).
+"""Plots of one `xmrsim run` for a report.
 
-usage: plot_run.py DATASET.h5 REPORT.json OUT_DIR
+error_vs_position.<fmt>: the error y - x against position, up and down, before and after
+    compensation on shared axes (the paper's Fig. 8), and the up-down difference e_up - e_down
+    on a common grid, which is what HME measures (its maximum, HME, is marked).
+calibration.<fmt>: the calibration sweep with the turn (t1) and saturation (t2), and the
+    post-turn error with the segment lines of the paper's method and the calibrated model.
+
+Position is in mm when the period's length is known (a scale), else in electrical degrees.
+
+usage: plot_run.py DATASET.h5 REPORT.json OUT_DIR [FORMAT]   (FORMAT: png, svg or pdf)
 """
 import json
+import re
 import sys
 
 import h5py
@@ -19,66 +27,127 @@ def wrap(e):
     return (e + 180.0) % 360.0 - 180.0
 
 
-def main(h5_path, report_path, out_dir):
+def scenario_key(report, key):
+    """A value of the resolved scenario (YAML text), e.g. 'distance_mm' under 'head'."""
+    m = re.search(rf"^\s*{re.escape(key)}:\s*(\S+)", report.get("resolved_scenario", ""), re.M)
+    return m.group(1) if m else "?"
+
+
+def annotation(report):
+    return (f"{report['scenario']} ({report['sensor'].upper()}, distance "
+            f"{scenario_key(report, 'distance_mm')} mm, seed {report['seed']})")
+
+
+def up_down_difference(xu, e, step):
+    """e_up - e_down on a grid of the reference: the mean of each direction per cell."""
+    up = np.gradient(xu) > 0
+    lo, hi = xu.min(), xu.max()
+    edges = np.arange(lo, hi + step, step)
+    idx = np.clip(np.digitize(xu, edges) - 1, 0, len(edges) - 2)
+    n = len(edges) - 1
+    s_up, c_up = np.bincount(idx[up], e[up], n), np.bincount(idx[up], None, n)
+    s_dn, c_dn = np.bincount(idx[~up], e[~up], n), np.bincount(idx[~up], None, n)
+    both = (c_up > 0) & (c_dn > 0)
+    centre = 0.5 * (edges[:-1] + edges[1:])
+    return centre[both], s_up[both] / c_up[both] - s_dn[both] / c_dn[both]
+
+
+def main(h5_path, report_path, out_dir, fmt="png"):
     report = json.load(open(report_path))
     with h5py.File(h5_path, "r") as f:
-        val = {k: f["validation"][k][()] for k in ("x", "y", "y_comp", "position")}
-        cal = {k: f["calibration"][k][()] for k in ("x", "y", "position")}
+        val = {k: f["validation"][k][()] for k in f["validation"] if k in ("x", "y", "y_comp")}
+        cal = {k: f["calibration"][k][()] for k in ("x", "y")}
+    if "y_comp" not in val:
+        sys.exit(f"{h5_path}: no y_comp (the dataset was not compensated)")
     xu = np.unwrap(np.radians(val["x"])) * 180 / np.pi
+    period_mm = report.get("period_length_m", 0.0) * 1e3
+    to_pos = (lambda d: (d - xu.min()) / 360.0 * period_mm) if period_mm > 0 else (lambda d: d)
+    pos_label = ("position [mm], from the lowest visited" if period_mm > 0
+                 else "reference electrical angle [deg]")
     up = np.gradient(xu) > 0
-    fig, ax = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
+    fig, ax = plt.subplots(3, 1, sharex=True, figsize=(8, 8.5))
+    errors = {c: wrap(val[c] - val["x"]) for c in ("y", "y_comp")}
+    lim = max(np.abs(errors["y"]).max(), np.abs(errors["y_comp"]).max()) * 1.05
     for a, col, title in ((ax[0], "y", "before"), (ax[1], "y_comp", "after")):
-        e = wrap(val[col] - val["x"])
-        a.plot(xu[up], e[up], ".", ms=1, label="moving up")
-        a.plot(xu[~up], e[~up], ".", ms=1, label="moving down")
+        e = errors[col]
+        a.plot(to_pos(xu[up]), e[up], ".", ms=1, label="moving up")
+        a.plot(to_pos(xu[~up]), e[~up], ".", ms=1, label="moving down")
         key = "hme_before" if col == "y" else "hme_after"
-        a.set_title(f"{title} compensation: HME = {report[key]:.4g} deg")
-        a.set_ylabel("error [deg]")
-        a.legend(markerscale=8)
-    ax[1].set_xlabel("reference electrical angle [deg, unwrapped]")
+        a.set_title(f"{title} compensation: HME = {report[key]:.4g} el. deg")
+        a.set_ylabel("error y - x [el. deg]")
+        a.set_ylim(-lim, lim)  # shared scale: the two panels compare by eye
+        a.legend(markerscale=8, loc="upper right")
+    step = max(np.median(np.abs(np.diff(xu))), 1e-9) * 4
+    for col, label, colour in (("y", "before", "C0"), ("y_comp", "after", "C3")):
+        gx, d = up_down_difference(xu, errors[col], step)
+        key = "hme_before" if col == "y" else "hme_after"
+        ax[2].plot(to_pos(gx), d, "-", lw=0.8, color=colour, label=f"{label} (HME {report[key]:.3g})")
+        ax[2].axhline(report[key], color=colour, ls=":", lw=0.8)
+        ax[2].axhline(-report[key], color=colour, ls=":", lw=0.8)
+    ax[2].set_ylabel("e_up - e_down [el. deg]")
+    ax[2].set_title("up-down difference (dotted: +-HME)")
+    ax[2].legend(loc="upper right")
+    ax[2].set_xlabel(pos_label)
+    fig.suptitle(annotation(report), fontsize=10)
     fig.tight_layout()
-    fig.savefig(f"{out_dir}/error_vs_position.png", dpi=120)
+    fig.savefig(f"{out_dir}/error_vs_position.{fmt}", dpi=120)
 
-    cx = np.unwrap(np.radians(cal["x"])) * 180 / np.pi
     ce = wrap(cal["y"] - cal["x"])
+    cx = np.unwrap(np.radians(cal["x"])) * 180 / np.pi
     c = report["params"]["calibration"]
-    t1, n_dom, length = c["turn_index"], report["params"]["domains"], report["params"]["length"]
-    fig, (a, b) = plt.subplots(2, 1, figsize=(8, 7))
+    t1, t2 = c["turn_index"], c["saturation_index"]
+    n_dom, length = report["params"]["domains"], report["params"]["length"]
+    fig, (a, b) = plt.subplots(2, 1, figsize=(8, 7.5))
     a.plot(np.arange(len(ce)), ce, lw=0.8)
-    for idx, name in ((t1, "t1"), (c["saturation_index"], "t2")):
+    top = a.get_ylim()[1]
+    for idx, name, frac in ((t1, "t1: turn", 0.98), (t2, "t2: saturated", 0.88)):
         a.axvline(idx, color="k", ls="--", lw=0.8)
-        a.text(idx, a.get_ylim()[1], " " + name, va="top")
+        a.annotate(name, (idx, top * frac if top > 0 else top), xytext=(4, 0),
+                   textcoords="offset points", va="top", fontsize=9,
+                   bbox=dict(boxstyle="round,pad=0.2", fc="white", ec="0.7"))
     a.set_xlabel("sample")
-    a.set_ylabel("error y - x [deg]")
-    a.set_title("calibration sweep: one way, turn (t1), back; saturation at t2")
+    a.set_ylabel("error y - x [el. deg]")
+    a.set_title("calibration sweep: one way, turn (t1), back; saturated from t2")
     # The hysteretic part after the turn: the error less the pre-turn error at the same position.
     pre_x, pre_e = cx[: t1 + 1], ce[: t1 + 1]
     order = np.argsort(pre_x)
-    post = slice(t1, len(cx))
-    travel = np.abs(cx[post] - cx[t1])
-    diff = ce[post] - np.interp(cx[post], pre_x[order], pre_e[order])
-    keep = travel <= 3 * length
-    b.plot(travel[keep], diff[keep], ".", ms=2, label="measured")
-    # The calibrated model's own post-turn curve: each lag moves 2 phi_i from one saturation to
-    # the other, -sum w_i min(s, 2 phi_i) after a down-turn-up sweep (the sign flips for up-turn-down).
+    travel = np.abs(cx[t1:] - cx[t1])
+    diff = ce[t1:] - np.interp(cx[t1:], pre_x[order], pre_e[order])
+    keep = travel <= 2 * length
+    b.plot(travel[keep], diff[keep], ".", ms=2, color="0.5", label="measured")
+    # The paper's segment lines: slope k_j over segment j of L / N, continuous, then the plateau.
+    slopes = c.get("slopes", [])
+    if slopes:
+        seg = length / len(slopes)
+        level = diff[0]
+        for j, k in enumerate(slopes):
+            s0 = j * seg
+            b.plot([s0, s0 + seg], [level, level + k * seg], "-", color="C0", lw=2,
+                   label="segment lines (paper)" if j == 0 else None)
+            level += k * seg
+        b.plot([length, 2 * length], [level, level], "--", color="C0", lw=2, label="plateau")
+    # The calibrated model's post-turn curve: each lag moves 2 phi_i from one saturation to the
+    # other: -sum w_i min(s, 2 phi_i) after a down-turn-up sweep (the sign flips otherwise).
     phi = np.asarray(report["params"]["phi"])
     w = np.asarray(report["params"]["w"])
     sign = -1.0 if c["direction"] == "down-turn-up" else 1.0
-    s = np.linspace(0, travel[keep].max() if keep.any() else length, 400)
+    s = np.linspace(0, 2 * length, 400)
     model = sign * (w[None, :] * np.minimum(s[:, None], 2 * phi[None, :])).sum(axis=1)
     b.plot(s, model - model[0] + diff[0], "-", color="C3", lw=1.5,
            label=f"calibrated model ({c.get('method', 'paper')})")
-    b.legend(loc="best")
     for j in range(1, n_dom + 1):
-        b.axvline(j * length / n_dom, color="0.6" if j < n_dom else "k", ls=":" if j < n_dom else "--", lw=0.8)
-    b.set_xlabel("travel after the turn [electrical deg]")
-    b.set_ylabel("post - pre error [deg]")
-    b.set_title(f"{n_dom} segments of L/N, L = {length:.4g} deg (dashed: saturation)")
+        b.axvline(j * length / n_dom, color="0.6" if j < n_dom else "k",
+                  ls=":" if j < n_dom else "--", lw=0.8)
+    b.legend(loc="best", fontsize=9)
+    b.set_xlabel("travel after the turn [el. deg]")
+    b.set_ylabel("post - pre error [el. deg]")
+    b.set_title(f"N = {n_dom} segments of L/N, L = {length:.4g} el. deg (dashed: saturation)")
+    fig.suptitle(annotation(report), fontsize=10)
     fig.tight_layout()
-    fig.savefig(f"{out_dir}/calibration.png", dpi=120)
+    fig.savefig(f"{out_dir}/calibration.{fmt}", dpi=120)
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 4:
+    if len(sys.argv) not in (4, 5) or (len(sys.argv) == 5 and sys.argv[4] not in ("png", "svg", "pdf")):
         sys.exit(__doc__)
     main(*sys.argv[1:])
