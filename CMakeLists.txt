@@ -40,7 +40,7 @@ if(XMR_BUILD_SIMULATOR)
   find_package(nlohmann_json 3.11 REQUIRED CONFIG)
   find_package(yaml-cpp 0.7 REQUIRED CONFIG)
   set(HDF5_PREFER_PARALLEL OFF)
-  find_package(HDF5 1.10 REQUIRED COMPONENTS C CXX)
+  find_package(HDF5 1.10 REQUIRED COMPONENTS C CXX HL)  # HL: dimension scales
   find_package(SUNDIALS 6.4 REQUIRED CONFIG
                COMPONENTS cvode nvecserial sunmatrixdense sunmatrixband sunlinsoldense sunlinsolband)
   add_subdirectory(scale)

@@ -46,8 +46,9 @@ struct CalibrateCommand {
 };
 
 struct CompensateCommand {
-  std::string input, params, output;
-  bool force = false;
+  std::string input, params, output;  // output: CSV, or HDF5 when it ends in .h5 / .hdf5
+  bool force = false;                 // also replaces the input's own y_comp / e_hat columns
+  bool wrap = false;                  // y_comp within [0, period) even when y is unwrapped
   LogFormat format;
   int threads = 0;                             // 0 = every core
   size_t batch_min_samples = size_t{1} << 16;  // the blocked path from here on (same bits)

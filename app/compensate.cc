@@ -12,6 +12,7 @@
 #include "compensator/angle.h"
 #include "compensator/batch/batch.h"
 #include "compensator/lagging_domain.h"
+#include "io/hdf5_dataset.h"
 #include "io/params_json.h"
 
 namespace xmr::app {
@@ -28,10 +29,15 @@ int RunCompensate(const CompensateCommand& c, std::ostream& out) {
     throw std::invalid_argument("--period differs from the calibrated period in " + c.params);
   CheckOutputPath(c.output, c.force);
   const CsvTable t = LoadTable(c.input, "validation", c.format);
-  for (const char* col : {"y_comp", "e_hat"}) {
-    if (t.HasColumn(col))
-      throw std::invalid_argument(c.input + ": already has a column '" + col +
-                                  "'; it would be overwritten");
+  // A log compensated before (a `run` dataset, an earlier output): its y_comp and e_hat are
+  // replaced only when asked.
+  std::vector<bool> keep(t.header.size(), true);
+  for (size_t i = 0; i < t.header.size(); ++i) {
+    if (t.header[i] != "y_comp" && t.header[i] != "e_hat") continue;
+    if (!c.force)
+      throw std::invalid_argument(c.input + ": already has a column '" + t.header[i] +
+                                  "'; pass --force to replace it with this model's");
+    keep[i] = false;
   }
   const auto y = t.Numeric(c.format.y_column);
   if (c.threads < 0) throw std::invalid_argument("--threads must be >= 0 (0 = every core)");
@@ -46,19 +52,44 @@ int RunCompensate(const CompensateCommand& c, std::ostream& out) {
   const double period = sp.params.period;
   for (size_t k = 0; k < y.size(); ++k)
     eh[k] = period > 0 ? cmp::WrapSymmetric(y[k] - yc[k], period) : y[k] - yc[k];
+  // The output keeps the input's convention: an unwrapped y gives an unwrapped y_comp (unless
+  // --wrap), a y within [0, period) a wrapped one.
+  const bool unwrapped_in =
+      period > 0 && std::any_of(y.begin(), y.end(), [&](double v) { return v < 0 || v >= period; });
+  if (unwrapped_in && !c.wrap)
+    for (size_t k = 0; k < y.size(); ++k) yc[k] = y[k] - eh[k];
   for (size_t k = 0; k < y.size(); ++k)  // never a non-finite value in an output
     if (!std::isfinite(yc[k]) || !std::isfinite(eh[k]))
       throw std::invalid_argument(
           LineOf(t, k) + ": the compensated value is not finite (y = " + FormatDouble(y[k]) +
           ", model " + c.params + "); nothing written");
-  WriteAtomically(c.output, c.force, [&](std::ostream& os) {
-    for (const auto& h : t.header) os << h << ",";
-    os << "y_comp,e_hat\n";
-    for (size_t r = 0; r < t.rows.size(); ++r) {
-      for (const auto& cell : t.rows[r]) os << cell << ",";
-      os << FormatDouble(yc[r]) << "," << FormatDouble(eh[r]) << "\n";
-    }
-  });
+  if (IsHdf5Path(c.output)) {
+    // Every kept column (numbers only) and the two new ones, units from the parameters.
+    std::vector<std::pair<std::string, std::vector<double>>> cols;
+    for (size_t i = 0; i < t.header.size(); ++i)
+      if (keep[i]) cols.emplace_back(t.header[i], t.Numeric(t.header[i]));
+    cols.emplace_back("y_comp", yc);
+    cols.emplace_back("e_hat", eh);
+    std::vector<std::pair<std::string, std::string>> units = {{c.format.x_column, sp.unit},
+                                                              {c.format.y_column, sp.unit},
+                                                              {"y_comp", sp.unit},
+                                                              {"e_hat", sp.unit},
+                                                              {"time", "s"},
+                                                              {"time_s", "s"}};
+    WriteLogHdf5(c.output, c.force, "validation", cols, units,
+                 "xmrsim compensate: " + c.input + " with " + c.params);
+  } else {
+    WriteAtomically(c.output, c.force, [&](std::ostream& os) {
+      for (size_t i = 0; i < t.header.size(); ++i)
+        if (keep[i]) os << t.header[i] << ",";
+      os << "y_comp,e_hat\n";
+      for (size_t r = 0; r < t.rows.size(); ++r) {
+        for (size_t i = 0; i < t.rows[r].size(); ++i)
+          if (keep[i]) os << t.rows[r][i] << ",";
+        os << FormatDouble(yc[r]) << "," << FormatDouble(eh[r]) << "\n";
+      }
+    });
+  }
   out << "compensated " << y.size() << " samples (" << cmp::ToString(sp.mode)
       << ", N = " << sp.params.num_domains() << "); wrote " << c.output << "\n";
   return 0;

@@ -113,9 +113,13 @@ int main(int argc, char** argv) {
       app.add_subcommand("compensate", "compensate a log (CSV with y) with calibrated parameters");
   p->add_option("log", comp.input, "log CSV")->required();
   p->add_option("--params", comp.params, "PARAMS.json from calibrate")->required();
-  p->add_option("-o,--output", comp.output, "CSV to write: the input columns plus y_comp and e_hat")
+  p->add_option("-o,--output", comp.output,
+                "CSV (or HDF5 for .h5) to write: the input columns plus y_comp and e_hat")
       ->required();
-  p->add_flag("--force", comp.force, "replace an existing output file");
+  p->add_flag("--force", comp.force,
+              "replace an existing output file, and the log's own y_comp and e_hat columns");
+  p->add_flag("--wrap", comp.wrap,
+              "y_comp within [0, period) even for an unwrapped y (default: as the input)");
   p->add_option("-j,--threads", comp.threads,
                 "threads of the batch path for long logs (0 = every core; same result for any)")
       ->check(CLI::Range(0, 4096))

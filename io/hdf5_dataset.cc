@@ -1,6 +1,7 @@
 #include "io/hdf5_dataset.h"
 
 #include <H5Cpp.h>
+#include <hdf5_hl.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/statvfs.h>
@@ -29,10 +30,17 @@ using sim::SegmentData;
 using sim::Simulation;
 namespace {
 
+// Variable-length UTF-8 strings: h5py returns str, MATLAB and netCDF tools read them as text.
 void StringAttr(H5::H5Object& obj, const char* name, const std::string& value) {
-  const H5::StrType t(H5::PredType::C_S1, value.empty() ? 1 : value.size());
+  H5::StrType t(H5::PredType::C_S1, H5T_VARIABLE);
+  t.setCset(H5T_CSET_UTF8);
   H5::Attribute a = obj.createAttribute(name, t, H5::DataSpace(H5S_SCALAR));
-  a.write(t, value.empty() ? std::string(" ") : value);
+  a.write(t, value);
+}
+
+void Uint64Attr(H5::H5Object& obj, const char* name, uint64_t value) {
+  H5::Attribute a = obj.createAttribute(name, H5::PredType::STD_U64LE, H5::DataSpace(H5S_SCALAR));
+  a.write(H5::PredType::NATIVE_UINT64, &value);
 }
 
 // One extendible, chunked dataset of `cols` columns (1 = a vector).
@@ -62,6 +70,8 @@ Column MakeColumn(H5::Group& g, const char* name, hsize_t cols, const char* unit
   H5Pset_obj_track_times(dcpl.getId(), false);
   const hsize_t chunk[2] = {kHdf5ChunkRows, cols};
   dcpl.setChunk(rank, chunk);
+  dcpl.setShuffle();  // byte planes of the doubles, then deflate: deterministic, so the same
+  dcpl.setDeflate(kHdf5Deflate);  // scenario and seed still give the same bytes
   Column c{g.createDataSet(name, H5::PredType::IEEE_F64LE, space, dcpl), cols, 0, rank};
   StringAttr(c.ds, "units", units);
   StringAttr(c.ds, "description", description);
@@ -84,15 +94,23 @@ hid_t CreateGroup(H5::H5File& f, const char* name) {
 }
 
 void OpenSegment(H5::H5File& f, const char* name, const char* what,
-                 const std::vector<std::string>& films, bool with_y_comp, SegmentColumns* s) {
+                 const std::vector<std::string>& films, bool with_y_comp, bool scale_source,
+                 SegmentColumns* s) {
   const hid_t gid = CreateGroup(f, name);
   s->group = H5::Group(gid);  // takes its own reference; ours is released below
   H5Gclose(gid);
   H5::Group& g = s->group;
   StringAttr(g, "description", what);
   s->time = MakeColumn(g, "time", 1, "s", "time of each sample");
-  s->position = MakeColumn(g, "position", 1, "m",
-                           "head position along the scale (field angle in rad for uniform fields)");
+  // `time` is the dimension scale of every per-sample dataset (xarray, netCDF tools).
+  if (H5DSset_scale(s->time.ds.getId(), "time") < 0)
+    throw H5::DataSetIException("H5DSset_scale", "cannot make 'time' a dimension scale");
+  if (scale_source)
+    s->position = MakeColumn(g, "position", 1, "m", "head position along the scale");
+  else
+    s->position = MakeColumn(g, "position", 1, "rad",
+                             "field angle of the uniform source (rotating field: its direction; "
+                             "linear and step: the drive phase)");
   s->x = MakeColumn(g, "x", 1, "deg", "reference electrical angle, [0, 360)");
   s->y = MakeColumn(g, "y", 1, "deg", "decoded sensor output, electrical angle, [0, 360)");
   s->with_y_comp = with_y_comp;
@@ -111,6 +129,11 @@ void OpenSegment(H5::H5File& f, const char* name, const char* what,
       MakeColumn(g, "film_saturation", 1, "1", "smallest |<m>| over the films (1 = saturated)");
   s->signals =
       MakeColumn(g, "signals", 2, "V", "ADC readings of bridge channels A (cos) and B (sin)");
+  for (Column* c : {&s->position, &s->x, &s->y, &s->y_comp, &s->field, &s->magnetization,
+                    &s->amplitude, &s->saturation, &s->signals})
+    if (c->ds.getId() > 0 && H5Iis_valid(c->ds.getId()) > 0 &&
+        H5DSattach_scale(c->ds.getId(), s->time.ds.getId(), 0) < 0)
+      throw H5::DataSetIException("H5DSattach_scale", "cannot attach the time scale");
 }
 
 std::vector<double> ReadVector(H5::Group& g, const std::string& name, const std::string& path) {
@@ -151,8 +174,10 @@ std::vector<double> ReadVector(H5::Group& g, const std::string& name, const std:
   if (n > kMaxHdf5LogSamples)
     throw std::invalid_argument(path + ": dataset '" + name + "' declares " + std::to_string(n) +
                                 " samples; the limit is " + std::to_string(kMaxHdf5LogSamples));
+  // deflate reaches about 1000:1 at best (zlib), so a dataset that stores less than n / 1024
+  // bytes is not complete, and a small file cannot make us allocate much more than 1000x itself.
   const hsize_t stored = H5Dget_storage_size(ds.getId());
-  if (n > 0 && stored < n)
+  if (n > 0 && stored < n / 1024 + 1)
     throw std::invalid_argument(path + ": dataset '" + name + "' declares " + std::to_string(n) +
                                 " samples but stores " + std::to_string(stored) +
                                 " bytes; expected a complete dataset");
@@ -245,16 +270,17 @@ Hdf5DatasetWriter::Hdf5DatasetWriter(const std::string& path, const std::string&
     H5Pset_libver_bounds(fapl.getId(), H5F_LIBVER_V18, H5F_LIBVER_V18);
     impl_->file = H5::H5File(path, H5F_ACC_TRUNC, fcpl, fapl);
     H5::Group root = impl_->file.openGroup("/");
+    const bool scale_source = scenario.field_source == sim::FieldSourceKind::kScale;
     StringAttr(root, "scenario", ScenarioToYaml(scenario));
-    StringAttr(root, "seed", std::to_string(scenario.seed));
+    Uint64Attr(root, "seed", scenario.seed);
     StringAttr(root, "version", kVersion);
     StringAttr(root, "description",
                "xmrsim virtual encoder dataset: calibration sweep and validation run");
     OpenSegment(impl_->file, "calibration", "the paper's calibration sweep: one way, turn, back",
-                films, with_y_comp, &impl_->seg[0]);
+                films, with_y_comp, scale_source, &impl_->seg[0]);
     OpenSegment(impl_->file, "validation",
                 "validation run over the range with changes of direction", films, with_y_comp,
-                &impl_->seg[1]);
+                scale_source, &impl_->seg[1]);
     impl_->films = films.size();
   } catch (const H5::Exception& e) {
     g_hdf5_write_failed = true;
@@ -401,6 +427,52 @@ Hdf5Log ReadSegment(H5::H5File& f, const std::string& path, const std::string& s
 }
 
 }  // namespace
+
+void WriteLogHdf5(const std::string& path, bool overwrite, const std::string& segment,
+                  const std::vector<std::pair<std::string, std::vector<double>>>& columns,
+                  const std::vector<std::pair<std::string, std::string>>& units,
+                  const std::string& description) {
+  WriteAtomicallyToPath(path, overwrite, [&](const std::string& tmp) {
+    try {
+      H5::Exception::dontPrint();
+      H5::FileCreatPropList fcpl;
+      H5Pset_obj_track_times(fcpl.getId(), false);
+      H5::FileAccPropList fapl;
+      H5Pset_libver_bounds(fapl.getId(), H5F_LIBVER_V18, H5F_LIBVER_V18);
+      H5::H5File file(tmp, H5F_ACC_TRUNC, fcpl, fapl);
+      H5::Group root = file.openGroup("/");
+      StringAttr(root, "version", kVersion);
+      StringAttr(root, "description", description);
+      const hid_t gid = CreateGroup(file, segment.c_str());
+      H5::Group g(gid);
+      H5Gclose(gid);
+      std::vector<Column> made;
+      int time_index = -1;
+      for (const auto& [name, data] : columns) {
+        std::string u;
+        for (const auto& [k, v] : units)
+          if (k == name) u = v;
+        made.push_back(MakeColumn(g, name.c_str(), 1, u.c_str(), name.c_str()));
+        made.back().Append(data.data(), data.size());
+        if (name == "time") time_index = static_cast<int>(made.size()) - 1;
+      }
+      if (time_index >= 0) {
+        if (H5DSset_scale(made[time_index].ds.getId(), "time") < 0)
+          throw H5::DataSetIException("H5DSset_scale", "cannot make 'time' a dimension scale");
+        for (int i = 0; i < static_cast<int>(made.size()); ++i)
+          if (i != time_index &&
+              H5DSattach_scale(made[i].ds.getId(), made[time_index].ds.getId(), 0) < 0)
+            throw H5::DataSetIException("H5DSattach_scale", "cannot attach the time scale");
+      }
+      made.clear();
+      file.flush(H5F_SCOPE_GLOBAL);
+      file.close();
+    } catch (const H5::Exception& e) {
+      g_hdf5_write_failed = true;
+      throw IoError(path, "HDF5 write failed: " + e.getDetailMsg());
+    }
+  });
+}
 
 Hdf5Log ReadHdf5SegmentInThisProcess(const std::string& path, const std::string& segment) {
   try {

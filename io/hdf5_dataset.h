@@ -2,10 +2,12 @@
 // Self-describing HDF5 datasets of a simulation: a group per segment (/calibration,
 // /validation) with time, position, x, y, y_comp (compensated runs only), field (n x 3),
 // magnetization_angle (n x films, a `films` attribute describes each), amplitude_ratio,
-// film_saturation and signals (n x 2), each with `units` and `description` attributes; root
-// attributes `scenario` (the resolved YAML), `seed` and `version`. Datasets are chunked and
-// extendible, so a simulation streams into the file as it runs. Written atomically and without
-// object timestamps, so that the same scenario and seed give a bit-identical file.
+// film_saturation and signals (n x 2), each with `units` and `description` attributes
+// (variable-length UTF-8 strings) and `time` attached as their dimension scale; root attributes
+// `scenario` (the resolved YAML), `seed` (uint64) and `version`. Datasets are chunked,
+// extendible, shuffled and deflated, so a simulation streams into the file as it runs. Written
+// atomically and without object timestamps, so that the same scenario and seed give a bit-identical
+// file.
 
 #include <memory>
 #include <string>
@@ -15,8 +17,9 @@
 
 namespace xmr::io {
 
-// Rows per HDF5 chunk.
+// Rows per HDF5 chunk, and the deflate level (after the shuffle filter) of every dataset.
 constexpr size_t kHdf5ChunkRows = 4096;
+constexpr int kHdf5Deflate = 4;
 
 // Writes a dataset as samples arrive (a SampleSink for Simulate), into `file` (a temporary
 // path; WriteAtomicallyToPath renames it). `display_path` names the file in errors. The room
@@ -40,6 +43,14 @@ class Hdf5DatasetWriter final : public sim::SampleSink {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// A log as HDF5 (what `compensate` writes for an output ending in .h5): group /<segment> with
+// one chunked, deflated dataset per column, `units` from `units` (name, unit) and `description`
+// attributes, and `time` as the dimension scale of the others when it is a column. Atomic.
+void WriteLogHdf5(const std::string& path, bool overwrite, const std::string& segment,
+                  const std::vector<std::pair<std::string, std::vector<double>>>& columns,
+                  const std::vector<std::pair<std::string, std::string>>& units,
+                  const std::string& description);
 
 // True once an HDF5 write failed in this process. HDF5 cannot clean up a file whose write
 // failed (its clean-up at exit may crash), so the program ends with _Exit after reporting.

@@ -245,6 +245,50 @@ TEST_F(SimCli, SimulateThenTheCompensatorCommandsOnTheDataset) {
   EXPECT_EQ(Run("suitability " + P("out.h5") + " --max-spread 10").code, 0);
 }
 
+// The compensator commands take the simulator's and their own outputs: a `run` dataset (already
+// compensated: its y_comp is replaced only with --force), HDF5 out, and the input's convention.
+TEST_F(SimCli, CompensateTakesRunOutputsAndKeepsTheInputsConvention) {
+  ASSERT_EQ(Run("run " + Small() + " -o " + P("res") + " --quiet").code, 0);
+  const std::string h5 = P("res/dataset.h5");
+  ASSERT_EQ(Run("calibrate " + h5 + " -N 3 -L 90 -o " + P("p.json")).code, 0);
+  ExpectError("compensate " + h5 + " --params " + P("p.json") + " -o " + P("c.h5"),
+              "already has a column 'y_comp'; pass --force", P("c.h5"));
+  auto r = Run("compensate " + h5 + " --params " + P("p.json") + " -o " + P("c.h5") + " --force");
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = Run("hme " + P("c.h5") + " --json");  // its own output, read back: y and y_comp
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(nlohmann::json::parse(r.out).contains("gain")) << r.out;
+  // An unwrapped log gives an unwrapped y_comp; --wrap wraps it.
+  const CsvTable val = ReadCsv(P("val.csv"));
+  {
+    std::ofstream f(dir_ / "unwrapped.csv");
+    f << "x,y\n";
+    const auto x = val.Numeric("x"), y = val.Numeric("y");
+    const auto xu = compensator::Unwrap(x, 360.0), yu = compensator::Unwrap(y, 360.0);
+    for (size_t k = 0; k < xu.size(); ++k)
+      f << FormatDouble(xu[k] + 720.0) << "," << FormatDouble(yu[k] + 720.0) << "\n";
+  }
+  ASSERT_EQ(Run("calibrate " + P("cal.csv") + " -o " + P("q.json")).code, 0);
+  ASSERT_EQ(
+      Run("compensate " + P("unwrapped.csv") + " --params " + P("q.json") + " -o " + P("u.csv"))
+          .code,
+      0);
+  ASSERT_EQ(Run("compensate " + P("unwrapped.csv") + " --params " + P("q.json") + " --wrap -o " +
+                P("w.csv"))
+                .code,
+            0);
+  const CsvTable u = ReadCsv(P("u.csv")), w = ReadCsv(P("w.csv"));
+  const auto uy = u.Numeric("y"), uc = u.Numeric("y_comp"), wc = w.Numeric("y_comp");
+  double worst = 0, outside = 0;
+  for (size_t k = 0; k < uy.size(); ++k) {
+    worst = std::max(worst, std::abs(uc[k] - uy[k]));  // the correction only, no 360 jumps
+    outside = std::max(outside, std::max(-wc[k], wc[k] - 360.0));
+    EXPECT_NEAR(compensator::WrapPositive(uc[k], 360.0), wc[k], 1e-9);
+  }
+  EXPECT_LT(worst, 5.0);
+  EXPECT_LE(outside, 0.0);
+}
+
 TEST_F(SimCli, RunWritesReportDatasetAndPlots) {
   const auto r = Run("run " + Small() + " -o " + P("res"));
   ASSERT_EQ(r.code, 0) << r.err;

@@ -120,7 +120,12 @@ TEST(Simulation, SameScenarioAndSeedGiveABitIdenticalFile) {
   if (std::filesystem::exists("/usr/bin/python3")) {
     const std::string cmd =
         "/usr/bin/python3 -c \"import h5py,sys; f=h5py.File(sys.argv[1],'r'); "
-        "g=f['validation']; assert g['x'].attrs['units']==b'deg' or g['x'].attrs['units']=='deg'; "
+        "g=f['validation']; assert g['x'].attrs['units']=='deg'; "
+        "assert isinstance(f.attrs['scenario'], str) and int(f.attrs['seed'])==1; "
+        "assert f.attrs['seed'].dtype.kind=='u'; "
+        "assert g['y'].compression=='gzip' and g['y'].shuffle and g['y'].chunks; "
+        "assert [list(d.keys()) for d in g['y'].dims]==[['time']]; "
+        "assert g['position'].attrs['units']=='m'; "
         "assert g['field'].shape[1]==3 and g['signals'].shape[1]==2; "
         "assert g['magnetization_angle'].shape==(g['x'].shape[0],1); "
         "assert 'film 0: elements 0,1,2,3,4,5,6,7' in "
@@ -132,6 +137,15 @@ TEST(Simulation, SameScenarioAndSeedGiveABitIdenticalFile) {
     if (rc != 0 && std::system("/usr/bin/python3 -c 'import h5py' 2>/dev/null") != 0)
       GTEST_SKIP() << "no h5py";
     EXPECT_EQ(rc, 0);
+    // h5dump (hdf5-tools) shows the chunking and the filters.
+    if (std::system("command -v h5dump >/dev/null") == 0) {
+      const std::string dump = (dir / "dump.txt").string();
+      ASSERT_EQ(std::system(("h5dump -p -H -d /validation/y " + a + " > " + dump).c_str()), 0);
+      const std::string d = Slurp(dump);
+      EXPECT_NE(d.find("CHUNKED"), std::string::npos) << d;
+      EXPECT_NE(d.find("DEFLATE"), std::string::npos) << d;
+      EXPECT_NE(d.find("SHUFFLE"), std::string::npos) << d;
+    }
   }
   std::filesystem::remove_all(dir);
 }
@@ -183,6 +197,21 @@ TEST(Simulation, UniformFieldSources) {
                                 r.validation.y_deg[k] - r.validation.x_deg[k], 360.0)));
   EXPECT_LT(worst, bound_deg);
   EXPECT_GT(worst, 0.05 * bound_deg);  // and the anisotropy does show
+  // In the dataset, a uniform source's `position` is the field angle, in rad.
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("xmr_rot_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string h5 = (dir / "r.h5").string();
+  WriteSimulationHdf5(h5, r, true);
+  const std::string cmd =
+      "/usr/bin/python3 -c \"import h5py,sys,numpy as np; "
+      "g=h5py.File(sys.argv[1],'r')['validation']; "
+      "assert g['position'].attrs['units']=='rad'; "
+      "assert np.all(np.abs(g['position'][()])<1e3)\" " +
+      h5 + " 2>/dev/null";
+  const int rc = std::system(cmd.c_str());
+  if (std::system("/usr/bin/python3 -c 'import h5py' 2>/dev/null") == 0) EXPECT_EQ(rc, 0);
+  std::filesystem::remove_all(dir);
   Scenario lin = ParseScenario(
       std::string(kSmall) + "field_source: linear\nlinear:\n  amplitude_mT: 10\n", "l.yaml");
   const Simulation l = Simulate(lin);
