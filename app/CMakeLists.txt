@@ -13,6 +13,17 @@ xmr_set_warnings(xmr_app)
 add_executable(xmrsim main.cc)
 # glog: the application, not the fitting library, decides how loud Ceres may be.
 target_link_libraries(xmrsim PRIVATE xmr::app xmr::common CLI11::CLI11 glog::glog)
+# `xmrsim --version`: the git revision (refreshed at every build) and the dependency versions
+# this build was made against.
+set(XMR_GIT_HEADER ${PROJECT_BINARY_DIR}/generated/app/git_revision.h)
+add_custom_target(xmr_git_revision
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${XMR_GIT_HEADER}
+          -P ${PROJECT_SOURCE_DIR}/cmake/XmrGitRevision.cmake
+  BYPRODUCTS ${XMR_GIT_HEADER} COMMENT "git revision" VERBATIM)
+add_dependencies(xmrsim xmr_git_revision)
+target_include_directories(xmrsim PRIVATE ${PROJECT_BINARY_DIR}/generated)
+target_compile_definitions(xmrsim PRIVATE
+  XMR_DEPENDENCIES="Eigen ${Eigen3_VERSION}, SUNDIALS ${SUNDIALS_VERSION}, Ceres ${Ceres_VERSION}, HDF5 ${HDF5_VERSION}, yaml-cpp ${yaml-cpp_VERSION}, nlohmann-json ${nlohmann_json_VERSION}, CLI11 ${CLI11_VERSION}")
 xmr_set_warnings(xmrsim)
 # The executable sits at build/xmrsim, where the README's command runs it; the plot scripts sit
 # at build/share/xmrsim/tools, where it finds them (as it does <prefix>/share/xmrsim/tools).

@@ -78,8 +78,10 @@ struct ExportCCommand {
 };
 
 struct RunCommand {
-  std::string scenario;    // "" = the built-in default (amr_default)
-  std::string output_dir;  // "" = print only
+  std::string scenario;             // "" = the built-in default (amr_default)
+  std::vector<std::string> sets;    // KEY=VALUE, applied after the file
+  std::string output_dir;           // "" = print only
+  std::string plot_format = "png";  // png | svg | pdf
   bool force = false;
   int threads = 1;       // across grain blocks; the same bits for any count
   bool progress = true;  // on a terminal only
@@ -88,6 +90,7 @@ struct RunCommand {
 
 struct SimulateCommand {
   std::string scenario, output;
+  std::vector<std::string> sets;  // KEY=VALUE, applied after the file
   bool force = false;
   int threads = 1;
   bool progress = true;
@@ -96,7 +99,8 @@ struct SimulateCommand {
 
 struct SweepCommand {
   std::string scenario, output_dir;
-  std::vector<std::string> sets;  // KEY=START:STOP:COUNT
+  std::string plot_format = "png";  // png | svg | pdf
+  std::vector<std::string> sets;    // KEY=START:STOP:COUNT
   int threads = 1;
   bool force = false;
   bool progress = true;

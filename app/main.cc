@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "app/commands.h"
+#include "app/git_revision.h"
 #include "common/version.h"
 #include "io/files.h"
 
@@ -58,7 +59,8 @@ int main(int argc, char** argv) {
   FLAGS_minloglevel = 3;
   CLI::App app{
       "xmrsim: virtual magnetoresistive encoder and Lagging-domain hysteresis compensator"};
-  app.set_version_flag("--version", std::string("xmrsim ") + xmr::kVersion);
+  app.set_version_flag("--version", std::string("xmrsim ") + xmr::kVersion + " (" +
+                                        XMR_GIT_REVISION + ")\nbuilt with " XMR_DEPENDENCIES);
   app.require_subcommand(1);
 
   CalibrateCommand cal;
@@ -170,9 +172,14 @@ int main(int argc, char** argv) {
       "run",
       "simulate, calibrate, compensate and rate a scenario (default: the built-in amr_default)");
   r->add_option("scenario", run.scenario, "scenario YAML (default: the built-in amr_default)");
+  r->add_option("--set", run.sets,
+                "KEY=VALUE after the scenario file, e.g. scale.distance_mm=1.5 (repeatable)");
   r->add_option("-o,--output-dir", run.output_dir,
                 "folder for dataset.h5, report.json and plots (default: print only)");
   r->add_flag("--force", run.force, "replace existing output files");
+  r->add_option("--plot-format", run.plot_format, "png, svg or pdf")
+      ->check(CLI::IsMember({"png", "svg", "pdf"}))
+      ->capture_default_str();
   r->add_option("-j,--threads", run.threads,
                 "threads across the film's grains (the same dataset for any count)")
       ->capture_default_str();
@@ -190,6 +197,8 @@ int main(int argc, char** argv) {
   SimulateCommand simc;
   auto* m = app.add_subcommand("simulate", "simulate a scenario into an HDF5 dataset");
   m->add_option("scenario", simc.scenario, "scenario YAML")->required();
+  m->add_option("--set", simc.sets,
+                "KEY=VALUE after the scenario file, e.g. scale.distance_mm=1.5 (repeatable)");
   m->add_option("-o,--output", simc.output, "HDF5 file to write")->required();
   m->add_flag("--force", simc.force, "replace an existing output file");
   m->add_option("-j,--threads", simc.threads,
@@ -215,6 +224,9 @@ int main(int argc, char** argv) {
   w->add_option("-j,--threads", sw.threads, "worker threads")->capture_default_str();
   w->add_option("-o,--output-dir", sw.output_dir, "folder for sweep.csv and the plot")->required();
   w->add_flag("--force", sw.force, "replace existing output files");
+  w->add_option("--plot-format", sw.plot_format, "png, svg or pdf")
+      ->check(CLI::IsMember({"png", "svg", "pdf"}))
+      ->capture_default_str();
   w->add_option("--max-samples", sw.max_samples, "refuse a point whose motion has more samples")
       ->check(Finite(1, 1e12))
       ->capture_default_str();

@@ -84,14 +84,15 @@ json ReportJson(const Simulation& sim, const RunReport& r) {
 
 int RunScenario(const RunCommand& c, std::ostream& out) {
   namespace fs = std::filesystem;
-  const Scenario sc = c.scenario.empty() ? DefaultScenario() : LoadScenario(c.scenario);
+  const Scenario sc = ScenarioOf(c.scenario, c.sets);
   const std::string where = c.scenario.empty() ? "scenario amr_default (built in)" : c.scenario;
   // Refused before the output folder exists.
   WithContext(where, [&] { CheckWork(sc, c.max_samples, c.max_grain_steps); });
   CheckThreads(c.threads, "run");
   std::string h5, report;
   std::optional<OutputFolder> folder;  // removed again if this run made it and fails
-  const std::vector<std::string> plots = {"error_vs_position.png", "calibration.png"};
+  const std::vector<std::string> plots = {"error_vs_position." + c.plot_format,
+                                          "calibration." + c.plot_format};
   if (!c.output_dir.empty()) {
     folder.emplace(c.output_dir);
     h5 = (fs::path(c.output_dir) / "dataset.h5").string();
@@ -135,7 +136,7 @@ int RunScenario(const RunCommand& c, std::ostream& out) {
     WriteAtomically(report, c.force,
                     [&](std::ostream& os) { os << ReportJson(sim, r).dump(2) << "\n"; });
     folder->Keep();
-    Plot("plot_run.py", {h5, report}, c.output_dir, plots, c.force);
+    Plot("plot_run.py", {h5, report}, c.output_dir, plots, c.force, c.plot_format);
     out << "wrote " << h5 << ", " << report << " and plots in " << c.output_dir << "\n";
   }
   return 0;

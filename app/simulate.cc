@@ -12,7 +12,7 @@ using namespace xmr::io;
 using namespace xmr::sim;
 
 int RunSimulate(const SimulateCommand& c, std::ostream& out) {
-  const Scenario sc = LoadScenario(c.scenario);
+  const Scenario sc = ScenarioOf(c.scenario, c.sets);
   CheckOutputPath(c.output, c.force);
   CheckThreads(c.threads, "simulate");
   SimulateOptions o;

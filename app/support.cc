@@ -13,6 +13,7 @@
 
 #include "common/errors.h"
 #include "io/hdf5_dataset.h"
+#include "io/scenario_yaml.h"
 
 namespace xmr::app {
 namespace cmp = xmr::compensator;
@@ -116,6 +117,21 @@ void CheckThreads(int threads, const char* command) {
                                 " (4 x the hardware threads)");
 }
 
+sim::Scenario ScenarioOf(const std::string& file, const std::vector<std::string>& sets) {
+  sim::Scenario s = file.empty() ? sim::DefaultScenario() : LoadScenario(file);
+  for (const auto& set : sets) {
+    const auto eq = set.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == set.size())
+      throw std::invalid_argument("--set '" + Echo(set) +
+                                  "'; expected KEY=VALUE, e.g. "
+                                  "scale.distance_mm=1.5");
+    const std::string key = set.substr(0, eq);
+    sim::SetScenarioKey(&s, key, set.substr(eq + 1), "--set " + key);
+  }
+  if (!sets.empty()) sim::ValidateScenario(s, "--set");
+  return s;
+}
+
 bool MustEndWithoutCleanUp() { return Hdf5WriteFailed(); }
 
 void WithContext(const std::string& where, const std::function<void()>& work) {
@@ -146,7 +162,8 @@ std::string ToolsDir() {
 }
 
 void Plot(const std::string& script, const std::vector<std::string>& args,
-          const std::string& out_dir, const std::vector<std::string>& outputs, bool force) {
+          const std::string& out_dir, const std::vector<std::string>& outputs, bool force,
+          const std::string& format) {
   namespace fs = std::filesystem;
   const std::string dir = ToolsDir();
   if (dir.empty()) {
@@ -166,6 +183,7 @@ void Plot(const std::string& script, const std::vector<std::string>& args,
   std::vector<std::string> argv_s = {"/usr/bin/python3", dir + "/" + script};
   argv_s.insert(argv_s.end(), args.begin(), args.end());
   argv_s.push_back(tmpl);
+  argv_s.push_back(format);
   std::vector<char*> argv;
   for (auto& a : argv_s) argv.push_back(a.data());
   argv.push_back(nullptr);

@@ -11,6 +11,7 @@
 #include "app/commands.h"
 #include "compensator/metrics.h"
 #include "io/files.h"
+#include "sim/scenario.h"
 
 namespace xmr::app {
 
@@ -37,13 +38,17 @@ void CheckThreads(int threads, const char* command);
 // The folder of the plot scripts, found relative to the running binary: <bin>/../share/xmrsim/
 // tools when installed, <build>/share/xmrsim/tools in the build tree; XMRSIM_TOOLS_DIR overrides.
 std::string ToolsDir();
+// The scenario of a run or simulate command: the file (or the built-in default) and then each
+// --set KEY=VALUE (the value as it would be written in the file); throws naming the option.
+sim::Scenario ScenarioOf(const std::string& file, const std::vector<std::string>& sets);
 // Runs `work`; a library error from inside the simulation (an ellipse fit, CVODE) is rethrown
 // with `where` (the scenario file) in front, so that every message names its input.
 void WithContext(const std::string& where, const std::function<void()>& work);
-// Runs a plot script with Debian's python3 (no shell), its last argument a temporary folder in
-// out_dir; then moves each of `outputs` (checked with CheckOutputPath(force)) into out_dir. A
-// missing matplotlib is a warning, not an error.
+// Runs a plot script with Debian's python3 (no shell), its last arguments a temporary folder in
+// out_dir and the format (png, svg, pdf); then moves each of `outputs` (checked with
+// CheckOutputPath(force)) into out_dir. A missing matplotlib is a warning, not an error.
 void Plot(const std::string& script, const std::vector<std::string>& args,
-          const std::string& out_dir, const std::vector<std::string>& outputs, bool force);
+          const std::string& out_dir, const std::vector<std::string>& outputs, bool force,
+          const std::string& format);
 
 }  // namespace xmr::app

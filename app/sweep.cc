@@ -68,7 +68,7 @@ int RunSweep(const SweepCommand& c, std::ostream& out) {
   OutputFolder folder(c.output_dir);  // removed again if this sweep made it and fails
   const std::string csv = (fs::path(c.output_dir) / "sweep.csv").string();
   const std::string resolved = (fs::path(c.output_dir) / "sweep_scenario.yaml").string();
-  const std::string plot = "hme_vs_" + PlotKeyName(axes.front().key) + ".png";
+  const std::string plot = "hme_vs_" + PlotKeyName(axes.front().key) + "." + c.plot_format;
   CheckOutputPath(csv, c.force);
   CheckOutputPath(resolved, c.force);
   CheckOutputPath((fs::path(c.output_dir) / plot).string(), c.force);
@@ -93,7 +93,7 @@ int RunSweep(const SweepCommand& c, std::ostream& out) {
     os << "\n" << ScenarioToYaml(base);
   });
   folder.Keep();
-  Plot("plot_sweep.py", {csv}, c.output_dir, {plot}, c.force);
+  Plot("plot_sweep.py", {csv}, c.output_dir, {plot}, c.force, c.plot_format);
   out << "swept " << total << " points with " << c.threads << " thread(s); wrote " << csv << "\n";
   return 0;
 }

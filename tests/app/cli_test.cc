@@ -289,6 +289,27 @@ TEST_F(SimCli, CompensateTakesRunOutputsAndKeepsTheInputsConvention) {
   EXPECT_LE(outside, 0.0);
 }
 
+// --set KEY=VALUE on run and simulate: the value as the scenario file would write it.
+TEST_F(SimCli, RunAndSimulateTakeSet) {
+  auto r =
+      Run("run " + Small() + " --set scale.distance_mm=0.9 --set seed=7 -o " + P("s") + " --quiet");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("distance 0.9 mm, seed 7"), std::string::npos) << r.out;
+  const auto j = nlohmann::json::parse(Slurp(dir_ / "s" / "report.json"));
+  EXPECT_NE(j["resolved_scenario"].get<std::string>().find("distance_mm: 0.9"), std::string::npos);
+  r = Run("simulate " + Small() + " --set motion.validation.profile=constant -o " + P("c.h5"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  ExpectError("run " + Small() + " --set scale.distance_mm=abc", "--set scale.distance_mm", "");
+  ExpectError("simulate " + Small() + " --set nokey=1 -o " + P("n.h5"), "--set nokey: unknown key",
+              P("n.h5"));
+  ExpectError("run --set distance", "expected KEY=VALUE", "");
+  // --version names the revision and the dependencies.
+  r = Run("--version");
+  EXPECT_EQ(r.code, 0);
+  for (const char* dep : {"Eigen", "SUNDIALS", "Ceres", "HDF5", "yaml-cpp", "CLI11"})
+    EXPECT_NE(r.out.find(dep), std::string::npos) << r.out;
+}
+
 TEST_F(SimCli, RunWritesReportDatasetAndPlots) {
   const auto r = Run("run " + Small() + " -o " + P("res"));
   ASSERT_EQ(r.code, 0) << r.err;
@@ -300,6 +321,9 @@ TEST_F(SimCli, RunWritesReportDatasetAndPlots) {
   if (std::system("/usr/bin/python3 -c 'import matplotlib, h5py' 2>/dev/null") == 0) {
     EXPECT_TRUE(fs::exists(dir_ / "res" / "error_vs_position.png"));
     EXPECT_TRUE(fs::exists(dir_ / "res" / "calibration.png"));
+    ASSERT_EQ(Run("run " + Small() + " -o " + P("pdf") + " --plot-format pdf --quiet").code, 0);
+    EXPECT_EQ(Slurp(dir_ / "pdf" / "calibration.pdf").substr(0, 5), "%PDF-");
+    EXPECT_FALSE(fs::exists(dir_ / "pdf" / "calibration.png"));
   }
 }
 
