@@ -27,7 +27,8 @@ void CheckHoldout(const std::string& path, const std::vector<double>& x,
 
 }  // namespace
 
-int RunCalibrate(const CalibrateCommand& c, std::ostream& out) {
+int RunCalibrate(const CalibrateCommand& c, std::ostream& json_out) {
+  std::ostream& out = c.json ? NullStream() : json_out;  // --json: the parameters alone
   const double period = c.format.Period();
   if (c.domains < 1)
     throw std::invalid_argument("--domains " + std::to_string(c.domains) + "; expected N >= 1");
@@ -154,12 +155,11 @@ int RunCalibrate(const CalibrateCommand& c, std::ostream& out) {
                                   "; try --mode feed_output");
     }
   }
-  WriteAtomically(c.output, c.force, [&](std::ostream& os) {
-    json pj = json::parse(ParamsToJson(sp, &s));
-    if (!refinement.is_null()) pj["refinement"] = refinement;
-    if (!model_selection.is_null()) pj["model_selection"] = model_selection;
-    os << pj.dump(2) << "\n";
-  });
+  json pj = json::parse(ParamsToJson(sp, &s));
+  if (!refinement.is_null()) pj["refinement"] = refinement;
+  if (!model_selection.is_null()) pj["model_selection"] = model_selection;
+  WriteAtomically(c.output, c.force, [&](std::ostream& os) { os << pj.dump(2) << "\n"; });
+  if (c.json) json_out << pj.dump(2) << "\n";
   out << s.BriefReport() << "wrote " << c.output << " (mode " << cmp::ToString(sp.mode) << ")\n";
   if (!s.compensable) {
     std::cerr << "xmrsim: " << c.input << ": " << s.verdict << "\n";

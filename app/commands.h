@@ -10,9 +10,13 @@
 
 namespace xmr::app {
 
-// Exit statuses: 0 ok; 2 an error (bad input or a failed file operation, one `xmrsim: error:`
-// line); 3 the log is not suitable (suitability) or not compensable (calibrate: the identity
-// model was written, see its verdict).
+// Exit statuses (one `xmrsim: error:` line for 1 and 2): 0 ok; 1 a runtime failure (a file
+// that cannot be read or written, a full disk, out of memory, the HDF5 library failing on a
+// file); 2 bad input (a command-line option, a scenario key, a log's or parameter file's
+// content, a limit); 3 the log is not suitable (suitability) or not compensable (calibrate: the
+// identity model was written, see its verdict).
+inline constexpr int kExitRuntimeError = 1;
+inline constexpr int kExitBadInput = 2;
 inline constexpr int kExitNotSuitable = 3;
 inline constexpr int kExitNotCompensable = 3;
 
@@ -24,7 +28,9 @@ struct LogFormat {
   std::string y_column = "y";     // sensor output
   double period_length_mm = 0.0;  // one period's length [mm], to report micrometres; 0 = none
   double max_samples = 1e7;       // refuse a log of more rows (bounded work)
+  std::string delimiter = ",";    // of CSV cells (one character; ";" for many Excel exports)
   double Period() const;          // validated; throws on an unknown unit
+  char Delimiter() const;         // validated; "tab" or "\t" for a tab
 };
 
 struct CalibrateCommand {
@@ -41,6 +47,7 @@ struct CalibrateCommand {
   std::string model = "plain";         // plain | position (needs a holdout)
   int common_mode_periods = 0;         // whole sweep: span of the common mode [periods]; 0 = auto
   double min_self_check_gain = 0.15;   // below it on the sweep: "not compensable", identity model
+  bool json = false;                   // print the written parameters (JSON) instead of text
   bool force = false;
   LogFormat format;
 };
@@ -49,6 +56,7 @@ struct CompensateCommand {
   std::string input, params, output;  // output: CSV, or HDF5 when it ends in .h5 / .hdf5
   bool force = false;                 // also replaces the input's own y_comp / e_hat columns
   bool wrap = false;                  // y_comp within [0, period) even when y is unwrapped
+  bool units_in_header = false;       // "y_comp [deg]" (input columns keep theirs either way)
   LogFormat format;
   int threads = 0;                             // 0 = every core
   size_t batch_min_samples = size_t{1} << 16;  // the blocked path from here on (same bits)
@@ -82,6 +90,7 @@ struct RunCommand {
   std::vector<std::string> sets;    // KEY=VALUE, applied after the file
   std::string output_dir;           // "" = print only
   std::string plot_format = "png";  // png | svg | pdf
+  bool json = false;                // print the report (JSON, as report.json) instead of text
   bool force = false;
   int threads = 1;       // across grain blocks; the same bits for any count
   bool progress = true;  // on a terminal only
@@ -106,6 +115,9 @@ struct SweepCommand {
   bool progress = true;
   double max_samples = 1e7, max_points = 1e5, max_grain_steps = 1e11;
 };
+
+// A stream that drops what it is given (text output under --json or -q).
+std::ostream& NullStream();
 
 // True after an HDF5 write failed: HDF5's clean-up at exit would crash, so main reports the
 // error and ends with _Exit.

@@ -79,14 +79,24 @@ int RunCompensate(const CompensateCommand& c, std::ostream& out) {
     WriteLogHdf5(c.output, c.force, "validation", cols, units,
                  "xmrsim compensate: " + c.input + " with " + c.params);
   } else {
+    // The input's delimiter, its columns (quoted again where needed, units as it gave them),
+    // then y_comp and e_hat, with units when asked or when the input's y had one.
+    const char d = c.format.Delimiter();
+    const bool units = c.units_in_header || !t.Unit(c.format.y_column).empty();
     WriteAtomically(c.output, c.force, [&](std::ostream& os) {
       for (size_t i = 0; i < t.header.size(); ++i)
-        if (keep[i]) os << t.header[i] << ",";
-      os << "y_comp,e_hat\n";
+        if (keep[i])
+          os << CsvCell(
+                    t.header[i] +
+                        (i < t.units.size() && !t.units[i].empty() ? " [" + t.units[i] + "]" : ""),
+                    d)
+             << d;
+      const std::string u = units ? " [" + sp.unit + "]" : "";
+      os << "y_comp" << u << d << "e_hat" << u << "\n";
       for (size_t r = 0; r < t.rows.size(); ++r) {
         for (size_t i = 0; i < t.rows[r].size(); ++i)
-          if (keep[i]) os << t.rows[r][i] << ",";
-        os << FormatDouble(yc[r]) << "," << FormatDouble(eh[r]) << "\n";
+          if (keep[i]) os << CsvCell(t.rows[r][i], d) << d;
+        os << FormatDouble(yc[r]) << d << FormatDouble(eh[r]) << "\n";
       }
     });
   }

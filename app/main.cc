@@ -1,8 +1,11 @@
 // xmrsim command line. The only translation unit that includes CLI11 (its header is slow).
 #include <glog/logging.h>
+#include <sys/resource.h>
 
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <exception>
 #include <iostream>
@@ -44,6 +47,8 @@ void AddFormat(CLI::App* app, xmr::app::LogFormat* f, bool with_x = true) {
       ->check(Finite(0, 1e12));
   if (with_x) app->add_option("--x-column", f->x_column, "reference column")->capture_default_str();
   app->add_option("--y-column", f->y_column, "sensor-output column")->capture_default_str();
+  app->add_option("--delimiter", f->delimiter, "CSV cell delimiter: one character, or tab")
+      ->capture_default_str();
   app->add_option("--max-samples", f->max_samples, "refuse a log of more rows (bounded memory)")
       ->check(Finite(1, 1e12))
       ->capture_default_str();
@@ -62,6 +67,10 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("xmrsim ") + xmr::kVersion + " (" +
                                         XMR_GIT_REVISION + ")\nbuilt with " XMR_DEPENDENCIES);
   app.require_subcommand(1);
+  bool quiet_all = false, verbose = false;
+  app.add_flag("-v,--verbose", verbose, "report the command's time and peak memory on stderr");
+  app.add_flag("-q,--quiet", quiet_all,
+               "no progress bars and no text on stdout (JSON asked for with --json still is)");
 
   CalibrateCommand cal;
   auto* c = app.add_subcommand("calibrate",
@@ -108,6 +117,7 @@ int main(int argc, char** argv) {
       ->check(Finite(-1e6, 1))
       ->capture_default_str();
   c->add_flag("--force", cal.force, "replace an existing output file");
+  c->add_flag("--json", cal.json, "print the parameters written (JSON) instead of the report");
   AddFormat(c, &cal.format);
 
   CompensateCommand comp;
@@ -120,6 +130,8 @@ int main(int argc, char** argv) {
       ->required();
   p->add_flag("--force", comp.force,
               "replace an existing output file, and the log's own y_comp and e_hat columns");
+  p->add_flag("--units-in-header", comp.units_in_header,
+              "write the unit into the new columns' headers, e.g. y_comp [deg]");
   p->add_flag("--wrap", comp.wrap,
               "y_comp within [0, period) even for an unwrapped y (default: as the input)");
   p->add_option("-j,--threads", comp.threads,
@@ -177,6 +189,7 @@ int main(int argc, char** argv) {
   r->add_option("-o,--output-dir", run.output_dir,
                 "folder for dataset.h5, report.json and plots (default: print only)");
   r->add_flag("--force", run.force, "replace existing output files");
+  r->add_flag("--json", run.json, "print the report (JSON, as report.json) instead of text");
   r->add_option("--plot-format", run.plot_format, "png, svg or pdf")
       ->check(CLI::IsMember({"png", "svg", "pdf"}))
       ->capture_default_str();
@@ -192,7 +205,7 @@ int main(int argc, char** argv) {
       ->check(Finite(1, 1e18))
       ->capture_default_str();
   bool run_quiet = false;
-  r->add_flag("--quiet", run_quiet, "no progress bar (drawn only on a terminal)");
+  r->add_flag("-q,--quiet", run_quiet, "no progress bar (drawn only on a terminal)");
 
   SimulateCommand simc;
   auto* m = app.add_subcommand("simulate", "simulate a scenario into an HDF5 dataset");
@@ -212,7 +225,7 @@ int main(int argc, char** argv) {
       ->check(Finite(1, 1e18))
       ->capture_default_str();
   bool sim_quiet = false;
-  m->add_flag("--quiet", sim_quiet, "no progress bar (drawn only on a terminal)");
+  m->add_flag("-q,--quiet", sim_quiet, "no progress bar (drawn only on a terminal)");
 
   SweepCommand sw;
   auto* w = app.add_subcommand("sweep",
@@ -238,7 +251,7 @@ int main(int argc, char** argv) {
       ->check(Finite(1, 1e9))
       ->capture_default_str();
   bool quiet = false;
-  w->add_flag("--quiet", quiet, "no progress bar (drawn only on a terminal)");
+  w->add_flag("-q,--quiet", quiet, "no progress bar (drawn only on a terminal)");
 
   try {
     app.parse(argc, argv);
@@ -254,43 +267,63 @@ int main(int argc, char** argv) {
     std::string sub;
     for (const auto* cmd : app.get_subcommands()) sub = " " + cmd->get_name();
     std::cerr << "xmrsim: error: " << e.what() << " (see xmrsim" << sub << " --help)\n";
-    return 2;
+    return kExitBadInput;
   }
   xmr::io::RemoveTemporaryFilesOnSignals();
+  // -q: text output goes nowhere; what --json asked for still goes to stdout.
+  std::ostream& text = quiet_all ? NullStream() : std::cout;
+  const auto start = std::chrono::steady_clock::now();
+  struct Report {  // -v: on every way out of the command
+    bool on;
+    std::chrono::steady_clock::time_point t0;
+    std::string name;
+    ~Report() {
+      if (!on) return;
+      rusage u{};
+      getrusage(RUSAGE_SELF, &u);
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::fprintf(stderr, "xmrsim: %s took %.3g s, peak memory %.1f MB\n", name.c_str(), s,
+                   static_cast<double>(u.ru_maxrss) / 1024.0);
+    }
+  } report{verbose, start,
+           app.get_subcommands().empty() ? "" : app.get_subcommands()[0]->get_name()};
   try {
-    if (*c) return RunCalibrate(cal, std::cout);
-    if (*p) return RunCompensate(comp, std::cout);
-    if (*h) return RunHme(hme, std::cout);
-    if (*s) return RunSuitability(suit, std::cout);
-    if (*x) return RunExportC(ex, std::cout);
+    if (*c) return RunCalibrate(cal, cal.json ? std::cout : text);
+    if (*p) return RunCompensate(comp, text);
+    if (*h) return RunHme(hme, hme.json ? std::cout : text);
+    if (*s) return RunSuitability(suit, suit.json ? std::cout : text);
+    if (*x) return RunExportC(ex, text);
     if (*r) {
-      run.progress = !run_quiet;
-      return RunScenario(run, std::cout);
+      run.progress = !run_quiet && !quiet_all;
+      return RunScenario(run, run.json ? std::cout : text);
     }
     if (*m) {
-      simc.progress = !sim_quiet;
-      return RunSimulate(simc, std::cout);
+      simc.progress = !sim_quiet && !quiet_all;
+      return RunSimulate(simc, text);
     }
     if (*w) {
-      sw.progress = !quiet;
-      return RunSweep(sw, std::cout);
+      sw.progress = !quiet && !quiet_all;
+      return RunSweep(sw, text);
     }
+  } catch (const std::invalid_argument& e) {  // bad input: a file's content, a key, an option
+    std::cerr << "xmrsim: error: " << e.what() << "\n";
+    return kExitBadInput;
   } catch (const std::bad_alloc&) {
     std::cerr << "xmrsim: error: out of memory: the input or scenario asks for more memory than "
                  "this machine has (see the limits in README.md)\n";
-    return 2;
+    return kExitRuntimeError;
   } catch (const std::length_error& e) {
     std::cerr << "xmrsim: error: an input asks for an array too large to hold (" << e.what()
               << "; see the limits in README.md)\n";
-    return 2;
-  } catch (const std::exception& e) {
+    return kExitBadInput;
+  } catch (const std::exception& e) {  // a file that cannot be read or written, a full disk
     std::cerr << "xmrsim: error: " << e.what() << "\n";
     if (MustEndWithoutCleanUp()) {  // HDF5's own clean-up at exit would crash (see there)
       std::cout.flush();
       std::cerr.flush();
-      std::_Exit(2);
+      std::_Exit(kExitRuntimeError);
     }
-    return 2;
+    return kExitRuntimeError;
   }
   return 0;
 }

@@ -82,7 +82,8 @@ json ReportJson(const Simulation& sim, const RunReport& r) {
 
 }  // namespace
 
-int RunScenario(const RunCommand& c, std::ostream& out) {
+int RunScenario(const RunCommand& c, std::ostream& json_out) {
+  std::ostream& out = c.json ? NullStream() : json_out;  // --json: the report alone
   namespace fs = std::filesystem;
   const Scenario sc = ScenarioOf(c.scenario, c.sets);
   const std::string where = c.scenario.empty() ? "scenario amr_default (built in)" : c.scenario;
@@ -139,6 +140,7 @@ int RunScenario(const RunCommand& c, std::ostream& out) {
     Plot("plot_run.py", {h5, report}, c.output_dir, plots, c.force, c.plot_format);
     out << "wrote " << h5 << ", " << report << " and plots in " << c.output_dir << "\n";
   }
+  if (c.json) json_out << ReportJson(sim, r).dump(2) << "\n";
   return 0;
 }
 

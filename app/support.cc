@@ -35,6 +35,14 @@ double LogFormat::Period() const {
   return period;
 }
 
+char LogFormat::Delimiter() const {
+  if (delimiter == "\\t" || delimiter == "tab") return '\t';
+  if (delimiter.size() != 1 || delimiter == "\"" || delimiter == "\n" || delimiter == "\r")
+    throw std::invalid_argument("--delimiter '" + Echo(delimiter) +
+                                "'; expected one character such as , ; or tab");
+  return delimiter[0];
+}
+
 std::string LineOf(const CsvTable& t, size_t idx) {
   return idx < t.line.size() ? t.path + ":" + std::to_string(t.line[idx]) : t.path;
 }
@@ -45,7 +53,16 @@ CsvTable LoadTable(const std::string& path, const char* segment, const LogFormat
   if (!(f.max_samples >= 1) || !(f.max_samples <= 1e12))
     throw std::invalid_argument("--max-samples " + FormatDouble(f.max_samples) +
                                 "; expected 1 to 1e12");
-  if (!IsHdf5Path(path)) return ReadCsv(path, static_cast<size_t>(f.max_samples));
+  if (!IsHdf5Path(path)) {
+    const CsvTable t = ReadCsv(path, static_cast<size_t>(f.max_samples), f.Delimiter());
+    // A unit in the header ("x [rad]") must be the one the command reads in.
+    for (const std::string& col : {f.x_column, f.y_column})
+      if (t.HasColumn(col) && !t.Unit(col).empty() && t.Unit(col) != f.unit)
+        throw std::invalid_argument(path + ": column '" + col + "' is in " + Echo(t.Unit(col)) +
+                                    " (its header) but --unit is " + f.unit +
+                                    "; expected the same unit");
+    return t;
+  }
   const Hdf5Log log = ReadHdf5Segment(path, segment);
   if (static_cast<double>(log.x.size()) > f.max_samples)
     throw std::invalid_argument(
@@ -130,6 +147,15 @@ sim::Scenario ScenarioOf(const std::string& file, const std::vector<std::string>
   }
   if (!sets.empty()) sim::ValidateScenario(s, "--set");
   return s;
+}
+
+std::ostream& NullStream() {
+  struct NullBuffer : std::streambuf {
+    int overflow(int c) override { return c; }
+  };
+  static NullBuffer buffer;
+  static std::ostream stream(&buffer);
+  return stream;
 }
 
 bool MustEndWithoutCleanUp() { return Hdf5WriteFailed(); }

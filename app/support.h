@@ -38,6 +38,7 @@ void CheckThreads(int threads, const char* command);
 // The folder of the plot scripts, found relative to the running binary: <bin>/../share/xmrsim/
 // tools when installed, <build>/share/xmrsim/tools in the build tree; XMRSIM_TOOLS_DIR overrides.
 std::string ToolsDir();
+
 // The scenario of a run or simulate command: the file (or the built-in default) and then each
 // --set KEY=VALUE (the value as it would be written in the file); throws naming the option.
 sim::Scenario ScenarioOf(const std::string& file, const std::vector<std::string>& sets);

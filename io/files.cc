@@ -27,19 +27,51 @@ std::string Trim(const std::string& s) {
   return s.substr(a, b - a);
 }
 
-std::vector<std::string> SplitCsvLine(const std::string& line) {
+// RFC 4180 cells: a cell in double quotes may hold the delimiter and "" for a quote; spaces
+// around a cell are dropped. A quoted cell that does not close on its line is refused.
+std::vector<std::string> SplitCsvLine(const std::string& line, char delimiter,
+                                      const std::string& path, size_t no) {
   std::vector<std::string> cells;
   std::string cur;
-  for (char c : line) {
-    if (c == ',') {
-      cells.push_back(Trim(cur));
+  bool quoted = false, was_quoted = false;
+  for (size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        cur += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        cur += c;
+      }
+    } else if (c == '"' && Trim(cur).empty()) {
+      quoted = was_quoted = true;
       cur.clear();
-    } else {
+    } else if (c == delimiter) {
+      cells.push_back(was_quoted ? cur : Trim(cur));
+      cur.clear();
+      was_quoted = false;
+    } else if (!(was_quoted && (c == ' ' || c == '\t' || c == '\r'))) {
       cur += c;
     }
   }
-  cells.push_back(Trim(cur));
+  if (quoted)
+    throw std::invalid_argument(path + ":" + std::to_string(no) +
+                                ": a quoted cell does not end on its line; expected one row per "
+                                "line");
+  cells.push_back(was_quoted ? cur : Trim(cur));
   return cells;
+}
+
+// "x [deg]" -> name "x", unit "deg"; a header cell without brackets has no unit.
+void SplitUnit(std::string* cell, std::string* unit) {
+  unit->clear();
+  if (cell->size() < 3 || cell->back() != ']') return;
+  const auto open = cell->rfind('[');
+  if (open == std::string::npos || open == 0) return;
+  *unit = Trim(cell->substr(open + 1, cell->size() - open - 2));
+  *cell = Trim(cell->substr(0, open));
 }
 
 // One line of at most `max` bytes (without the newline); false at the end of the stream.
@@ -159,16 +191,30 @@ std::vector<double> CsvTable::Numeric(const std::string& name) const {
   return v;
 }
 
-CsvTable ReadCsv(const std::string& path, size_t max_rows) {
+std::string CsvCell(const std::string& text, char delimiter) {
+  if (text.find_first_of(std::string("\"\r\n") + delimiter) == std::string::npos &&
+      (text.empty() || (text.front() != ' ' && text.back() != ' ')))
+    return text;
+  std::string q = "\"";
+  for (char c : text) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+std::string CsvTable::Unit(const std::string& name) const {
+  const size_t c = Column(name);
+  return c < units.size() ? units[c] : std::string();
+}
+
+CsvTable ReadCsv(const std::string& path, size_t max_rows, char delimiter) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec))
     throw std::invalid_argument(path + ": is a folder, expected a CSV file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError(path, "cannot open for reading");
-  return ParseCsv(in, path, max_rows);
+  return ParseCsv(in, path, max_rows, delimiter);
 }
 
-CsvTable ParseCsv(std::istream& in, const std::string& path, size_t max_rows) {
+CsvTable ParseCsv(std::istream& in, const std::string& path, size_t max_rows, char delimiter) {
   CsvTable t;
   t.path = path;
   std::string line;
@@ -178,8 +224,10 @@ CsvTable ParseCsv(std::istream& in, const std::string& path, size_t max_rows) {
     if (no == 1 && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);  // Excel's BOM
     const std::string s = Trim(line);
     if (s.empty() || s[0] == '#') continue;
-    auto cells = SplitCsvLine(line);
+    auto cells = SplitCsvLine(line, delimiter, path, no);
     if (t.header.empty()) {
+      t.units.resize(cells.size());
+      for (size_t i = 0; i < cells.size(); ++i) SplitUnit(&cells[i], &t.units[i]);
       t.header = cells;
       for (size_t i = 0; i < cells.size(); ++i) {
         if (cells[i].empty())

@@ -15,13 +15,16 @@ namespace xmr::io {
 // A CSV file with a header row; cells kept as text so that unknown columns pass through intact.
 struct CsvTable {
   std::string path;
-  std::vector<std::string> header;
+  std::vector<std::string> header;  // column names, a "[unit]" suffix split off into units
+  std::vector<std::string> units;   // per column; "" when the header gives none
   std::vector<std::vector<std::string>> rows;
   std::vector<size_t> line;  // 1-based file line of each row
 
   // Index of a column; throws std::invalid_argument naming the file and the columns present.
   size_t Column(const std::string& name) const;
   bool HasColumn(const std::string& name) const;
+  // The unit a header gave a column ("x [deg]" -> "deg"), "" when none.
+  std::string Unit(const std::string& name) const;
   // A column as finite numbers; throws naming file, line, column and the offending text.
   std::vector<double> Numeric(const std::string& name) const;
 };
@@ -32,11 +35,17 @@ inline constexpr size_t kMaxCsvRows = 10'000'000;
 inline constexpr size_t kMaxCsvLineBytes = 1 << 20;
 
 // Reads a comma-separated file with a header row. Blank lines and lines starting with '#' are
-// skipped; a UTF-8 byte-order mark (Excel) is dropped. Throws std::invalid_argument (unreadable,
-// empty, ragged row, duplicate column names, over the limits) naming file and line.
-CsvTable ReadCsv(const std::string& path, size_t max_rows = kMaxCsvRows);
+// skipped; a UTF-8 byte-order mark (Excel) is dropped; cells may be quoted (RFC 4180, within
+// one line); a header cell "name [unit]" names column `name` with that unit. Throws
+// std::invalid_argument (unreadable, empty, ragged row, duplicate column names, over the
+// limits) naming file and line.
+CsvTable ReadCsv(const std::string& path, size_t max_rows = kMaxCsvRows, char delimiter = ',');
 // The same from a stream; `name` stands for the file in messages.
-CsvTable ParseCsv(std::istream& in, const std::string& name, size_t max_rows = kMaxCsvRows);
+CsvTable ParseCsv(std::istream& in, const std::string& name, size_t max_rows = kMaxCsvRows,
+                  char delimiter = ',');
+// A cell for a CSV output: quoted (RFC 4180) when it holds the delimiter, a quote or a line
+// break, or starts or ends with a space.
+std::string CsvCell(const std::string& text, char delimiter = ',');
 
 // A value echoed in a message, cut to about 80 characters.
 std::string Echo(const std::string& text);

@@ -138,6 +138,63 @@ TEST_F(Cli, SuitabilityAndRun) {
   EXPECT_NE(r.code, 0);
 }
 
+// Excel-style logs: a byte-order mark, CRLF line ends, ';' cells, quoted cells holding the
+// delimiter and quotes, units in the header. Read as written; the output keeps the convention.
+TEST_F(Cli, ExcelStyleCsvLogsRoundTrip) {
+  const CsvTable cal = ReadCsv(P("cal.csv")), val = ReadCsv(P("val.csv"));
+  auto excel = [&](const CsvTable& t, const std::string& name) {
+    std::ofstream f(dir_ / name, std::ios::binary);
+    f << "\xEF\xBB\xBF\"x [deg]\";\"y [deg]\";note\r\n";
+    for (size_t r = 0; r < t.rows.size(); ++r)
+      f << t.rows[r][1] << ";\"" << t.rows[r][2] << "\";\"a; \"\"quoted\"\" note\"\r\n";
+  };
+  excel(cal, "cal_excel.csv");
+  excel(val, "val_excel.csv");
+  ASSERT_EQ(Run("calibrate " + P("cal.csv") + " -o " + P("p.json")).code, 0);
+  auto r = Run("calibrate " + P("cal_excel.csv") + " --delimiter ';' -o " + P("pe.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto a = nlohmann::json::parse(Slurp(dir_ / "p.json")),
+             b = nlohmann::json::parse(Slurp(dir_ / "pe.json"));
+  EXPECT_EQ(a["w"], b["w"]);  // the same numbers, whatever the file's dialect
+  r = Run("compensate " + P("val_excel.csv") + " --delimiter ';' --params " + P("pe.json") +
+          " -o " + P("out.csv"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const CsvTable out = ReadCsv(P("out.csv"), kMaxCsvRows, ';');
+  EXPECT_EQ(out.header, (std::vector<std::string>{"x", "y", "note", "y_comp", "e_hat"}));
+  EXPECT_EQ(out.Unit("y_comp"), "deg");  // the input's y had a unit: so do the new columns
+  EXPECT_EQ(out.rows[0][2], "a; \"quoted\" note");
+  ExpectError("hme " + P("val_excel.csv") + " --delimiter ';' --unit rad",
+              "column 'x' is in deg (its header) but --unit is rad", "");
+  ExpectError("hme " + P("val_excel.csv") + " --delimiter ';;'", "--delimiter ';;'", "");
+  std::ofstream(dir_ / "open.csv") << "x,y\n\"1,2\n";
+  ExpectError("hme " + P("open.csv"), "open.csv:2: a quoted cell does not end on its line", "");
+}
+
+// Every documented exit status (app/commands.h, README): 0 ok, 1 runtime failure, 2 bad
+// input, 3 not suitable; and -q, -v, --json.
+TEST_F(Cli, ExitStatusesQuietVerboseAndJson) {
+  EXPECT_EQ(Run("hme " + P("val.csv")).code, 0);
+  const auto unreadable = Run("hme " + P("missing.csv"));
+  EXPECT_EQ(unreadable.code, 1) << unreadable.err;  // the file cannot be read
+  EXPECT_EQ(unreadable.err.rfind("xmrsim: error: ", 0), 0u);
+  EXPECT_EQ(Run("hme " + P("val.csv") + " --grid-step -1").code, 2);  // an option
+  EXPECT_EQ(Run("hme").code, 2);                                      // CLI11: missing argument
+  EXPECT_EQ(Run("nosuchcommand").code, 2);
+  std::ofstream(dir_ / "bad.csv") << "x,y\n1,a\n";
+  EXPECT_EQ(Run("hme " + P("bad.csv")).code, 2);  // a log's content
+  EXPECT_EQ(Run("suitability " + P("cal.csv") + " --max-spread 1e-6").code, 3);
+  // -q: nothing on stdout; -v: time and memory on stderr; --json: JSON only, even with -q.
+  auto r = Run("-q calibrate " + P("cal.csv") + " -o " + P("q.json"));
+  EXPECT_EQ(r.code, 0);
+  EXPECT_TRUE(r.out.empty()) << r.out;
+  r = Run("-v hme " + P("val.csv"));
+  EXPECT_NE(r.err.find("xmrsim: hme took "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("peak memory"), std::string::npos) << r.err;
+  r = Run("-q calibrate " + P("cal.csv") + " --json --force -o " + P("q.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out), nlohmann::json::parse(Slurp(dir_ / "q.json")));
+}
+
 TEST_F(Cli, HelpForEverySubcommand) {
   for (const char* sub : {"calibrate", "compensate", "hme", "suitability", "run"}) {
     const auto r = Run(std::string(sub) + " --help");
@@ -303,6 +360,9 @@ TEST_F(SimCli, RunAndSimulateTakeSet) {
   ExpectError("simulate " + Small() + " --set nokey=1 -o " + P("n.h5"), "--set nokey: unknown key",
               P("n.h5"));
   ExpectError("run --set distance", "expected KEY=VALUE", "");
+  r = Run("run " + Small() + " --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(nlohmann::json::parse(r.out).contains("gain")) << r.out;  // JSON alone on stdout
   // --version names the revision and the dependencies.
   r = Run("--version");
   EXPECT_EQ(r.code, 0);

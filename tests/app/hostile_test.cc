@@ -237,7 +237,7 @@ TEST_F(Hostile, FullDiskKeepsTheOldFile) {
   const std::string full = cmd + " >" + P("o.txt") + " 2>" + P("e.txt");
   const int status = std::system(full.c_str());
   ASSERT_TRUE(WIFEXITED(status)) << status;
-  EXPECT_EQ(WEXITSTATUS(status), 2);
+  EXPECT_EQ(WEXITSTATUS(status), 1);  // a runtime failure, not bad input
   const std::string err = Slurp(dir_ / "e.txt");
   EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
   EXPECT_NE(err.find("old.h5: not enough room to write"), std::string::npos) << err;
@@ -256,7 +256,7 @@ TEST_F(Hostile, FullDiskKeepsTheOldFile) {
   const std::string err2 = Slurp(dir_ / "e.txt"), kept = Slurp(mnt / "old.h5");
   const bool clean = NoTemporaryFiles(mnt);
   umount(mnt.c_str());
-  EXPECT_TRUE(WIFEXITED(s2) && WEXITSTATUS(s2) == 2) << s2;
+  EXPECT_TRUE(WIFEXITED(s2) && WEXITSTATUS(s2) == 1) << s2;
   EXPECT_EQ(std::count(err2.begin(), err2.end(), '\n'), 1) << err2;
   EXPECT_NE(err2.find("not enough room to write"), std::string::npos) << err2;
   EXPECT_EQ(kept, "kept");
