@@ -140,15 +140,21 @@ MotionSamples MotionOf(const Scenario& s, double max_samples, bool estimate_only
   const int e_per_turn = s.sensor == sensor::BridgeKind::kAmr ? 2 : 1;
   const double period_m = s.period_length_m();
   m.time_s.resize(m.x_el_deg.size());
-  double time = 0;
+  // Time = travel x (seconds per electrical degree), the travel summed with Neumaier's
+  // compensation: sample k of a constant-speed move lands at k dt to the last bit, rather than
+  // drifting by a rounding per sample (0.6002777777777776 for 0.6002777777777778).
+  const double s_per_deg = s.field_source == FieldSourceKind::kScale
+                               ? period_m / (360.0 * s.speed_m_per_s)
+                               : 1.0 / (360.0 * e_per_turn * s.rotating_frequency_Hz);
+  double travel = 0, carry = 0;
   for (size_t k = 0; k < m.x_el_deg.size(); ++k) {
     if (k > 0) {
       const double d_el = std::abs(m.x_el_deg[k] - m.x_el_deg[k - 1]);
-      time += s.field_source == FieldSourceKind::kScale
-                  ? d_el / 360.0 * period_m / s.speed_m_per_s
-                  : d_el / (360.0 * e_per_turn) / s.rotating_frequency_Hz;
+      const double sum = travel + d_el;
+      carry += std::abs(travel) >= d_el ? (travel - sum) + d_el : (d_el - sum) + travel;
+      travel = sum;
     }
-    m.time_s[k] = time;
+    m.time_s[k] = (travel + carry) * s_per_deg;
   }
   return m;
 }

@@ -63,6 +63,12 @@ foreach(reader csv scenario params hdf5)
   endif()
 endforeach()
 
+# docs/using_data.md: its Python (and, where installed, Octave) recipe runs on a fresh dataset.
+add_test(NAME Docs.UsingDataRecipes
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/docs/run_recipes.sh $<TARGET_FILE:xmrsim>
+                 ${PROJECT_SOURCE_DIR}/docs/using_data.md)
+set_tests_properties(Docs.UsingDataRecipes PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT ${XMR_TEST_TIMEOUT})
+
 xmr_add_test(scale_test SOURCES scale/field_test.cc LIBS xmr::scale)
 xmr_add_test(sensor_test
   SOURCES sensor/stoner_wohlfarth_test.cc sensor/llg_test.cc sensor/jiles_atherton_test.cc

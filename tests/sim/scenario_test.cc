@@ -64,6 +64,22 @@ TEST(Motion, CountsThatDoNotFitAreRefused) {
   EXPECT_THROW(MotionOf(s, HUGE_VAL), std::invalid_argument);
 }
 
+// Time is the travel times seconds per degree, summed without drift: along the first leg of the
+// calibration sweep, t_k = |x_k - x_0| s/deg to a few ulps (a plain running sum drifts by one
+// rounding per sample).
+TEST(Motion, TimeDoesNotDriftAlongAMove) {
+  Scenario s = DefaultScenario();
+  s.calibration.step_deg = 360.0 / 7001.0;  // 43k steps that are not binary fractions
+  const MotionSamples m = MotionOf(s);
+  const double s_per_deg = s.period_length_m() / (360.0 * s.speed_m_per_s);
+  double worst = 0;
+  for (size_t k = 1; k < m.calibration / 2; ++k) {
+    const double exact = std::abs(m.x_el_deg[k] - m.x_el_deg[0]) * s_per_deg;
+    worst = std::max(worst, std::abs(m.time_s[k] - exact) / exact);
+  }
+  EXPECT_LT(worst, 1e-15);
+}
+
 TEST(Scenario, ResolvedYamlRoundTrips) {
   Scenario s = ParseScenario("scale:\n  distance_mm: 1.25\nfilm:\n  grains: 12\n", "s.yaml");
   EXPECT_DOUBLE_EQ(s.head.distance_m, 1.25e-3);
