@@ -232,7 +232,8 @@ int main(int argc, char** argv) {
                                "run a scenario over a grid of key values (sweep.csv and a plot)");
   w->add_option("scenario", sw.scenario, "scenario YAML")->required();
   w->add_option("--set", sw.sets,
-                "KEY=START:STOP:COUNT, e.g. scale.distance_mm=0.2:1.5:14 (repeatable)")
+                "KEY=START:STOP:COUNT, an axis of the grid, e.g. scale.distance_mm=0.2:1.5:14; "
+                "or KEY=VALUE, a fixed key (repeatable)")
       ->required();
   w->add_option("-j,--threads", sw.threads, "worker threads")->capture_default_str();
   w->add_option("-o,--output-dir", sw.output_dir, "folder for sweep.csv and the plot")->required();

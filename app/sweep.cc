@@ -53,12 +53,17 @@ std::string PlotKeyName(std::string key) {
 
 int RunSweep(const SweepCommand& c, std::ostream& out) {
   namespace fs = std::filesystem;
-  const sim::Scenario base = LoadScenario(c.scenario);
-  if (c.sets.empty())
+  // --set KEY=VALUE (no ':') fixes a key of the base scenario, as on run and simulate; each
+  // --set KEY=START:STOP:COUNT is an axis of the grid.
+  std::vector<std::string> fixed, ranges;
+  for (const auto& set : c.sets)
+    (set.find(':') == std::string::npos ? fixed : ranges).push_back(set);
+  const sim::Scenario base = ScenarioOf(c.scenario, fixed);
+  if (ranges.empty())
     throw std::invalid_argument("sweep: give at least one --set KEY=START:STOP:COUNT");
   CheckThreads(c.threads, "sweep");
   std::vector<sim::SweepAxis> axes;
-  for (const auto& set : c.sets) axes.push_back(ParseSet(set, base, c.max_points));
+  for (const auto& set : ranges) axes.push_back(ParseSet(set, base, c.max_points));
   sim::SweepLimits limits;
   limits.max_points = c.max_points;
   limits.max_samples = c.max_samples;

@@ -528,6 +528,14 @@ TEST_F(SimCli, SweepIsIdenticalForAnyThreadCount) {
   EXPECT_EQ(a, Slurp(dir_ / "s2" / "sweep.csv"));
   EXPECT_EQ(std::count(a.begin(), a.end(), '\n'), 7);  // header + 3 x 2 points
   EXPECT_TRUE(fs::exists(dir_ / "s1" / "sweep_scenario.yaml"));
+  // A fixed --set KEY=VALUE changes the base, not the grid.
+  auto r3 = Run("sweep " + sc + " --set scale.distance_mm=0.9:1.5:3 --set film.hard_fraction=0.2" +
+                " --quiet -o " + P("s3"));
+  ASSERT_EQ(r3.code, 0) << r3.err;
+  const std::string c3 = Slurp(dir_ / "s3" / "sweep.csv");
+  EXPECT_EQ(std::count(c3.begin(), c3.end(), '\n'), 4);  // header + 3 points
+  EXPECT_NE(Slurp(dir_ / "s3" / "sweep_scenario.yaml").find("hard_fraction: 0.2"),
+            std::string::npos);
 }
 
 TEST_F(SimCli, BadScenariosGiveOneClearErrorAndNoFile) {
