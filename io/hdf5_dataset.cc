@@ -514,8 +514,35 @@ bool ReadAll(int fd, void* data, size_t n) {
   return true;
 }
 
+#if defined(__SANITIZE_ADDRESS__)
+#define XMR_ADDRESS_SANITIZER 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define XMR_ADDRESS_SANITIZER 1
+#endif
+#endif
+
+// The child's memory: what it has, plus kHdf5ReaderMemoryBytes for the largest log the limits
+// allow (5 datasets of 10^8 doubles) and HDF5's buffers. Not under the address sanitizer, whose
+// shadow memory needs terabytes of address space.
+void BoundChildMemory() {
+#ifndef XMR_ADDRESS_SANITIZER
+  std::FILE* f = std::fopen("/proc/self/statm", "r");
+  unsigned long pages = 0;
+  if (!f) return;
+  const bool ok = std::fscanf(f, "%lu", &pages) == 1;
+  std::fclose(f);
+  if (!ok) return;
+  const double now = static_cast<double>(pages) * static_cast<double>(sysconf(_SC_PAGESIZE));
+  struct rlimit rl {};
+  rl.rlim_cur = rl.rlim_max = static_cast<rlim_t>(now + kHdf5ReaderMemoryBytes);
+  setrlimit(RLIMIT_AS, &rl);
+#endif
+}
+
 [[noreturn]] void ChildReads(int fd, const std::string& path, const std::string& segment) {
   alarm(static_cast<unsigned>(kHdf5ReadTimeoutSeconds));  // a file that makes HDF5 loop
+  BoundChildMemory();                                      // or allocate without end
   char tag = kOther;
   std::string message;
   try {

@@ -72,7 +72,8 @@ struct Hdf5Log {
   std::vector<double> x, y, y_comp, time, position;
 };
 // The file is parsed in a child process (fork): a crash, hang (over kHdf5ReadTimeoutSeconds) or
-// runaway allocation of the HDF5 library on a malformed file is an IoError naming the file.
+// runaway allocation (beyond kHdf5ReaderMemoryBytes) of the HDF5 library on a malformed file is
+// an IoError naming the file.
 // Throws std::invalid_argument for a file that is HDF5 but not a log (missing or mis-shaped
 // datasets, over the limits).
 Hdf5Log ReadHdf5Segment(const std::string& path, const std::string& segment);
@@ -80,6 +81,7 @@ Hdf5Log ReadHdf5Segment(const std::string& path, const std::string& segment);
 // the reader's own faults).
 Hdf5Log ReadHdf5SegmentInThisProcess(const std::string& path, const std::string& segment);
 constexpr int kHdf5ReadTimeoutSeconds = 120;
+constexpr double kHdf5ReaderMemoryBytes = 8.0 * (1ull << 30);  // beyond what the child has
 
 bool IsHdf5Path(const std::string& path);
 
