@@ -542,7 +542,7 @@ void BoundChildMemory() {
 
 [[noreturn]] void ChildReads(int fd, const std::string& path, const std::string& segment) {
   alarm(static_cast<unsigned>(kHdf5ReadTimeoutSeconds));  // a file that makes HDF5 loop
-  BoundChildMemory();                                      // or allocate without end
+  BoundChildMemory();                                     // or allocate without end
   char tag = kOther;
   std::string message;
   try {

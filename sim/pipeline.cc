@@ -104,8 +104,18 @@ double EstimateGrainSteps(const Scenario& s) {
   return EstimateSamples(s) * std::max(1, model.grains()) * cost;
 }
 
+void CheckSamples(const Scenario& s, double max_samples) {
+  const double est = EstimateSamples(s);
+  if (!(est <= max_samples))
+    throw std::invalid_argument(
+        "scenario '" + s.name + "': its motion asks for about " + WholeNumber(est) +
+        " samples (keys motion.calibration.* and motion.validation.*: span, step, moves, "
+        "cycles); the limit is " +
+        WholeNumber(max_samples) + " (raise it with --max-samples)");
+}
+
 void CheckWork(const Scenario& s, double max_samples, double max_grain_steps) {
-  MotionOf(s, max_samples, /*estimate_only=*/true);
+  CheckSamples(s, max_samples);
   const double steps = EstimateGrainSteps(s);
   if (!(steps <= max_grain_steps))
     throw std::invalid_argument(
@@ -116,16 +126,9 @@ void CheckWork(const Scenario& s, double max_samples, double max_grain_steps) {
         WholeNumber(max_grain_steps) + " (raise it with --max-grain-steps)");
 }
 
-MotionSamples MotionOf(const Scenario& s, double max_samples, bool estimate_only) {
-  const double est = EstimateSamples(s);
-  if (!(est <= max_samples))
-    throw std::invalid_argument(
-        "scenario '" + s.name + "': its motion asks for about " + WholeNumber(est) +
-        " samples (keys motion.calibration.* and motion.validation.*: span, step, moves, "
-        "cycles); the limit is " +
-        WholeNumber(max_samples) + " (raise it with --max-samples)");
+MotionSamples MotionOf(const Scenario& s, double max_samples) {
+  CheckSamples(s, max_samples);
   MotionSamples m;
-  if (estimate_only) return m;
   if (s.field_source == FieldSourceKind::kStep) {  // no calibration sweep: a time series
     for (int k = 0; k < s.step_samples; ++k) {
       m.x_el_deg.push_back(0.0);

@@ -82,9 +82,10 @@ struct MotionSamples {
   size_t calibration = 0;  // the first `calibration` samples are the sweep
 };
 // Throws std::invalid_argument when EstimateSamples exceeds max_samples.
-// With estimate_only, returns no samples after the check.
-MotionSamples MotionOf(const Scenario& scenario, double max_samples = kDefaultMaxSamples,
-                       bool estimate_only = false);
+MotionSamples MotionOf(const Scenario& scenario, double max_samples = kDefaultMaxSamples);
+// Throws std::invalid_argument (naming the keys, the estimate and the limit) when
+// EstimateSamples exceeds max_samples.
+void CheckSamples(const Scenario& scenario, double max_samples);
 // EncoderModel::FilmDescription of every film of the scenario's chip.
 std::vector<std::string> FilmDescriptions(const Scenario& scenario);
 

@@ -40,12 +40,6 @@ void CheckSweepLimits(const Scenario& base, const std::vector<SweepAxis>& axes,
       SetScenarioValue(&s, axes[a].key, v);
       where = axes[a].key + "=" + FormatDouble(v) + (where.empty() ? "" : ", ") + where;
     }
-    const double est = EstimateSamples(s);
-    if (!(est <= limits.max_samples))
-      throw std::invalid_argument("sweep: the point " + where + " asks for about " +
-                                  WholeNumber(est) + " samples; the limit is " +
-                                  WholeNumber(limits.max_samples) +
-                                  " per point (raise it with --max-samples)");
     try {
       CheckWork(s, limits.max_samples, limits.max_grain_steps);
     } catch (const std::invalid_argument& e) {

@@ -492,7 +492,7 @@ TEST_F(SimCli, HugeRunsAndSweepsAreRefusedUpFront) {
       << grid.err;
   auto step = Run("sweep " + sc + " --set motion.validation.step_deg=1e-9:1:2 -o " + P("sw"));
   EXPECT_EQ(step.code, 2);
-  EXPECT_NE(step.err.find("the point motion.validation.step_deg=1e-09 asks for about"),
+  EXPECT_NE(step.err.find("the point motion.validation.step_deg=1e-09: scenario"),
             std::string::npos)
       << step.err;
   EXPECT_FALSE(fs::exists(dir_ / "sw"));
