@@ -108,8 +108,11 @@ struct SimulateCommand {
 
 struct SweepCommand {
   std::string scenario, output_dir;
-  std::string plot_format = "png";  // png | svg | pdf
-  std::vector<std::string> sets;    // KEY=START:STOP:COUNT
+  std::string plot_format = "png";   // png | svg | pdf
+  std::vector<std::string> sets;     // KEY=START:STOP:COUNT, or KEY=VALUE (fixed)
+  std::vector<std::string> samples;  // KEY=DIST: normal(m,sd), lognormal(med,s), uniform, choice
+  long long count = 0;               // samples per grid point (with --sample)
+  long long seed = -1;               // of the samples; < 0: the scenario's seed
   int threads = 1;
   bool force = false;
   bool progress = true;

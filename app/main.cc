@@ -233,8 +233,14 @@ int main(int argc, char** argv) {
   w->add_option("scenario", sw.scenario, "scenario YAML")->required();
   w->add_option("--set", sw.sets,
                 "KEY=START:STOP:COUNT, an axis of the grid, e.g. scale.distance_mm=0.2:1.5:14; "
-                "or KEY=VALUE, a fixed key (repeatable)")
-      ->required();
+                "or KEY=VALUE, a fixed key (repeatable)");
+  w->add_option("--sample", sw.samples,
+                "KEY=DIST, a tolerance: normal(mean,sd), lognormal(median,sigma), uniform(lo,hi) "
+                "or choice(a,b,...) (repeatable; zipped, crossed with the --set grid)");
+  w->add_option("--count", sw.count, "samples per grid point (with --sample)")
+      ->check(CLI::Range(1LL, 100000000LL));
+  w->add_option("--seed", sw.seed, "seed of the samples (default: the scenario's seed)")
+      ->check(CLI::NonNegativeNumber);
   w->add_option("-j,--threads", sw.threads, "worker threads")->capture_default_str();
   w->add_option("-o,--output-dir", sw.output_dir, "folder for sweep.csv and the plot")->required();
   w->add_flag("--force", sw.force, "replace existing output files");

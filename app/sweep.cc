@@ -59,11 +59,37 @@ int RunSweep(const SweepCommand& c, std::ostream& out) {
   for (const auto& set : c.sets)
     (set.find(':') == std::string::npos ? fixed : ranges).push_back(set);
   const sim::Scenario base = ScenarioOf(c.scenario, fixed);
-  if (ranges.empty())
-    throw std::invalid_argument("sweep: give at least one --set KEY=START:STOP:COUNT");
+  if (ranges.empty() && c.samples.empty())
+    throw std::invalid_argument(
+        "sweep: give at least one --set KEY=START:STOP:COUNT or --sample KEY=DIST");
   CheckThreads(c.threads, "sweep");
   std::vector<sim::SweepAxis> axes;
   for (const auto& set : ranges) axes.push_back(ParseSet(set, base, c.max_points));
+  // --sample KEY=DIST: a production lot's tolerances, `count` draws crossed with the grid.
+  if (!c.samples.empty() && c.count < 1)
+    throw std::invalid_argument("--sample needs --count N (the samples per grid point)");
+  if (c.samples.empty() && c.count != 0)
+    throw std::invalid_argument("--count without --sample; expected --sample KEY=DIST");
+  if (!(static_cast<double>(c.count) <= c.max_points))
+    throw std::invalid_argument("--count " + std::to_string(c.count) + "; the limit is " +
+                                WholeNumber(c.max_points) + " points (raise it with --max-points)");
+  const uint64_t seed = c.seed >= 0 ? static_cast<uint64_t>(c.seed) : base.seed;
+  for (size_t j = 0; j < c.samples.size(); ++j) {
+    const std::string& spec = c.samples[j];
+    const auto eq = spec.find('=');
+    if (eq == std::string::npos || eq == 0)
+      throw std::invalid_argument("--sample '" + Echo(spec) +
+                                  "'; expected KEY=DIST, e.g. "
+                                  "scale.distance_mm=normal(1.3,0.05)");
+    sim::SweepAxis a;
+    a.key = spec.substr(0, eq);
+    a.sampled = true;
+    a.values = sim::SampleDistribution::Parse(spec.substr(eq + 1), "--sample " + a.key)
+                   .Draw(static_cast<size_t>(c.count), seed, j);
+    sim::Scenario probe = base;
+    sim::SetScenarioValue(&probe, a.key, a.values.front());  // unknown keys fail here
+    axes.push_back(std::move(a));
+  }
   sim::SweepLimits limits;
   limits.max_points = c.max_points;
   limits.max_samples = c.max_samples;
@@ -94,7 +120,9 @@ int RunSweep(const SweepCommand& c, std::ostream& out) {
   });
   WriteAtomically(resolved, c.force, [&](std::ostream& os) {
     os << "# the resolved base scenario of this sweep; swept:";
-    for (const auto& set : c.sets) os << " " << set;
+    for (const auto& set : c.sets) os << " --set " << set;
+    for (const auto& spec : c.samples) os << " --sample " << spec;
+    if (!c.samples.empty()) os << " --count " << c.count << " --seed " << seed;
     os << "\n" << ScenarioToYaml(base);
   });
   folder.Keep();

@@ -3,23 +3,122 @@
 #include <cmath>
 #include <limits>
 #include <mutex>
+#include <random>
 #include <stdexcept>
 
 #include "common/format.h"
 #include "common/parallel.h"
+#include "common/random.h"
 #include "sim/pipeline.h"
 
 namespace xmr::sim {
 
 size_t SweepSize(const std::vector<SweepAxis>& axes) {
-  size_t total = 1;
+  size_t total = 1, samples = 0;
   for (const auto& a : axes) {
     if (a.values.empty()) throw std::invalid_argument("sweep axis '" + a.key + "' has no values");
+    if (a.sampled) {
+      if (samples != 0 && samples != a.values.size())
+        throw std::invalid_argument("sweep: the sampled keys hold different counts");
+      samples = a.values.size();
+      continue;
+    }
     if (total > std::numeric_limits<size_t>::max() / a.values.size())
       throw std::invalid_argument("sweep: the grid has more points than can be counted");
     total *= a.values.size();
   }
-  return total;
+  if (samples > 0 && total > std::numeric_limits<size_t>::max() / samples)
+    throw std::invalid_argument("sweep: the grid has more points than can be counted");
+  return samples > 0 ? total * samples : total;
+}
+
+std::vector<double> SweepPointValues(const std::vector<SweepAxis>& axes, size_t i) {
+  std::vector<double> v(axes.size());
+  size_t samples = 0;
+  for (const auto& a : axes)
+    if (a.sampled) samples = a.values.size();
+  const size_t sample = samples > 0 ? i % samples : 0;
+  size_t rem = samples > 0 ? i / samples : i;
+  for (size_t a = axes.size(); a-- > 0;) {
+    if (axes[a].sampled) {
+      v[a] = axes[a].values[sample];
+      continue;
+    }
+    v[a] = axes[a].values[rem % axes[a].values.size()];
+    rem /= axes[a].values.size();
+  }
+  return v;
+}
+
+SampleDistribution SampleDistribution::Parse(const std::string& text, const std::string& where) {
+  const auto open = text.find('(');
+  const std::string name = text.substr(0, open);
+  SampleDistribution d;
+  size_t want = 2;
+  if (name == "normal")
+    d.kind = Kind::kNormal;
+  else if (name == "lognormal")
+    d.kind = Kind::kLognormal;
+  else if (name == "uniform")
+    d.kind = Kind::kUniform;
+  else if (name == "choice")
+    d.kind = Kind::kChoice, want = 0;
+  else
+    throw std::invalid_argument(where + ": '" + text +
+                                "'; expected normal(mean,sd), lognormal(median,sigma), "
+                                "uniform(lo,hi) or choice(a,b,...)");
+  if (open == std::string::npos || text.back() != ')')
+    throw std::invalid_argument(where + ": '" + text + "'; expected " + name + "(...)");
+  std::string inner = text.substr(open + 1, text.size() - open - 2);
+  size_t pos = 0;
+  while (pos <= inner.size()) {
+    const size_t comma = std::min(inner.find(',', pos), inner.size());
+    const std::string cell = inner.substr(pos, comma - pos);
+    char* end = nullptr;
+    const double v = std::strtod(cell.c_str(), &end);
+    if (cell.empty() || end != cell.c_str() + cell.size() || !std::isfinite(v))
+      throw std::invalid_argument(where + ": '" + cell + "' in '" + text +
+                                  "' is not a finite number");
+    d.params.push_back(v);
+    pos = comma + 1;
+  }
+  if ((want > 0 && d.params.size() != want) || d.params.empty() || d.params.size() > 1000)
+    throw std::invalid_argument(where + ": '" + text + "' has " + std::to_string(d.params.size()) +
+                                " numbers; expected " +
+                                (want > 0 ? std::to_string(want) : std::string("1 to 1000")));
+  if ((d.kind == Kind::kNormal || d.kind == Kind::kLognormal) && !(d.params[1] >= 0))
+    throw std::invalid_argument(where + ": '" + text + "': the spread must be >= 0");
+  if (d.kind == Kind::kLognormal && !(d.params[0] > 0))
+    throw std::invalid_argument(where + ": '" + text + "': the median must be > 0");
+  if (d.kind == Kind::kUniform && !(d.params[1] >= d.params[0]))
+    throw std::invalid_argument(where + ": '" + text + "': expected lo <= hi");
+  return d;
+}
+
+std::vector<double> SampleDistribution::Draw(size_t count, uint64_t seed, uint64_t stream) const {
+  std::seed_seq seq{static_cast<uint32_t>(seed), static_cast<uint32_t>(seed >> 32),
+                    static_cast<uint32_t>(stream), 0x5a4d504cu};
+  std::mt19937_64 rng(seq);
+  std::vector<double> v(count);
+  for (auto& x : v) {
+    switch (kind) {
+      case Kind::kNormal:
+        x = params[0] + params[1] * StandardNormal(rng);
+        break;
+      case Kind::kLognormal:
+        x = params[0] * std::exp(params[1] * StandardNormal(rng));
+        break;
+      case Kind::kUniform:
+        x = params[0] + (params[1] - params[0]) * UnitFromBits(rng());
+        break;
+      case Kind::kChoice:
+        x = params[std::min(
+            params.size() - 1,
+            static_cast<size_t>(UnitFromBits(rng()) * static_cast<double>(params.size())))];
+        break;
+    }
+  }
+  return v;
 }
 
 void CheckSweepLimits(const Scenario& base, const std::vector<SweepAxis>& axes,
@@ -32,13 +131,11 @@ void CheckSweepLimits(const Scenario& base, const std::vector<SweepAxis>& axes,
   // Every point's work, estimated before any is done.
   for (size_t i = 0; i < total; ++i) {
     Scenario s = base;
-    size_t rem = i;
+    const std::vector<double> values = SweepPointValues(axes, i);
     std::string where;
-    for (size_t a = axes.size(); a-- > 0;) {
-      const double v = axes[a].values[rem % axes[a].values.size()];
-      rem /= axes[a].values.size();
-      SetScenarioValue(&s, axes[a].key, v);
-      where = axes[a].key + "=" + FormatDouble(v) + (where.empty() ? "" : ", ") + where;
+    for (size_t a = 0; a < axes.size(); ++a) {
+      SetScenarioValue(&s, axes[a].key, values[a]);
+      where += (where.empty() ? "" : ", ") + axes[a].key + "=" + FormatDouble(values[a]);
     }
     try {
       CheckWork(s, limits.max_samples, limits.max_grain_steps);
@@ -58,12 +155,7 @@ std::vector<SweepPoint> RunSweep(const Scenario& base, const std::vector<SweepAx
   size_t done = 0;
   ParallelForEach(total, threads, [&](size_t i) {
     SweepPoint& pt = points[i];
-    pt.values.resize(axes.size());
-    size_t rem = i;
-    for (size_t a = axes.size(); a-- > 0;) {
-      pt.values[a] = axes[a].values[rem % axes[a].values.size()];
-      rem /= axes[a].values.size();
-    }
+    pt.values = SweepPointValues(axes, i);
     try {
       Scenario s = base;
       for (size_t a = 0; a < axes.size(); ++a) SetScenarioValue(&s, axes[a].key, pt.values[a]);

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -16,7 +17,25 @@ namespace xmr::sim {
 struct SweepAxis {
   std::string key;             // a scenario key, e.g. "scale.distance_mm"
   std::vector<double> values;  // in the key's unit
+  // A sampled key (a production lot's tolerance): the sampled axes are not crossed with each
+  // other but zipped (sample j takes value j of each), and the samples are crossed with the grid.
+  bool sampled = false;
 };
+
+// A tolerance distribution of a sampled key: normal(mean, sd), lognormal(median, sigma),
+// uniform(lo, hi) or choice(a, b, ...).
+struct SampleDistribution {
+  enum class Kind { kNormal, kLognormal, kUniform, kChoice } kind = Kind::kNormal;
+  std::vector<double> params;
+  // Parses "normal(1.3,0.1)"; throws std::invalid_argument naming `where`.
+  static SampleDistribution Parse(const std::string& text, const std::string& where);
+  // `count` draws from the stream `stream` of `seed` (one stream per sampled key): the same
+  // values on every machine (mt19937_64, UnitFromBits, StandardNormal of common/random.h).
+  std::vector<double> Draw(size_t count, uint64_t seed, uint64_t stream) const;
+};
+
+// The values of every axis at point i (the last grid axis varies fastest, then the sample).
+std::vector<double> SweepPointValues(const std::vector<SweepAxis>& axes, size_t i);
 
 struct SweepPoint {
   std::vector<double> values;                            // one per axis
@@ -24,8 +43,9 @@ struct SweepPoint {
   std::string status = "ok";  // or "not_compensated" (RunReport::status), or "error: ..."
 };
 
-// Points of the grid (the product of the axis sizes); throws std::invalid_argument if an axis
-// is empty or the product overflows.
+// Points of the grid (the product of the grid axes' sizes, times the samples when there are
+// sampled axes, which must all hold the same count); throws std::invalid_argument if an axis
+// is empty, the sampled counts differ or the product overflows.
 size_t SweepSize(const std::vector<SweepAxis>& axes);
 
 // The most points a sweep may have by default.

@@ -75,7 +75,8 @@ xmr_add_test(sensor_test
           sensor/bridge_test.cc
   LIBS xmr::sensor xmr::scale)
 xmr_add_test(film_dynamics_test SOURCES dynamics/film_dynamics_test.cc LIBS xmr::dynamics)
-xmr_add_test(scenario_test SOURCES sim/scenario_test.cc sim/encoder_test.cc LIBS xmr::sim xmr::io)
+xmr_add_test(scenario_test SOURCES sim/scenario_test.cc sim/encoder_test.cc sim/sweep_test.cc
+             LIBS xmr::sim xmr::io)
 target_compile_definitions(scenario_test PRIVATE XMR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 xmr_add_test(regression_test SOURCES regression/scenarios_test.cc
              LIBS xmr::sim xmr::io nlohmann_json::nlohmann_json)

@@ -36,7 +36,7 @@ def main(csv_path, out_dir, fmt="png"):
     groups = sorted({r[second] for r in rows}, key=float) if second else [None]
     fig, a = plt.subplots(figsize=(7.5, 4.5))
     for gi, g in enumerate(groups):
-        sel = [r for r in rows if second is None or r[second] == g]
+        sel = sorted((r for r in rows if second is None or r[second] == g), key=lambda r: float(r[key]))
         ok = [r for r in sel if r["status"] == "ok"]
         rated = [r for r in sel if r["hme_before"] not in ("", "nan")]
         tag = "" if second is None else f", {second.rsplit('.', 1)[-1]} = {float(g):g}"

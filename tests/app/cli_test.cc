@@ -528,6 +528,27 @@ TEST_F(SimCli, SweepIsIdenticalForAnyThreadCount) {
   EXPECT_EQ(a, Slurp(dir_ / "s2" / "sweep.csv"));
   EXPECT_EQ(std::count(a.begin(), a.end(), '\n'), 7);  // header + 3 x 2 points
   EXPECT_TRUE(fs::exists(dir_ / "s1" / "sweep_scenario.yaml"));
+  // Sampled keys (a lot): grid x count rows, the same for any thread count, values as drawn.
+  const std::string lot =
+      " --set scale.distance_mm=0.9:1.5:2 --sample "
+      "'film.hard_fraction=uniform(0.05,0.15)' --count 3 --seed 11 --quiet";
+  ASSERT_EQ(Run("sweep " + sc + lot + " -j 1 -o " + P("l1")).code, 0);
+  auto l2 = Run("sweep " + sc + lot + " -j 2 -o " + P("l2"));
+  ASSERT_EQ(l2.code, 0) << l2.err;
+  const std::string l = Slurp(dir_ / "l1" / "sweep.csv");
+  EXPECT_EQ(l, Slurp(dir_ / "l2" / "sweep.csv"));
+  EXPECT_EQ(std::count(l.begin(), l.end(), '\n'), 7);  // header + 2 x 3
+  const CsvTable lt = ReadCsv(P("l1/sweep.csv"));
+  for (double v : lt.Numeric("film.hard_fraction")) {
+    EXPECT_GE(v, 0.05);
+    EXPECT_LT(v, 0.15);
+  }
+  EXPECT_NE(Slurp(dir_ / "l1" / "sweep_scenario.yaml").find("--count 3 --seed 11"),
+            std::string::npos);
+  ExpectError("sweep " + sc + " --sample 'film.hard_fraction=uniform(0,1)' -o " + P("l3"),
+              "--sample needs --count", P("l3"));
+  ExpectError("sweep " + sc + " --sample 'film.hard_fraction=gauss(0,1)' --count 2 -o " + P("l3"),
+              "--sample film.hard_fraction: 'gauss(0,1)'", P("l3"));
   // A fixed --set KEY=VALUE changes the base, not the grid.
   auto r3 = Run("sweep " + sc + " --set scale.distance_mm=0.9:1.5:3 --set film.hard_fraction=0.2" +
                 " --quiet -o " + P("s3"));
