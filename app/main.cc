@@ -39,6 +39,18 @@ CLI::Validator Finite(double lo, double hi) {
       "NUMBER", "finite");
 }
 
+// The bounded-work options of the commands that simulate (README, "Limits").
+void AddWorkLimits(CLI::App* app, double* max_samples, double* max_grain_steps) {
+  app->add_option("--max-samples", *max_samples,
+                  "refuse a motion of more samples (about 1.2 GB per 10^7 samples in memory)")
+      ->check(Finite(1, 1e12))
+      ->capture_default_str();
+  app->add_option("--max-grain-steps", *max_grain_steps,
+                  "refuse more grain updates (samples x grains; 10^11 is about 30 min on a core)")
+      ->check(Finite(1, 1e18))
+      ->capture_default_str();
+}
+
 void AddFormat(CLI::App* app, xmr::app::LogFormat* f, bool with_x = true) {
   app->add_option("--unit", f->unit, "unit of the x and y columns: deg, rad, mm, um, m")
       ->capture_default_str();
@@ -196,14 +208,7 @@ int main(int argc, char** argv) {
   r->add_option("-j,--threads", run.threads,
                 "threads across the film's grains (the same dataset for any count)")
       ->capture_default_str();
-  r->add_option("--max-samples", run.max_samples,
-                "refuse a motion of more samples (about 1.2 GB per 10^7 samples in memory)")
-      ->check(Finite(1, 1e12))
-      ->capture_default_str();
-  r->add_option("--max-grain-steps", run.max_grain_steps,
-                "refuse more grain updates (samples x grains; 10^11 is about 30 min on a core)")
-      ->check(Finite(1, 1e18))
-      ->capture_default_str();
+  AddWorkLimits(r, &run.max_samples, &run.max_grain_steps);
   bool run_quiet = false;
   r->add_flag("-q,--quiet", run_quiet, "no progress bar (drawn only on a terminal)");
 
@@ -217,13 +222,7 @@ int main(int argc, char** argv) {
   m->add_option("-j,--threads", simc.threads,
                 "threads across the film's grains (the same dataset for any count)")
       ->capture_default_str();
-  m->add_option("--max-samples", simc.max_samples, "refuse a motion of more samples")
-      ->check(Finite(1, 1e12))
-      ->capture_default_str();
-  m->add_option("--max-grain-steps", simc.max_grain_steps,
-                "refuse more grain updates (samples x grains; 10^11 is about 30 min on a core)")
-      ->check(Finite(1, 1e18))
-      ->capture_default_str();
+  AddWorkLimits(m, &simc.max_samples, &simc.max_grain_steps);
   bool sim_quiet = false;
   m->add_flag("-q,--quiet", sim_quiet, "no progress bar (drawn only on a terminal)");
 
@@ -247,13 +246,7 @@ int main(int argc, char** argv) {
   w->add_option("--plot-format", sw.plot_format, "png, svg or pdf")
       ->check(CLI::IsMember({"png", "svg", "pdf"}))
       ->capture_default_str();
-  w->add_option("--max-samples", sw.max_samples, "refuse a point whose motion has more samples")
-      ->check(Finite(1, 1e12))
-      ->capture_default_str();
-  w->add_option("--max-grain-steps", sw.max_grain_steps,
-                "refuse a point of more grain updates (samples x grains)")
-      ->check(Finite(1, 1e18))
-      ->capture_default_str();
+  AddWorkLimits(w, &sw.max_samples, &sw.max_grain_steps);  // per point
   w->add_option("--max-points", sw.max_points, "refuse a grid of more points")
       ->check(Finite(1, 1e9))
       ->capture_default_str();
