@@ -3,4 +3,4 @@
 # HME before compensation rises as the scale's field weakens with distance.
 name: amr_distance_sweep
 film:
-  hard_grains: 512
+  hard_grains: 4096

@@ -8,7 +8,7 @@ scale:
   thickness_mm: 0.5
   distance_mm: 0.45
 film:
-  hard_grains: 256
+  hard_grains: 2048
 bridge:
   tmr_ratio: 1.0
   free_layer_coupling_mT: 1.0

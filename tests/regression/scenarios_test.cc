@@ -12,6 +12,7 @@
 #include "io/scenario_yaml.h"
 #include "sim/pipeline.h"
 #include "sim/scenario.h"
+#include "sim/sweep.h"
 
 namespace xmr::sim {
 using namespace xmr::io;
@@ -75,6 +76,13 @@ TEST(Physics, AmrDefaultGainsAtLeastEightyPercent) {
   EXPECT_GE(RunScenario("amr_default").gain, 0.80);
 }
 
+// Issue 13: where the TMR free layer's coupling makes the hysteresis width vary over the period,
+// the position-modulated model (a candidate in tmr_position) reaches 75%.
+TEST(Physics, TmrWithThePositionModelGainsAtLeastSeventyFivePercent) {
+  EXPECT_GE(RunScenario("tmr_position").gain, 0.75);
+  EXPECT_GT(RunScenario("tmr_position").gain, RunScenario("tmr_default").gain);
+}
+
 TEST(Physics, TmrGainsLessThanAmrBecauseItsHysteresisIsLessUniform) {
   const Result& amr = RunScenario("amr_default");
   const Result& tmr = RunScenario("tmr_default");
@@ -100,6 +108,34 @@ TEST(Physics, HmeBeforeRisesWithSensingDistanceAndSpansThePapersRange) {
   // About 0.1 to 10 electrical degrees across plausible parameters.
   EXPECT_LE(lowest, 0.1);
   EXPECT_GE(RunScenario("rotating_weak_field").before, 5.0);
+}
+
+// Issue 13's promise on the project's headline study: over amr_distance_sweep from 0.2 to 1.5 mm
+// (14 distances) the compensator never makes the error worse (a point it cannot help is
+// not_compensated, gain 0), the plain model gains 60% or more on average, and with the position
+// model as a candidate (kept only where it wins on held-out data) 70% or more.
+TEST(Physics, DistanceSweepIsNeverMadeWorseAndMeetsTheGainTargets) {
+  const Scenario base =
+      LoadScenario(std::string(XMR_SOURCE_DIR) + "/scenarios/amr_distance_sweep.yaml");
+  SweepAxis axis{"scale.distance_mm", {}};
+  for (int i = 0; i < 14; ++i) axis.values.push_back(0.2 + 0.1 * i);
+  for (const char* model : {"plain", "position"}) {
+    Scenario s = base;
+    s.model = model;
+    const std::vector<SweepPoint> points = RunSweep(s, {axis}, 2);
+    ASSERT_EQ(points.size(), 14u);
+    double sum = 0;
+    for (const SweepPoint& p : points) {
+      std::printf("[ measured ] %s model, %.1f mm: HME %.4g -> %.4g deg, gain %.3f (%s)\n", model,
+                  p.values[0], p.hme_before, p.hme_after, p.gain, p.status.c_str());
+      ASSERT_TRUE(p.status == "ok" || p.status == "not_compensated")
+          << model << " at " << p.values[0] << " mm: " << p.status;
+      EXPECT_GE(p.gain, 0.0) << model << " model made the error worse at " << p.values[0] << " mm";
+      EXPECT_LE(p.hme_after, p.hme_before) << model << " at " << p.values[0] << " mm";
+      sum += p.gain;
+    }
+    EXPECT_GE(sum / 14, std::string(model) == "plain" ? 0.60 : 0.70) << model << " model";
+  }
 }
 
 }  // namespace
