@@ -79,6 +79,7 @@ int RunCalibrate(const CalibrateCommand& c, std::ostream& json_out) {
     if (c.refine) throw std::invalid_argument("--model position and --refine cannot be combined");
     cmp::CalibrationOptions op = o;
     op.position_model = true;
+    op.modulation_order = c.modulation_order;
     const cmp::CalibrationSummary ps = cmp::Calibrate(x, y, op);
     const CsvTable h = LoadTable(c.holdout, "validation", c.format);
     const auto hx = h.Numeric(c.format.x_column), hy = h.Numeric(c.format.y_column);
@@ -98,7 +99,8 @@ int RunCalibrate(const CalibrateCommand& c, std::ostream& json_out) {
     if (keep) sp.params = ps.params;
     model_selection = {{"holdout", c.holdout},
                        {"holdout_hme_plain", h_plain},
-                       {"chose", keep ? "position" : "plain"}};
+                       {"chose", keep ? "position" : "plain"},
+                       {"modulation_order", c.modulation_order}};
     if (std::isfinite(h_pos)) model_selection["holdout_hme_position"] = h_pos;
     if (!ps.success) model_selection["position_failed"] = ps.message;
     out << "position model: held-out HME plain " << h_plain << ", position "

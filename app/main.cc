@@ -118,6 +118,10 @@ int main(int argc, char** argv) {
                 "kept only when it beats plain on --holdout)")
       ->check(CLI::IsMember({"plain", "position"}))
       ->capture_default_str();
+  c->add_option("--modulation-order", cal.modulation_order,
+                "with --model position: harmonics of the period in the weights' Fourier series")
+      ->check(CLI::Range(1, 16))
+      ->capture_default_str();
   c->add_option("--common-mode-period", cal.common_mode_periods,
                 "span of the common-mode error in periods (0 = auto: 2 when it cuts the fit "
                 "residual by over 10%, as an AMR log's pole-pair error does; else 1)")

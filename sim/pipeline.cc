@@ -291,6 +291,7 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
                                   "'compensator.refine' = true cannot be combined");
     cmp::CalibrationOptions cp = co;
     cp.position_model = true;
+    cp.modulation_order = s.modulation_order;
     const cmp::CalibrationSummary pos =
         cmp::Calibrate(sim->calibration.x_deg, sim->calibration.y_deg, cp);
     // Both candidates compensate the whole log, as the encoder would; the first half of the

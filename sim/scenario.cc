@@ -410,6 +410,8 @@ const std::vector<Key>& Keys() {
         "compensator.common_mode_periods", [](S& s) -> int& { return s.common_mode_periods; }, 0,
         8));
     k.push_back(Int(
+        "compensator.modulation_order", [](S& s) -> int& { return s.modulation_order; }, 1, 16));
+    k.push_back(Int(
         "compensator.filter", [](S& s) -> int& { return s.filter_window; }, 0, 100001));
     k.push_back(Bool("compensator.refine", [](S& s) -> bool& { return s.refine; }));
     k.push_back(Int(

@@ -99,6 +99,7 @@ struct Scenario {
   // "plain", or "position": the position model as a candidate, kept when it beats the plain
   // model on the first half of the validation run (HME is then reported on the second half).
   std::string model = "plain";
+  int modulation_order = 2;  // the position model's Fourier order (harmonics of the period)
   int CommonModePeriods() const;
   // Ceres refinement: N (1..max_domains) and L chosen on the first half of the validation run,
   // HME reported on the second half only (for both the paper's and the refined parameters).

@@ -99,6 +99,16 @@ TEST_F(Cli, PositionModelIsKeptOnlyOnHeldOutEvidence) {
   const double plain = j["model_selection"]["holdout_hme_plain"];
   const double position = j["model_selection"].value("holdout_hme_position", HUGE_VAL);
   EXPECT_EQ(chose == "position", position < plain) << plain << " vs " << position;
+  EXPECT_EQ(j["model_selection"]["modulation_order"], 2);
+  // The order is settable (1..16) and recorded.
+  const auto r4 = Run("calibrate " + P("cal.csv") + " --model position --modulation-order 4 " +
+                      "--holdout " + P("val.csv") + " -o " + P("pm4.json"));
+  ASSERT_EQ(r4.code, 0) << r4.err;
+  EXPECT_EQ(nlohmann::json::parse(Slurp(dir_ / "pm4.json"))["model_selection"]["modulation_order"],
+            4);
+  ExpectError("calibrate " + P("cal.csv") + " --model position --modulation-order 17 --holdout " +
+                  P("val.csv") + " -o " + P("pm17.json"),
+              "--modulation-order", P("pm17.json"));
 }
 
 TEST_F(Cli, CommonModePeriodAutoTakesTwoForAPolePairError) {

@@ -412,5 +412,52 @@ TEST(PositionModel, RecoversAWidthThatVariesOverThePeriod) {
   EXPECT_THROW(InverseOf(pos.params), std::invalid_argument);
 }
 
+// A width that ripples four times per period (an AMR bridge whose strips lie in four
+// directions, docs/film.md): order 2 cannot follow it, order 4 recovers the 4th harmonic.
+TEST(PositionModel, HigherOrdersFollowAFourfoldRipple) {
+  LaggingDomainParams truth = testing::EquidistantTruth(4, 24.0, 360.0);
+  truth.modulation.resize(64);
+  for (size_t j = 0; j < 64; ++j)
+    truth.modulation[j] = 1.0 + 0.5 * std::cos(4 * 2.0 * kPi * (static_cast<double>(j) + 0.5) / 64);
+  auto make = [&](const std::vector<double>& xu, uint64_t seed) {
+    LaggingDomainModel<double> m(truth);
+    m.ResetNeutral(WrapPositive(xu.front(), 360.0));
+    xmr::GaussianSource noise(seed);
+    std::vector<double> x, y;
+    for (size_t k = 0; k < xu.size(); ++k) {
+      const double xw = WrapPositive(xu[k], 360.0);
+      const double err = k ? m.Update(xw) : 0.0;
+      x.push_back(xw);
+      y.push_back(WrapPositive(xw + err + 0.002 * noise.Next(), 360.0));
+    }
+    return std::make_pair(x, y);
+  };
+  const auto [cx, cy] = make(sim::CalibrationSweep(360.0 * 7, 360.0 + 90.0, 360.0 * 7, 0.25), 1);
+  const auto [vx, vy] = make(sim::ValidationRun(360.0, 360.0 * 7, 0.25, 100, 30, 4), 2);
+  auto gain = [&](const LaggingDomainParams& p) {
+    std::vector<double> yc(vy.size());
+    CompensateLog(p, CompensationMode::kFeedOutput, vy, yc, {});
+    return Gain(ComputeHme(vx, vy, {}).hme, ComputeHme(vx, yc, {}).hme);
+  };
+  CalibrationOptions o;
+  o.num_domains = 4;
+  o.position_model = true;
+  o.modulation_order = 2;
+  const auto two = Calibrate(cx, cy, o);
+  o.modulation_order = 4;
+  const auto four = Calibrate(cx, cy, o);
+  ASSERT_TRUE(two.success && four.success) << two.message << four.message;
+  ASSERT_EQ(four.modulation_coefficients.size(), 8u);
+  EXPECT_NEAR(four.modulation_coefficients[6], 0.5, 0.1);  // a_4
+  EXPECT_NEAR(four.modulation_coefficients[7], 0.0, 0.1);  // b_4
+  for (int k = 0; k < 6; ++k) EXPECT_NEAR(four.modulation_coefficients[k], 0.0, 0.1) << k;
+  const double g2 = gain(two.params), g4 = gain(four.params);
+  std::printf(
+      "[ measured ] fourfold ripple: a4 = %.3f; validation gain order 2 %.1f%%, order 4 "
+      "%.1f%%\n",
+      four.modulation_coefficients[6], 100 * g2, 100 * g4);
+  EXPECT_GT(g4, g2 + 0.1);
+}
+
 }  // namespace
 }  // namespace xmr::compensator
