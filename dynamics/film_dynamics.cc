@@ -1,6 +1,7 @@
 #include "dynamics/film_dynamics.h"
 
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 
 #include "sensor/llg.h"
@@ -153,7 +154,9 @@ LlgTrajectory IntegrateLlg(const sensor::SwFilm& film, const FieldSchedule& s,
 }
 
 struct JilesAthertonStepper::Impl {
-  Impl(const sensor::JilesAthertonParams& p, const IntegratorOptions& o) : ode(p), integ(ode, o) {}
+  Impl(const sensor::JilesAthertonParams& p, const IntegratorOptions& o)
+      : params(p), ode(p), integ(ode, o) {}
+  sensor::JilesAthertonParams params;
   JaOde ode;
   CvodeIntegrator integ;
   double y[3] = {0, 0, 0};
@@ -194,7 +197,22 @@ void JilesAthertonStepper::Advance(double t1, const Eigen::Vector3d& h1) {
   if (moved_ && seg.rate.dot(last_rate_) <= 0) impl_->integ.Reset(t_, impl_->y);
   last_rate_ = seg.rate;
   moved_ = true;
-  impl_->integ.AdvanceTo(t1, impl_->y);
+  try {
+    impl_->integ.AdvanceTo(t1, impl_->y);
+  } catch (const std::runtime_error& e) {
+    // The usual cause: |M_an - M| grew beyond k / alpha, where the 1986 equation has no solution.
+    const Eigen::Vector3d m(impl_->y[0], impl_->y[1], impl_->y[2]);
+    const sensor::JilesAthertonParams& p = impl_->params;
+    Eigen::Vector3d man;
+    Eigen::Matrix3d jan;
+    sensor::Anhysteretic(p, h1 + p.alpha * m, &man, &jan);
+    std::ostringstream o;
+    o << "Jiles-Atherton: no solution at |H| = " << h1.norm() << " A/m (" << e.what()
+      << "); |M_an - M| = " << (man - m).norm()
+      << " A/m against k / alpha = " << (p.alpha > 0 ? p.k_A_per_m / p.alpha : HUGE_VAL)
+      << " A/m; expected k / alpha above the largest |M_an - M| (raise k, or lower alpha or Ku)";
+    throw std::runtime_error(o.str());
+  }
   t_ = t1;
   h_ = h1;
 }

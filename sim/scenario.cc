@@ -248,6 +248,12 @@ const std::vector<Key>& Keys() {
     k.push_back(Num(
         "film.jiles_atherton.alpha", [](S& s) -> double& { return s.jiles_atherton.alpha; }, 1, 0,
         1));
+    k.push_back(Num(
+        "film.jiles_atherton.ku_J_per_m3",
+        [](S& s) -> double& { return s.jiles_atherton.ku_J_per_m3; }, 1, 0, 1e7));
+    k.push_back(Num(
+        "film.jiles_atherton.easy_axis_deg",
+        [](S& s) -> double& { return s.jiles_atherton.easy_axis_deg; }, 1, -360, 360));
     k.push_back(Int(
         "film.grains", [](S& s) -> int& { return s.film.grains; }, 1, 100000));
     k.push_back(Num(

@@ -178,33 +178,65 @@ TEST(Encoder, EveryFilmHasItsMagnetization) {
 // The Jiles-Atherton 1986 benchmark material (the defaults of film.jiles_atherton) through a
 // scenario: the linear field source sweeps +-6000 A/m in 5 A/m steps after the film's virgin
 // curve from 0 to +6000 A/m; the loop's coercivity and remanence are the published ones.
-TEST(Encoder, JilesAthertonBenchmarkLoopThroughAScenario) {
+struct Loop {
+  double hc, mr;  // coercivity [A/m], remanence [A/m] of the descending branch
+};
+Loop JilesAthertonLoop(const std::string& extra_ja_keys, double ms = 1.6e6) {
   const Scenario s = io::ParseScenario(
       "field_source: linear\nlinear:\n  amplitude_mT: 7.539822368615503\n"
       "film:\n  model: jiles_atherton\n  jiles_atherton:\n    ms_kA_per_m: 1600\n"
-      "    a_A_per_m: 1100\n    k_A_per_m: 400\n    c: 0.2\n    alpha: 0.0016\n"
-      "motion:\n  calibration:\n    span_periods: 1\n    step_deg: 0.15\n  validation:\n"
-      "    span_periods: 1\n    step_deg: 6\n    moves: 2\n    min_move_deg: 30\n"
-      "electronics:\n  ellipse_correction: false\n",  // a field along one axis draws no ellipse
+      "    a_A_per_m: 1100\n    k_A_per_m: 400\n    c: 0.2\n    alpha: 0.0016\n" +
+          extra_ja_keys +
+          "motion:\n  calibration:\n    span_periods: 1\n    step_deg: 0.15\n  validation:\n"
+          "    span_periods: 1\n    step_deg: 6\n    moves: 2\n    min_move_deg: 30\n"
+          "electronics:\n  ellipse_correction: false\n",  // a field along one axis: no ellipse
       "ja.yaml");
   const Simulation sim = Simulate(s);
   const SegmentData& c = sim.calibration;
-  ASSERT_GT(c.x_deg.size(), 4000u);
+  EXPECT_GT(c.x_deg.size(), 4000u);
   EXPECT_NEAR(c.field.front().x(), 6000.0, 1e-4);
-  double hc = NAN, mr = NAN;
+  Loop l{NAN, NAN};
   auto m_along = [&](size_t k) {  // M along the field axis [A/m]
-    return c.film_saturation[k] * 1.6e6 *
+    return c.film_saturation[k] * ms *
            (std::cos(c.magnetization_deg[k] * 3.141592653589793 / 180.0) > 0 ? 1.0 : -1.0);
   };
   for (size_t k = 1; k < c.x_deg.size(); ++k) {
     const double h0 = c.field[k - 1].x(), h1 = c.field[k].x(), m0 = m_along(k - 1), m1 = m_along(k);
     if (!(h1 < h0)) continue;  // the descending branch
-    if (h0 > 0 && h1 <= 0) mr = m0 + (m1 - m0) * (0 - h0) / (h1 - h0);
-    if (m0 > 0 && m1 <= 0) hc = -(h0 + (h1 - h0) * m0 / (m0 - m1));
+    if (h0 > 0 && h1 <= 0) l.mr = m0 + (m1 - m0) * (0 - h0) / (h1 - h0);
+    if (m0 > 0 && m1 <= 0) l.hc = -(h0 + (h1 - h0) * m0 / (m0 - m1));
   }
-  std::printf("[ measured ] JA through a scenario: Hc = %.2f A/m, Mr = %.5g A/m\n", hc, mr);
-  EXPECT_NEAR(hc, 407.3, 0.01 * 407.3);
-  EXPECT_NEAR(mr, 5.875e5, 0.01 * 5.875e5);
+  return l;
+}
+
+// The Jiles-Atherton 1986 benchmark material (the defaults of film.jiles_atherton) through a
+// scenario: the linear field source sweeps +-6000 A/m in 5 A/m steps after the film's virgin
+// curve from 0 to +6000 A/m; the loop's coercivity and remanence are the published ones.
+TEST(Encoder, JilesAthertonBenchmarkLoopThroughAScenario) {
+  const Loop l = JilesAthertonLoop("");
+  std::printf("[ measured ] JA through a scenario: Hc = %.2f A/m, Mr = %.5g A/m\n", l.hc, l.mr);
+  EXPECT_NEAR(l.hc, 407.3, 0.01 * 407.3);
+  EXPECT_NEAR(l.mr, 5.875e5, 0.01 * 5.875e5);
+}
+
+// Its uniaxial anisotropy through a scenario: Ku = 2211 J/m^3 (kappa = Ku / (mu0 Ms a) = 1). A
+// loop along the easy axis is squarer (the anhysteretic is steeper: the moments sit near +-u),
+// across it flatter, than the isotropic benchmark's; Ku = 0 is the benchmark bit for bit.
+TEST(Encoder, JilesAthertonAnisotropyThroughAScenario) {
+  const Loop iso = JilesAthertonLoop("");
+  const Loop zero = JilesAthertonLoop("    ku_J_per_m3: 0\n    easy_axis_deg: 90\n");
+  EXPECT_EQ(zero.mr, iso.mr);
+  EXPECT_EQ(zero.hc, iso.hc);
+  const Loop easy = JilesAthertonLoop("    ku_J_per_m3: 2211\n    easy_axis_deg: 0\n");
+  const Loop hard = JilesAthertonLoop("    ku_J_per_m3: 2211\n    easy_axis_deg: 90\n");
+  std::printf(
+      "[ measured ] JA Mr: isotropic %.4g, easy axis %.4g, hard axis %.4g A/m; Hc %.1f / "
+      "%.1f / %.1f A/m\n",
+      iso.mr, easy.mr, hard.mr, iso.hc, easy.hc, hard.hc);
+  EXPECT_GT(easy.mr, 1.3 * iso.mr);
+  EXPECT_LT(hard.mr, 0.85 * iso.mr);
+  // (At kappa = 2 the steeper anhysteretic drives |M_an - M| beyond k / alpha after a reversal,
+  // where the 1986 equation has no solution; CVODE then reports the right-hand side's failure.)
 }
 
 // A Jiles-Atherton film on the scale, end to end: bridges, decoding, calibration, compensation.
