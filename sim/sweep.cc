@@ -1,5 +1,6 @@
 #include "sim/sweep.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <mutex>
@@ -145,37 +146,150 @@ void CheckSweepLimits(const Scenario& base, const std::vector<SweepAxis>& axes,
   }
 }
 
+SweepPoint RunSweepPoint(const Scenario& base, const std::vector<SweepAxis>& axes, size_t i,
+                         const SweepLimits& limits) {
+  SweepPoint pt;
+  pt.values = SweepPointValues(axes, i);
+  try {
+    Scenario s = base;
+    for (size_t a = 0; a < axes.size(); ++a) SetScenarioValue(&s, axes[a].key, pt.values[a]);
+    SimulateOptions so;
+    so.max_samples = limits.max_samples;
+    so.max_grain_steps = limits.max_grain_steps;
+    Simulation sim = Simulate(s, so);
+    pt.hme_before = HmeBefore(sim).hme;  // reported even when the calibration fails
+    const RunReport r = CalibrateAndCompensate(&sim);
+    pt.hme_after = r.after.hme;
+    pt.gain = r.gain;
+    pt.status = r.status;
+  } catch (const std::exception& e) {
+    pt.status = std::string("error: ") + e.what();
+  }
+  return pt;
+}
+
+std::vector<SweepPoint> RunSweepPoints(
+    const Scenario& base, const std::vector<SweepAxis>& axes, const std::vector<size_t>& indices,
+    int threads, const std::function<void(size_t, const SweepPoint&)>& finished,
+    const SweepLimits& limits) {
+  std::vector<SweepPoint> points(indices.size());
+  std::mutex m;
+  ParallelForEach(indices.size(), threads, [&](size_t k) {
+    points[k] = RunSweepPoint(base, axes, indices[k], limits);
+    std::lock_guard<std::mutex> lock(m);
+    if (finished) finished(indices[k], points[k]);
+  });
+  return points;
+}
+
 std::vector<SweepPoint> RunSweep(const Scenario& base, const std::vector<SweepAxis>& axes,
                                  int threads, const std::function<void(size_t, size_t)>& progress,
                                  const SweepLimits& limits) {
   CheckSweepLimits(base, axes, limits);
   const size_t total = SweepSize(axes);
-  std::vector<SweepPoint> points(total);
-  std::mutex m;
+  std::vector<size_t> all(total);
+  for (size_t i = 0; i < total; ++i) all[i] = i;
   size_t done = 0;
-  ParallelForEach(total, threads, [&](size_t i) {
-    SweepPoint& pt = points[i];
-    pt.values = SweepPointValues(axes, i);
-    try {
-      Scenario s = base;
-      for (size_t a = 0; a < axes.size(); ++a) SetScenarioValue(&s, axes[a].key, pt.values[a]);
-      SimulateOptions so;
-      so.max_samples = limits.max_samples;
-      so.max_grain_steps = limits.max_grain_steps;
-      Simulation sim = Simulate(s, so);
-      pt.hme_before = HmeBefore(sim).hme;  // reported even when the calibration fails
-      const RunReport r = CalibrateAndCompensate(&sim);
-      pt.hme_after = r.after.hme;
-      pt.gain = r.gain;
-      pt.status = r.status;
-    } catch (const std::exception& e) {
-      pt.status = std::string("error: ") + e.what();
+  return RunSweepPoints(
+      base, axes, all, threads,
+      [&](size_t, const SweepPoint&) {
+        ++done;
+        if (progress) progress(done, total);
+      },
+      limits);
+}
+
+Quantiles QuantilesOf(std::vector<double> v) {
+  v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }), v.end());
+  Quantiles q;
+  q.count = v.size();
+  if (v.empty()) return q;
+  std::sort(v.begin(), v.end());
+  auto at = [&](double p) {
+    const double h = p * static_cast<double>(v.size() - 1);
+    const size_t lo = static_cast<size_t>(std::floor(h));
+    const size_t hi = std::min(lo + 1, v.size() - 1);
+    return v[lo] + (h - static_cast<double>(lo)) * (v[hi] - v[lo]);
+  };
+  q.p05 = at(0.05);
+  q.p25 = at(0.25);
+  q.median = at(0.5);
+  q.p75 = at(0.75);
+  q.p95 = at(0.95);
+  double s = 0;
+  for (double x : v) s += x;
+  q.mean = s / static_cast<double>(v.size());
+  return q;
+}
+
+namespace {
+// Average ranks (1-based) of v, ties sharing the mean of their positions.
+std::vector<double> Ranks(const std::vector<double>& v) {
+  std::vector<size_t> order(v.size());
+  for (size_t i = 0; i < v.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return v[a] < v[b]; });
+  std::vector<double> r(v.size());
+  for (size_t i = 0; i < order.size();) {
+    size_t j = i;
+    while (j + 1 < order.size() && v[order[j + 1]] == v[order[i]]) ++j;
+    const double mean_rank = 0.5 * static_cast<double>(i + j) + 1.0;
+    for (size_t k = i; k <= j; ++k) r[order[k]] = mean_rank;
+    i = j + 1;
+  }
+  return r;
+}
+}  // namespace
+
+double SpearmanCorrelation(const std::vector<double>& a, const std::vector<double>& b) {
+  std::vector<double> x, y;
+  for (size_t i = 0; i < std::min(a.size(), b.size()); ++i)
+    if (std::isfinite(a[i]) && std::isfinite(b[i])) {
+      x.push_back(a[i]);
+      y.push_back(b[i]);
     }
-    std::lock_guard<std::mutex> lock(m);
-    ++done;
-    if (progress) progress(done, total);
-  });
-  return points;
+  if (x.size() < 3) return NAN;
+  const std::vector<double> rx = Ranks(x), ry = Ranks(y);
+  const double n = static_cast<double>(x.size()), mean = (n + 1) / 2;
+  double sxy = 0, sxx = 0, syy = 0;
+  for (size_t i = 0; i < rx.size(); ++i) {
+    sxy += (rx[i] - mean) * (ry[i] - mean);
+    sxx += (rx[i] - mean) * (rx[i] - mean);
+    syy += (ry[i] - mean) * (ry[i] - mean);
+  }
+  if (!(sxx > 0 && syy > 0)) return NAN;
+  return sxy / std::sqrt(sxx * syy);
+}
+
+LotSummary SummarizeLot(const std::vector<SweepAxis>& axes, const std::vector<SweepPoint>& points) {
+  LotSummary l;
+  l.points = points.size();
+  std::vector<double> before, after, gain;
+  std::vector<std::vector<double>> values(axes.size());
+  for (const SweepPoint& p : points) {
+    if (p.status == "ok")
+      ++l.ok;
+    else if (p.status == "not_compensated")
+      ++l.not_compensated;
+    else if (p.status == "field_too_weak")
+      ++l.field_too_weak;
+    else {
+      ++l.errors;
+      continue;
+    }
+    before.push_back(p.hme_before);
+    after.push_back(p.hme_after);
+    gain.push_back(p.gain);
+    for (size_t a = 0; a < axes.size() && a < p.values.size(); ++a)
+      values[a].push_back(p.values[a]);
+  }
+  l.hme_before = QuantilesOf(before);
+  l.hme_after = QuantilesOf(after);
+  l.gain = QuantilesOf(gain);
+  for (size_t a = 0; a < axes.size(); ++a) {
+    l.gain_sensitivity.push_back(SpearmanCorrelation(values[a], gain));
+    l.hme_sensitivity.push_back(SpearmanCorrelation(values[a], before));
+  }
+  return l;
 }
 
 }  // namespace xmr::sim

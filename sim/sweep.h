@@ -71,4 +71,37 @@ std::vector<SweepPoint> RunSweep(const Scenario& base, const std::vector<SweepAx
                                  const std::function<void(size_t, size_t)>& progress = {},
                                  const SweepLimits& limits = {});
 
+// One point of the grid, simulated and rated (an error is recorded in its status, not thrown).
+SweepPoint RunSweepPoint(const Scenario& base, const std::vector<SweepAxis>& axes, size_t i,
+                         const SweepLimits& limits = {});
+
+// The points `indices` of the grid on `threads` threads (no limit check: the caller made it).
+// finished(i, point) is called for each as it completes, serialized (a checkpoint appends it
+// there). Returns the points in the order of `indices`.
+std::vector<SweepPoint> RunSweepPoints(
+    const Scenario& base, const std::vector<SweepAxis>& axes, const std::vector<size_t>& indices,
+    int threads, const std::function<void(size_t, const SweepPoint&)>& finished = {},
+    const SweepLimits& limits = {});
+
+// A production lot's statistics over a sweep's points.
+struct Quantiles {
+  size_t count = 0;  // finite values summarized
+  double p05 = NAN, p25 = NAN, median = NAN, p75 = NAN, p95 = NAN, mean = NAN;
+};
+// Linear interpolation between order statistics (type 7 of Hyndman and Fan); NaNs are skipped.
+Quantiles QuantilesOf(std::vector<double> values);
+// Spearman's rank correlation (ties take their average rank), over the pairs where both values
+// are finite; NaN with fewer than 3 pairs or a constant variable.
+double SpearmanCorrelation(const std::vector<double>& a, const std::vector<double>& b);
+
+struct LotSummary {
+  size_t points = 0;
+  size_t ok = 0, not_compensated = 0, field_too_weak = 0, errors = 0;  // by status
+  // Over the points that ran (ok, not_compensated and field_too_weak: not errors).
+  Quantiles hme_before, hme_after, gain;
+  // Per axis: the rank correlation of gain, and of HME before, with the axis's values.
+  std::vector<double> gain_sensitivity, hme_sensitivity;
+};
+LotSummary SummarizeLot(const std::vector<SweepAxis>& axes, const std::vector<SweepPoint>& points);
+
 }  // namespace xmr::sim
