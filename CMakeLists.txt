@@ -43,6 +43,15 @@ if(XMR_BUILD_SIMULATOR)
   find_package(HDF5 1.10 REQUIRED COMPONENTS C CXX HL)  # HL: dimension scales
   find_package(SUNDIALS 6.4 REQUIRED CONFIG
                COMPONENTS cvode nvecserial sunmatrixdense sunmatrixband sunlinsoldense sunlinsolband)
+  # Open MPI (libopenmpi-dev): `mpirun -n K xmrsim sweep` spreads a sweep's points over machines.
+  # Optional: without it, sweeps run on the threads of one machine (docs/sweeps.md).
+  option(XMR_MPI "Sweeps across machines with MPI (on when an MPI C library is found)" ON)
+  if(XMR_MPI)
+    find_package(MPI COMPONENTS C)
+    if(NOT MPI_C_FOUND)
+      message(STATUS "MPI not found: sweeps run on one machine (install libopenmpi-dev)")
+    endif()
+  endif()
   add_subdirectory(scale)
   add_subdirectory(sensor)
   add_subdirectory(dynamics)
@@ -53,6 +62,9 @@ if(XMR_BUILD_SIMULATOR)
   install(DIRECTORY tools/ DESTINATION ${XMR_INSTALL_DATADIR}/tools
           FILES_MATCHING PATTERN "*.py" PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE
           GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
+  # The paper's measured samples (Tables A1/A2) that the lot plot overlays.
+  install(DIRECTORY tools/data/ DESTINATION ${XMR_INSTALL_DATADIR}/tools/data
+          FILES_MATCHING PATTERN "*.csv")
   install(DIRECTORY scenarios/ DESTINATION ${XMR_INSTALL_DATADIR}/scenarios)
 else()
   add_subdirectory(sim)  # the motion profiles only

@@ -2,13 +2,17 @@
 # print). xmr_app holds the subcommands so that tests and benchmarks call them directly; main.cc
 # is the only translation unit that includes CLI11 (its header is slow to compile).
 add_library(xmr_app STATIC support.cc calibrate.cc compensate.cc hme.cc suitability.cc
-            export_c.cc run.cc simulate.cc sweep.cc)
+            export_c.cc run.cc simulate.cc sweep.cc mpi_world.cc)
 add_library(xmr::app ALIAS xmr_app)
 target_include_directories(xmr_app PUBLIC ${PROJECT_SOURCE_DIR})
 # app/commands.h needs only the standard library; everything else is the subcommands' own.
 target_link_libraries(xmr_app PRIVATE xmr::io xmr::sim xmr::compensator xmr::compensator_batch
                                       xmr::fitting xmr::common nlohmann_json::nlohmann_json)
 xmr_set_warnings(xmr_app)
+if(XMR_MPI AND MPI_C_FOUND)
+  target_link_libraries(xmr_app PRIVATE MPI::MPI_C)
+  target_compile_definitions(xmr_app PRIVATE XMR_HAVE_MPI)
+endif()
 
 add_executable(xmrsim main.cc)
 # glog: the application, not the fitting library, decides how loud Ceres may be.
@@ -28,7 +32,8 @@ xmr_set_warnings(xmrsim)
 # The executable sits at build/xmrsim, where the README's command runs it; the plot scripts sit
 # at build/share/xmrsim/tools, where it finds them (as it does <prefix>/share/xmrsim/tools).
 set_target_properties(xmrsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
-foreach(script plot_run.py plot_sweep.py)
+foreach(script plot_run.py plot_sweep.py plot_lot.py data/paper_table_a1_amr.csv
+        data/paper_table_a2_tmr.csv)
   configure_file(${PROJECT_SOURCE_DIR}/tools/${script}
                  ${PROJECT_BINARY_DIR}/share/xmrsim/tools/${script} COPYONLY)
 endforeach()

@@ -115,6 +115,7 @@ struct SweepCommand {
   long long count = 0;               // samples per grid point (with --sample)
   long long seed = -1;               // of the samples; < 0: the scenario's seed
   int threads = 1;
+  bool resume = false;  // go on from the checkpoint of an interrupted sweep in output_dir
   bool force = false;
   bool progress = true;
   double max_samples = 1e7, max_points = 1e5, max_grain_steps = 1e11;

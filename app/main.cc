@@ -246,6 +246,9 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   w->add_option("-j,--threads", sw.threads, "worker threads")->capture_default_str();
   w->add_option("-o,--output-dir", sw.output_dir, "folder for sweep.csv and the plot")->required();
+  w->add_flag("--resume", sw.resume,
+              "go on from the checkpoint of an interrupted sweep in the output folder (the "
+              "same command otherwise); finished points are not run again");
   w->add_flag("--force", sw.force, "replace existing output files");
   w->add_option("--plot-format", sw.plot_format, "png, svg or pdf")
       ->check(CLI::IsMember({"png", "svg", "pdf"}))

@@ -3,12 +3,19 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 
 #include "app/commands.h"
+#include "app/mpi_world.h"
 #include "app/support.h"
+#include "common/errors.h"
 #include "common/format.h"
+#include "io/files.h"
 #include "io/scenario_yaml.h"
 
 namespace xmr::app {
@@ -47,6 +54,182 @@ std::string PlotKeyName(std::string key) {
   for (auto& ch : key)
     if (ch == '.') ch = '_';
   return key;
+}
+
+// One finished point as a line of a checkpoint (and of what a rank sends to rank 0): the index
+// and the three results as hexadecimal floats (exact), then the status (no comma or newline).
+std::string PointLine(size_t i, const sim::SweepPoint& p) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "%zu,%a,%a,%a,", i, p.hme_before, p.hme_after, p.gain);
+  std::string st = p.status;
+  for (auto& ch : st)
+    if (ch == ',' || ch == '\n' || ch == '\r') ch = ';';
+  return buf + st + "\n";
+}
+
+// Parses the lines of `text` into points (values from the axes); a last line without its newline
+// (a write cut short by a kill) is dropped. Throws std::invalid_argument naming where:line.
+void ParsePointLines(const std::string& text, const std::string& where, size_t first_line,
+                     const std::vector<sim::SweepAxis>& axes, size_t total,
+                     std::map<size_t, sim::SweepPoint>* points) {
+  size_t pos = 0, line = first_line;
+  while (pos < text.size()) {
+    const size_t nl = text.find('\n', pos);
+    if (nl == std::string::npos) break;  // a partial last line
+    const std::string l = text.substr(pos, nl - pos);
+    pos = nl + 1;
+    ++line;
+    if (l.empty()) continue;
+    size_t i = 0;
+    double v[3];
+    int used = 0;
+    char* end = nullptr;
+    const char* q = l.c_str();
+    const unsigned long long idx = std::strtoull(q, &end, 10);
+    bool ok = end != q && *end == ',';
+    q = end + 1;
+    for (int k = 0; ok && k < 3; ++k) {
+      v[k] = std::strtod(q, &end);
+      ok = end != q && *end == ',';
+      q = end + 1;
+      ++used;
+    }
+    i = static_cast<size_t>(idx);
+    if (!ok || used != 3 || !(idx < total))
+      throw std::invalid_argument(where + ":" + std::to_string(line) + ": '" + Echo(l) +
+                                  "'; expected INDEX,HME_BEFORE,HME_AFTER,GAIN,STATUS with an "
+                                  "index below " +
+                                  std::to_string(total));
+    sim::SweepPoint pt;
+    pt.values = sim::SweepPointValues(axes, i);
+    pt.hme_before = v[0];
+    pt.hme_after = v[1];
+    pt.gain = v[2];
+    pt.status = q;
+    (*points)[i] = std::move(pt);
+  }
+}
+
+// FNV-1a of the sweep's definition: a checkpoint is resumed only by the same sweep.
+std::string DefinitionHash(const sim::Scenario& base, const std::vector<sim::SweepAxis>& axes) {
+  std::string text = ScenarioToYaml(base);
+  for (const auto& a : axes) {
+    text += "\n" + a.key + (a.sampled ? " sampled" : " grid");
+    char buf[40];
+    for (double v : a.values) {
+      std::snprintf(buf, sizeof buf, " %a", v);
+      text += buf;
+    }
+  }
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char ch : text) {
+    h ^= ch;
+    h *= 1099511628211ull;
+  }
+  char out[24];
+  std::snprintf(out, sizeof out, "%016llx", static_cast<unsigned long long>(h));
+  return out;
+}
+
+constexpr const char* kCheckpointPrefix = "sweep_checkpoint_";
+
+std::vector<std::filesystem::path> CheckpointFiles(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> files;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return files;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string n = e.path().filename().string();
+    if (n.rfind(kCheckpointPrefix, 0) == 0 && e.path().extension() == ".csv")
+      files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+std::string CheckpointHeader(const std::string& hash) {
+  return "# xmrsim sweep checkpoint: finished points (index, HME before [deg], HME after [deg], "
+         "gain [1] as hexadecimal floats, status); definition " +
+         hash + "\n";
+}
+
+// The finished points of an interrupted sweep (all ranks' checkpoints), checked against this
+// sweep's definition.
+std::map<size_t, sim::SweepPoint> ReadCheckpoints(const std::string& dir, const std::string& hash,
+                                                  const std::vector<sim::SweepAxis>& axes,
+                                                  size_t total) {
+  std::map<size_t, sim::SweepPoint> done;
+  for (const auto& f : CheckpointFiles(dir)) {
+    std::ifstream in(f, std::ios::binary);
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (!in.good() && !in.eof()) throw xmr::IoError(f.string(), "cannot read the checkpoint");
+    const std::string header = CheckpointHeader(hash);
+    if (text.rfind(header, 0) != 0)
+      throw std::invalid_argument(
+          f.string() +
+          ":1: the checkpoint belongs to another sweep (its definition differs); "
+          "expected the same scenario, --set, --sample, --count and --seed as the "
+          "interrupted sweep, or --force to start over");
+    ParsePointLines(text.substr(header.size()), f.string(), 1, axes, total, &done);
+  }
+  return done;
+}
+
+// Rank-exit codes as main gives them; ranks other than 0 end quietly with them (rank 0 reports).
+int QuietExitCode(const std::exception_ptr& e) {
+  try {
+    std::rethrow_exception(e);
+  } catch (const std::invalid_argument&) {
+    return kExitBadInput;
+  } catch (...) {
+    return kExitRuntimeError;
+  }
+}
+
+void WriteLotReport(const std::string& path, bool force, const SweepCommand& c, uint64_t seed,
+                    const std::vector<sim::SweepAxis>& axes,
+                    const std::vector<sim::SweepPoint>& points) {
+  const sim::LotSummary l = sim::SummarizeLot(axes, points);
+  auto q = [](const sim::Quantiles& x) {
+    auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
+    return nlohmann::json{{"count", x.count},        {"p05", num(x.p05)}, {"p25", num(x.p25)},
+                          {"median", num(x.median)}, {"p75", num(x.p75)}, {"p95", num(x.p95)},
+                          {"mean", num(x.mean)}};
+  };
+  const double n = static_cast<double>(std::max<size_t>(l.points, 1));
+  nlohmann::json sens = nlohmann::json::array();
+  for (size_t a = 0; a < axes.size(); ++a) {
+    auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
+    sens.push_back({{"key", axes[a].key},
+                    {"sampled", axes[a].sampled},
+                    {"gain_rank_correlation", num(l.gain_sensitivity[a])},
+                    {"hme_before_rank_correlation", num(l.hme_sensitivity[a])}});
+  }
+  nlohmann::json j = {
+      {"format", "xmrsim-lot-report"},
+      {"scenario", c.scenario.empty() ? "(built-in default)" : c.scenario},
+      {"sets", c.sets},
+      {"samples", c.samples},
+      {"count", c.count},
+      {"seed", seed},
+      {"points", l.points},
+      {"status",
+       {{"ok", l.ok},
+        {"not_compensated", l.not_compensated},
+        {"field_too_weak", l.field_too_weak},
+        {"errors", l.errors},
+        {"share_not_compensated", static_cast<double>(l.not_compensated) / n},
+        {"share_field_too_weak", static_cast<double>(l.field_too_weak) / n},
+        {"share_errors", static_cast<double>(l.errors) / n}}},
+      {"hme_before_deg", q(l.hme_before)},
+      {"hme_after_deg", q(l.hme_after)},
+      {"gain", q(l.gain)},
+      {"sensitivity", sens},
+      {"notes",
+       "Quantiles over the points that ran (ok, not_compensated, field_too_weak; not errors), "
+       "linear between order statistics; sensitivity: Spearman's rank correlation of the gain "
+       "(and of HME before) with each key's values over those points."}};
+  WriteAtomically(path, force, [&](std::ostream& os) { os << j.dump(2) << "\n"; });
 }
 
 }  // namespace
@@ -96,26 +279,117 @@ int RunSweep(const SweepCommand& c, std::ostream& out) {
   limits.max_grain_steps = c.max_grain_steps;
   WithContext(c.scenario, [&] { sim::CheckSweepLimits(base, axes, limits); });  // before any folder
   const size_t total = sim::SweepSize(axes);
-  OutputFolder folder(c.output_dir);  // removed again if this sweep made it and fails
+  const MpiWorld& world = MpiWorld::Get();
+  const bool lot = !c.samples.empty();
   const std::string csv = (fs::path(c.output_dir) / "sweep.csv").string();
   const std::string resolved = (fs::path(c.output_dir) / "sweep_scenario.yaml").string();
+  const std::string report = (fs::path(c.output_dir) / "report.json").string();
   const std::string plot = "hme_vs_" + PlotKeyName(axes.front().key) + "." + c.plot_format;
-  CheckOutputPath(csv, c.force);
-  CheckOutputPath(resolved, c.force);
-  CheckOutputPath((fs::path(c.output_dir) / plot).string(), c.force);
-  const auto progress = TerminalProgress("sweep", c.progress);
-  const auto points = sim::RunSweep(base, axes, c.threads, progress, limits);
-  EndProgress(progress);
+  const std::string lot_plot = "lot_gain_vs_hme." + c.plot_format;
+  const std::string hash = DefinitionHash(base, axes);
+  // Rank 0 checks and prepares the folder; every rank learns whether it may go on.
+  std::unique_ptr<OutputFolder> folder;
+  std::exception_ptr failed;
+  if (world.rank() == 0) {
+    try {
+      folder = std::make_unique<OutputFolder>(c.output_dir);  // removed if made here and failed
+      CheckOutputPath(csv, c.force);
+      CheckOutputPath(resolved, c.force);
+      CheckOutputPath((fs::path(c.output_dir) / plot).string(), c.force);
+      if (lot) {
+        CheckOutputPath(report, c.force);
+        CheckOutputPath((fs::path(c.output_dir) / lot_plot).string(), c.force);
+      }
+      const auto old = CheckpointFiles(c.output_dir);
+      if (!old.empty() && !c.resume) {
+        if (!c.force)
+          throw std::invalid_argument(
+              old.front().string() +
+              ": the checkpoint of an interrupted sweep; expected --resume to go on with it, "
+              "or --force to start over (which deletes it)");
+        for (const auto& f : old) fs::remove(f);
+      }
+    } catch (...) {
+      failed = std::current_exception();
+    }
+  }
+  if (!world.Broadcast(failed ? 0 : 1)) {
+    if (failed) std::rethrow_exception(failed);
+    return kExitBadInput;  // rank 0 reports it
+  }
+  // Every rank reads the finished points (the folder is shared) and runs its share of the rest.
+  std::map<size_t, sim::SweepPoint> done;
+  try {
+    if (c.resume) done = ReadCheckpoints(c.output_dir, hash, axes, total);
+  } catch (...) {
+    failed = std::current_exception();
+  }
+  // The same files on every rank: all fail alike; rank 0 reports.
+  if (failed) {
+    if (world.rank() == 0) std::rethrow_exception(failed);
+    return QuietExitCode(failed);
+  }
+  std::vector<size_t> mine;
+  {
+    size_t k = 0;
+    for (size_t i = 0; i < total; ++i)
+      if (!done.count(i) &&
+          k++ % static_cast<size_t>(world.size()) == static_cast<size_t>(world.rank()))
+        mine.push_back(i);
+  }
+  const std::string ckpt =
+      (fs::path(c.output_dir) / (kCheckpointPrefix + std::to_string(world.rank()) + ".csv"))
+          .string();
+  std::string sent;  // this rank's points, as lines
+  {
+    std::FILE* f = nullptr;
+    if (!mine.empty()) {
+      const bool fresh = !fs::exists(ckpt);
+      f = std::fopen(ckpt.c_str(), "ab");
+      if (!f) throw xmr::IoError(ckpt, "cannot open the checkpoint for appending");
+      if (fresh) std::fputs(CheckpointHeader(hash).c_str(), f);
+      std::fflush(f);
+    }
+    const auto progress = world.rank() == 0 ? TerminalProgress("sweep", c.progress)
+                                            : std::function<void(size_t, size_t)>();
+    size_t finished = 0;
+    std::string write_error;
+    sim::RunSweepPoints(
+        base, axes, mine, c.threads,
+        [&](size_t i, const sim::SweepPoint& p) {
+          const std::string line = PointLine(i, p);
+          sent += line;
+          // Appended and flushed as each point finishes: a killed sweep loses at
+          // most the points in flight.
+          if (std::fputs(line.c_str(), f) < 0 || std::fflush(f) != 0)
+            write_error = "cannot append to the checkpoint (disk full?)";
+          ++finished;
+          if (progress) progress(finished, mine.size());
+        },
+        limits);
+    EndProgress(progress);
+    if (f && std::fclose(f) != 0 && write_error.empty())
+      write_error = "cannot close the checkpoint";
+    if (!write_error.empty()) throw xmr::IoError(ckpt, write_error);
+  }
+  const size_t resumed = done.size();
+  const std::vector<std::string> gathered = world.Gather(sent);
+  if (world.rank() != 0) return 0;  // rank 0 writes
+  for (size_t r = 0; r < gathered.size(); ++r)
+    ParsePointLines(gathered[r], "rank " + std::to_string(r), 0, axes, total, &done);
+  if (done.size() != total)
+    throw std::runtime_error("sweep: " + std::to_string(total - done.size()) + " of " +
+                             std::to_string(total) + " points are missing after the gather");
+  std::vector<sim::SweepPoint> points;
+  points.reserve(total);
+  for (auto& kv : done) points.push_back(std::move(kv.second));
   WriteAtomically(csv, c.force, [&](std::ostream& os) {
     for (const auto& a : axes) os << a.key << ",";
     os << "hme_before,hme_after,gain,status\n";
     for (const auto& r : points) {
       for (double v : r.values) os << FormatDouble(v) << ",";
-      std::string st = r.status;
-      for (auto& ch : st)
-        if (ch == ',' || ch == '\n') ch = ';';
       os << FormatDouble(r.hme_before) << "," << FormatDouble(r.hme_after) << ","
-         << FormatDouble(r.gain) << "," << st << "\n";
+         << FormatDouble(r.gain) << "," << r.status << "\n";  // no comma: PointLine replaced it
     }
   });
   WriteAtomically(resolved, c.force, [&](std::ostream& os) {
@@ -125,9 +399,21 @@ int RunSweep(const SweepCommand& c, std::ostream& out) {
     if (!c.samples.empty()) os << " --count " << c.count << " --seed " << seed;
     os << "\n" << ScenarioToYaml(base);
   });
-  folder.Keep();
+  if (lot) WriteLotReport(report, c.force, c, seed, axes, points);
+  // Everything is in sweep.csv now: the checkpoints go.
+  for (const auto& f : CheckpointFiles(c.output_dir)) {
+    std::error_code ec;
+    fs::remove(f, ec);
+  }
+  folder->Keep();
   Plot("plot_sweep.py", {csv}, c.output_dir, {plot}, c.force, c.plot_format);
-  out << "swept " << total << " points with " << c.threads << " thread(s); wrote " << csv << "\n";
+  if (lot)
+    Plot("plot_lot.py", {csv, report, ToolsDir() + "/data"}, c.output_dir, {lot_plot}, c.force,
+         c.plot_format);
+  out << "swept " << total << " points";
+  if (c.resume) out << " (" << resumed << " from the checkpoint)";
+  out << " with " << world.size() << " rank(s) x " << c.threads << " thread(s); wrote " << csv
+      << (lot ? " and " + report : "") << "\n";
   return 0;
 }
 

@@ -69,6 +69,19 @@ add_test(NAME Docs.UsingDataRecipes
                  ${PROJECT_SOURCE_DIR}/docs/using_data.md)
 set_tests_properties(Docs.UsingDataRecipes PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT ${XMR_TEST_TIMEOUT})
 
+# Sweeps (issue 18): the same sweep.csv for -j 1, -j 2 and mpirun -n 2 (when built with MPI), and
+# after a kill and --resume.
+if(XMR_MPI AND MPI_C_FOUND)
+  set(_xmr_mpiexec ${MPIEXEC_EXECUTABLE})
+else()
+  set(_xmr_mpiexec "")
+endif()
+add_test(NAME Sweep.SameFileForThreadsRanksAndAfterAKillAndResume
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/sweep_resume.sh $<TARGET_FILE:xmrsim>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sweep_resume "${_xmr_mpiexec}")
+set_tests_properties(Sweep.SameFileForThreadsRanksAndAfterAKillAndResume PROPERTIES
+                     TIMEOUT ${XMR_TEST_TIMEOUT} PROCESSORS 2)
+
 xmr_add_test(scale_test SOURCES scale/field_test.cc LIBS xmr::scale)
 xmr_add_test(sensor_test
   SOURCES sensor/stoner_wohlfarth_test.cc sensor/llg_test.cc sensor/jiles_atherton_test.cc
