@@ -46,7 +46,7 @@ int RunCalibrate(const CalibrateCommand& c, std::ostream& json_out) {
   sp.mode = cmp::ParseMode(c.mode, o.input);
   o.mode = sp.mode;
   o.method = cmp::ParseCalibrationMethod(c.method);
-  o.common_mode_periods = c.common_mode_periods > 0 ? c.common_mode_periods : 1;
+  o.common_mode_periods = c.common_mode_periods;  // 0: auto (compensator/calibration.h)
   o.min_self_check_gain = c.min_self_check_gain;
   if (!o.IsValid(&why)) throw std::invalid_argument("--min-self-check-gain: " + why);
   CheckOutputPath(c.output, c.force);
@@ -54,18 +54,7 @@ int RunCalibrate(const CalibrateCommand& c, std::ostream& json_out) {
   const auto x = t.Numeric(c.format.x_column);
   const auto y = t.Numeric(c.format.y_column);
   cmp::CalibrationSummary s = cmp::Calibrate(x, y, o);
-  // auto: two periods of common mode (an AMR bridge's error repeats every pole pair) when they
-  // cut the fit residual by more than kTwoPeriodGain; one otherwise (a TMR log gains ~nothing).
-  constexpr double kTwoPeriodGain = 0.1;
-  if (c.common_mode_periods == 0 && o.method == cmp::CalibrationMethod::kWholeSweep && s.success) {
-    cmp::CalibrationOptions o2 = o;
-    o2.common_mode_periods = 2;
-    cmp::CalibrationSummary s2 = cmp::Calibrate(x, y, o2);
-    if (s2.success && s2.fit_rms < (1.0 - kTwoPeriodGain) * s.fit_rms) {
-      s = std::move(s2);
-      o = o2;
-    }
-  }
+  if (s.success) o.common_mode_periods = s.common_mode_periods;  // what auto chose, for the rest
   if (!s.success)
     throw std::invalid_argument(LineOf(t, s.failure_index) + ": calibration failed: " + s.message);
   sp.params = s.params;

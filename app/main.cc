@@ -123,9 +123,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 16))
       ->capture_default_str();
   c->add_option("--common-mode-period", cal.common_mode_periods,
-                "span of the common-mode error in periods (0 = auto: 2 when it cuts the fit "
-                "residual by over 10%, as an AMR log's pole-pair error does; else 1)")
-      ->check(CLI::Range(0, 8))
+                "span of the common-mode error in periods (0 = auto: 1; 2 when it cuts the fit "
+                "residual by over 10%, as an AMR log's pole-pair error does; the sweep's whole "
+                "span when that cuts it by 10% again, as a scale's pitch errors do)")
+      ->check(CLI::Range(0, 16))
       ->capture_default_str();
   c->add_option("--min-self-check-gain", cal.min_self_check_gain,
                 "below this gain on its own sweep the model is refused: the identity model is "

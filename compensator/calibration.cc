@@ -152,8 +152,9 @@ bool CalibrationOptions::IsValid(std::string* why) const {
         "; expected a power of two, 2..4096";
   else if (position_model && method != CalibrationMethod::kWholeSweep)
     m = "the position model needs the whole-sweep method";
-  else if (common_mode_periods < 1 || common_mode_periods > 8)
-    m = "common-mode periods = " + std::to_string(common_mode_periods) + "; expected 1 to 8";
+  else if (common_mode_periods < 0 || common_mode_periods > kMaxCommonModePeriods)
+    m = "common-mode periods = " + std::to_string(common_mode_periods) + "; expected 0 (auto) to " +
+        std::to_string(kMaxCommonModePeriods);
   else if (std::isnan(min_self_check_gain) || min_self_check_gain >= 1.0)
     m = "min self-check gain = " + Num(min_self_check_gain) + "; expected below 1";
   else if (period > 0 && length >= period / 1.0)
@@ -724,6 +725,27 @@ void GuardAgainstHarm(std::span<const double> x, std::span<const double> y,
 
 CalibrationSummary Calibrate(std::span<const double> x, std::span<const double> y,
                              const CalibrationOptions& opt) {
+  if (opt.common_mode_periods == 0 && opt.IsValid(nullptr)) {
+    // Auto: one period; two when they cut the fit residual by over a tenth (an AMR bridge's
+    // error repeats every pole pair); the whole sweep's span when that cuts it by over a tenth
+    // again (a scale's pitch errors differ from pole to pole and repeat nowhere).
+    CalibrationOptions o = opt;
+    o.common_mode_periods = std::clamp(opt.auto_common_mode_first, 1, kMaxCommonModePeriods);
+    CalibrationSummary best = Calibrate(x, y, o);
+    if (!best.success || opt.method != CalibrationMethod::kWholeSweep || !(opt.period > 0))
+      return best;
+    const std::vector<double> xu = Unwrap(x, opt.period);
+    const auto [lo, hi] = std::minmax_element(xu.begin(), xu.end());
+    const int span = static_cast<int>(
+        std::min<double>(kMaxCommonModePeriods, std::ceil((*hi - *lo) / opt.period) + 1));
+    for (int k : {2, span}) {
+      if (k <= best.common_mode_periods) continue;
+      o.common_mode_periods = k;
+      CalibrationSummary c = Calibrate(x, y, o);
+      if (c.success && c.fit_rms < (1.0 - kCommonModeGain) * best.fit_rms) best = std::move(c);
+    }
+    return best;
+  }
   CalibrationSummary s;
   s.input = opt.input;
   std::string why;

@@ -28,10 +28,19 @@ enum class CalibrationMethod { kWholeSweep, kPaper };
 const char* ToString(CalibrationMethod m);
 CalibrationMethod ParseCalibrationMethod(const std::string& s);  // "whole_sweep" | "paper"
 
+// The common mode's longest span [periods], and the residual cut that a longer one must bring.
+inline constexpr int kMaxCommonModePeriods = 16;
+inline constexpr double kCommonModeGain = 0.1;
+
 struct CalibrationOptions {
   CalibrationMethod method = CalibrationMethod::kWholeSweep;
-  // Whole sweep: the common mode's span in periods (an AMR bridge's repeats every pole pair: 2).
+  // Whole sweep: the common mode's span in periods (an AMR bridge's repeats every pole pair: 2),
+  // 1 to kMaxCommonModePeriods; 0 = auto: 1, then 2, then the sweep's whole span (pitch errors),
+  // each kept when it cuts the fit residual by over kCommonModeGain.
   int common_mode_periods = 1;
+  // Auto: the span tried first (2 for an AMR log, whose pole-pair error is known: one is then
+  // not tried).
+  int auto_common_mode_first = 1;
   // Whole sweep: the position model, the weights scaled by a Fourier series of this order in the
   // model input u mod period (the measured angle), tabulated in `modulation_cells` cells
   // (LaggingDomainParams::modulation). Feed-output mode only. Fragile from one sweep: callers

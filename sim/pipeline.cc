@@ -258,7 +258,10 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
   co.period = 360.0;
   co.filter_window = s.filter_window;
   co.method = s.calibration_method;
-  co.common_mode_periods = s.CommonModePeriods();
+  // Auto unless the scenario fixes it: an AMR bridge's pole-pair span first, then the sweep's
+  // whole span when it fits better (pitch errors).
+  co.common_mode_periods = s.common_mode_periods;
+  co.auto_common_mode_first = s.CommonModePeriods();
   r.mode = cmp::ParseMode(s.mode, s.model_input);
   co.mode = r.mode;
   // The working-range monitor, before anything is calibrated.
@@ -267,6 +270,7 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
     for (double a : d->amplitude_ratio) r.min_amplitude_ratio = std::min(r.min_amplitude_ratio, a);
   r.in_range = !(r.min_amplitude_ratio < s.min_amplitude_ratio);
   r.calibration = cmp::Calibrate(sim->calibration.x_deg, sim->calibration.y_deg, co);
+  if (r.calibration.success) co.common_mode_periods = r.calibration.common_mode_periods;
   if (!r.calibration.success && !r.in_range) {
     // Out of range and not even calibratable: report the point as such, uncompensated.
     cmp::HmeOptions ho;

@@ -414,7 +414,7 @@ const std::vector<Key>& Keys() {
                                   {{"plain", "plain"}, {"position", "position"}}));
     k.push_back(Int(
         "compensator.common_mode_periods", [](S& s) -> int& { return s.common_mode_periods; }, 0,
-        8));
+        16));
     k.push_back(Int(
         "compensator.modulation_order", [](S& s) -> int& { return s.modulation_order; }, 1, 16));
     k.push_back(Int(
