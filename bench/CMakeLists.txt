@@ -15,3 +15,10 @@ target_compile_definitions(pipeline_bench PRIVATE XMR_SOURCE_DIR="${PROJECT_SOUR
 xmr_add_bench(fitting_bench xmr::fitting xmr::motion)
 xmr_add_bench(calibration_bench xmr::compensator xmr::motion xmr::common)
 xmr_add_bench(batch_bench xmr::compensator_batch xmr::compensator xmr::common)
+xmr_add_bench(sweep_bench)
+add_dependencies(sweep_bench xmrsim)
+target_compile_definitions(sweep_bench PRIVATE XMR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                               XMR_BINARY="$<TARGET_FILE:xmrsim>")
+if(XMR_MPI AND MPI_C_FOUND)
+  target_compile_definitions(sweep_bench PRIVATE XMR_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+endif()
