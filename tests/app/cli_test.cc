@@ -555,6 +555,43 @@ TEST_F(SimCli, SweepIsIdenticalForAnyThreadCount) {
   }
   EXPECT_NE(Slurp(dir_ / "l1" / "sweep_scenario.yaml").find("--count 3 --seed 11"),
             std::string::npos);
+  // The lot report: statuses, quantiles and the rank sensitivity of each key, from the rows.
+  const auto rep = nlohmann::json::parse(Slurp(dir_ / "l1" / "report.json"));
+  EXPECT_EQ(rep["format"], "xmrsim-lot-report");
+  EXPECT_EQ(rep["points"], 6);
+  const auto& st = rep["status"];
+  EXPECT_EQ(st["ok"].get<int>() + st["not_compensated"].get<int>() +
+                st["field_too_weak"].get<int>() + st["errors"].get<int>(),
+            6);
+  EXPECT_DOUBLE_EQ(st["share_errors"].get<double>(), st["errors"].get<double>() / 6);
+  // The median of the summarized rows' gains (not errors, which carry nan), from sweep.csv.
+  std::vector<double> gains;
+  {
+    std::istringstream rows(l);
+    std::string row;
+    std::getline(rows, row);  // header
+    while (std::getline(rows, row)) {
+      const auto status = row.substr(row.rfind(',') + 1);
+      if (status.rfind("error", 0) == 0) continue;
+      const auto end = row.rfind(',');
+      const auto begin = row.rfind(',', end - 1) + 1;
+      gains.push_back(std::stod(row.substr(begin, end - begin)));
+    }
+  }
+  ASSERT_EQ(gains.size(), 6 - st["errors"].get<size_t>());
+  std::sort(gains.begin(), gains.end());
+  if (gains.size() == 6)
+    EXPECT_NEAR(rep["gain"]["median"].get<double>(), 0.5 * (gains[2] + gains[3]), 1e-12);
+  else if (!gains.empty())
+    EXPECT_GE(rep["gain"]["median"].get<double>(), gains.front());
+  ASSERT_EQ(rep["sensitivity"].size(), 2u);
+  EXPECT_EQ(rep["sensitivity"][0]["key"], "scale.distance_mm");
+  EXPECT_EQ(rep["sensitivity"][1]["sampled"], true);
+  const double rho = rep["sensitivity"][1]["gain_rank_correlation"].get<double>();
+  EXPECT_GE(rho, -1.0);
+  EXPECT_LE(rho, 1.0);
+  // A grid without samples writes no lot report.
+  EXPECT_FALSE(fs::exists(dir_ / "s1" / "report.json"));
   ExpectError("sweep " + sc + " --sample 'film.hard_fraction=uniform(0,1)' -o " + P("l3"),
               "--sample needs --count", P("l3"));
   ExpectError("sweep " + sc + " --sample 'film.hard_fraction=gauss(0,1)' --count 2 -o " + P("l3"),
