@@ -28,6 +28,22 @@ include(cmake/XmrInstall.cmake)
 
 find_package(Threads REQUIRED)  # the batch paths and sweeps; part of the toolchain
 
+if(XMR_BUILD_SIMULATOR)
+  # pybind11 (pybind11-dev): the Python module. Optional; its libraries must then be
+  # position-independent, which is set before any target is made.
+  option(XMR_PYTHON "The Python module (on when pybind11 is found)" ON)
+  if(XMR_PYTHON)
+    set(Python_EXECUTABLE /usr/bin/python3)
+    set(PYBIND11_FINDPYTHON ON)
+    find_package(pybind11 2.10 CONFIG QUIET)
+    if(pybind11_FOUND)
+      set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+    else()
+      message(STATUS "pybind11 not found: no Python module (install pybind11-dev)")
+    endif()
+  endif()
+endif()
+
 # Standard library only.
 add_subdirectory(common)
 add_subdirectory(compensator)
@@ -59,6 +75,9 @@ if(XMR_BUILD_SIMULATOR)
   add_subdirectory(sim)  # the simulator, and the motion profiles
   add_subdirectory(io)
   add_subdirectory(app)
+  if(XMR_PYTHON AND pybind11_FOUND)
+    add_subdirectory(python)
+  endif()
   install(DIRECTORY tools/ DESTINATION ${XMR_INSTALL_DATADIR}/tools
           FILES_MATCHING PATTERN "*.py" PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE
           GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)

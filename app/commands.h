@@ -4,6 +4,7 @@
 // on bad input, before any output file is created.
 
 #include <cstdint>
+#include <functional>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -127,6 +128,23 @@ std::ostream& NullStream();
 // True after an HDF5 write failed: HDF5's clean-up at exit would crash, so main reports the
 // error and ends with _Exit.
 bool MustEndWithoutCleanUp();
+
+// A log in memory: its name (for messages), its columns, and where(k), naming sample k in
+// messages ("FILE:LINE" for a file, "x[k]" for an array).
+struct LogArrays {
+  std::string name;
+  std::vector<double> x, y;
+  std::function<std::string(size_t)> where;
+};
+struct CalibrationOutcome {
+  std::string params_json;  // what calibrate writes
+  bool compensable = true;
+  std::string verdict, report, mode;  // report: the text calibrate prints
+};
+// calibrate's core on arrays (the CLI after reading its files, the Python module): the same bits.
+// holdout: the --holdout log (needed with --model position; scores --refine's search).
+CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& sweep,
+                                 const LogArrays* holdout);
 
 int RunCalibrate(const CalibrateCommand& c, std::ostream& out);
 int RunCompensate(const CompensateCommand& c, std::ostream& out);

@@ -20,6 +20,28 @@ namespace cmp = xmr::compensator;
 using nlohmann::json;
 using namespace xmr::io;
 
+size_t CompensateArrays(const cmp::LaggingDomainParams& params, cmp::CompensationMode mode,
+                        std::span<const double> y, int threads, size_t batch_min_samples, bool wrap,
+                        std::span<double> yc, std::span<double> eh) {
+  if (yc.size() != y.size() || eh.size() != y.size())
+    throw std::invalid_argument("compensate: the outputs must hold as many values as y");
+  cmp::CompensateLogAuto(params, mode, y, yc, threads, batch_min_samples);
+  // e_hat is the correction applied, y - y_comp (within the period): the same bits whichever
+  // path compensated; it differs from the model's sum w_i d_i by rounding only.
+  const double period = params.period;
+  for (size_t k = 0; k < y.size(); ++k)
+    eh[k] = period > 0 ? cmp::WrapSymmetric(y[k] - yc[k], period) : y[k] - yc[k];
+  // The output keeps the input's convention: an unwrapped y gives an unwrapped y_comp (unless
+  // wrap), a y within [0, period) a wrapped one.
+  const bool unwrapped_in =
+      period > 0 && std::any_of(y.begin(), y.end(), [&](double v) { return v < 0 || v >= period; });
+  if (unwrapped_in && !wrap)
+    for (size_t k = 0; k < y.size(); ++k) yc[k] = y[k] - eh[k];
+  for (size_t k = 0; k < y.size(); ++k)
+    if (!std::isfinite(yc[k]) || !std::isfinite(eh[k])) return k;
+  return y.size();
+}
+
 int RunCompensate(const CompensateCommand& c, std::ostream& out) {
   const StoredParams sp = ReadParamsJson(c.params);
   if (c.format.unit != sp.unit)
@@ -46,23 +68,12 @@ int RunCompensate(const CompensateCommand& c, std::ostream& out) {
                           ? c.threads
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::vector<double> yc(y.size()), eh(y.size());
-  cmp::CompensateLogAuto(sp.params, sp.mode, y, yc, threads, c.batch_min_samples);
-  // e_hat is the correction applied, y - y_comp (within the period): the same bits whichever
-  // path compensated; it differs from the model's sum w_i d_i by rounding only.
-  const double period = sp.params.period;
-  for (size_t k = 0; k < y.size(); ++k)
-    eh[k] = period > 0 ? cmp::WrapSymmetric(y[k] - yc[k], period) : y[k] - yc[k];
-  // The output keeps the input's convention: an unwrapped y gives an unwrapped y_comp (unless
-  // --wrap), a y within [0, period) a wrapped one.
-  const bool unwrapped_in =
-      period > 0 && std::any_of(y.begin(), y.end(), [&](double v) { return v < 0 || v >= period; });
-  if (unwrapped_in && !c.wrap)
-    for (size_t k = 0; k < y.size(); ++k) yc[k] = y[k] - eh[k];
-  for (size_t k = 0; k < y.size(); ++k)  // never a non-finite value in an output
-    if (!std::isfinite(yc[k]) || !std::isfinite(eh[k]))
-      throw std::invalid_argument(
-          LineOf(t, k) + ": the compensated value is not finite (y = " + FormatDouble(y[k]) +
-          ", model " + c.params + "); nothing written");
+  const size_t bad =
+      CompensateArrays(sp.params, sp.mode, y, threads, c.batch_min_samples, c.wrap, yc, eh);
+  if (bad < y.size())  // never a non-finite value in an output
+    throw std::invalid_argument(
+        LineOf(t, bad) + ": the compensated value is not finite (y = " + FormatDouble(y[bad]) +
+        ", model " + c.params + "); nothing written");
   if (IsHdf5Path(c.output)) {
     // Every kept column (numbers only) and the two new ones, units from the parameters.
     std::vector<std::pair<std::string, std::vector<double>>> cols;

@@ -18,8 +18,6 @@ using nlohmann::json;
 using namespace xmr::io;
 using namespace xmr::sim;
 
-namespace {
-
 json ReportJson(const Simulation& sim, const RunReport& r) {
   const auto& s = sim.scenario;
   json j{{"scenario", s.name},
@@ -79,8 +77,6 @@ json ReportJson(const Simulation& sim, const RunReport& r) {
   j["resolved_scenario"] = ScenarioToYaml(s);
   return j;
 }
-
-}  // namespace
 
 int RunScenario(const RunCommand& c, std::ostream& json_out) {
   std::ostream& out = c.json ? NullStream() : json_out;  // --json: the report alone

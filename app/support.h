@@ -5,12 +5,15 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <ostream>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "app/commands.h"
+#include "compensator/lagging_domain.h"
 #include "compensator/metrics.h"
 #include "io/files.h"
+#include "sim/pipeline.h"
 #include "sim/scenario.h"
 
 namespace xmr::app {
@@ -51,5 +54,19 @@ void WithContext(const std::string& where, const std::function<void()>& work);
 void Plot(const std::string& script, const std::vector<std::string>& args,
           const std::string& out_dir, const std::vector<std::string>& outputs, bool force,
           const std::string& format);
+
+// compensate's core on arrays (the CLI and the Python module): y_comp and e_hat = y - y_comp
+// within the period, through the batch path from batch_min_samples on; an unwrapped y gives an
+// unwrapped y_comp unless `wrap`. Returns the first sample whose result is not finite, or
+// y.size().
+// yc and eh hold y.size() values each (written in place: no copy of a long log).
+size_t CompensateArrays(const compensator::LaggingDomainParams& params,
+                        compensator::CompensationMode mode, std::span<const double> y, int threads,
+                        size_t batch_min_samples, bool wrap, std::span<double> yc,
+                        std::span<double> eh);
+
+// run's report.json of a simulation and its report; suitability's --json object.
+nlohmann::json ReportJson(const sim::Simulation& sim, const sim::RunReport& r);
+nlohmann::json SuitabilityJson(const compensator::SuitabilityResult& r, const std::string& unit);
 
 }  // namespace xmr::app

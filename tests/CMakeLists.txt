@@ -69,6 +69,22 @@ add_test(NAME Docs.UsingDataRecipes
                  ${PROJECT_SOURCE_DIR}/docs/using_data.md)
 set_tests_properties(Docs.UsingDataRecipes PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT ${XMR_TEST_TIMEOUT})
 
+# The Python module against the CLI (pytest; issue 19), when the module is built.
+if(TARGET xmrsim_python)
+  add_test(NAME Python.ModuleMatchesTheCommandLine
+           COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
+                   ${CMAKE_CURRENT_SOURCE_DIR}/python/test_module.py)
+  set_tests_properties(Python.ModuleMatchesTheCommandLine PROPERTIES
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;XMRSIM=$<TARGET_FILE:xmrsim>"
+    TIMEOUT ${XMR_TEST_TIMEOUT})
+  # docs/python.md's worked example, run as written.
+  add_test(NAME Docs.PythonExample
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/docs/run_python_example.sh
+                   ${PROJECT_SOURCE_DIR}/docs/python.md)
+  set_tests_properties(Docs.PythonExample PROPERTIES
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python" TIMEOUT ${XMR_TEST_TIMEOUT})
+endif()
+
 # Sweeps (issue 18): the same sweep.csv for -j 1, -j 2 and mpirun -n 2 (when built with MPI), and
 # after a kill and --resume.
 if(XMR_MPI AND MPI_C_FOUND)

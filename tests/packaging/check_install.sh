@@ -29,6 +29,17 @@ if [ "$sim" = 1 ]; then
   (cd "$work" && "$prefix/bin/xmrsim" run "$prefix/share/xmrsim/scenarios/rotating_amr.yaml" \
      -o "$work/run" >/dev/null)
   [ -f "$work/run/report.json" ] || { echo "FAIL: installed run wrote no report"; exit 1; }
+  # The lot plot's data, and the Python module where Debian's python3 finds it (when built).
+  [ -f "$prefix/share/xmrsim/tools/data/paper_table_a1_amr.csv" ] ||
+    { echo "FAIL: tools/data not installed"; exit 1; }
+  mod=$(ls "$build"/python/xmrsim*.so 2>/dev/null || true)
+  if [ -n "$mod" ]; then
+    site="$prefix/lib/python3/dist-packages"
+    ls "$site"/xmrsim*.so > /dev/null 2>&1 || { echo "FAIL: the Python module not in $site"; exit 1; }
+    (cd "$work" && PYTHONPATH="$site" /usr/bin/python3 -c \
+      "import xmrsim, os; assert xmrsim.__file__.startswith('$site'), xmrsim.__file__") ||
+      { echo "FAIL: the installed Python module does not import"; exit 1; }
+  fi
 fi
 gen=()
 command -v ninja >/dev/null && gen=(-G Ninja)

@@ -1,0 +1,391 @@
+// The Python module `xmrsim` (pybind11): the compensator and the virtual encoder from numpy.
+// It calls the same cores as the command line (app/commands.h, app/support.h), so that its
+// results equal the CLI's bit for bit; errors raise ValueError (bad input, the CLI's exit 2),
+// OSError (files) or RuntimeError, with the CLI's messages. docs/python.md.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <chrono>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "app/commands.h"
+#include "app/support.h"
+#include "common/errors.h"
+#include "compensator/batch/batch.h"
+#include "compensator/lagging_domain.h"
+#include "compensator/metrics.h"
+#include "io/params_json.h"
+#include "io/scenario_yaml.h"
+#include "sim/encoder.h"
+#include "sim/pipeline.h"
+#include "sim/scenario.h"
+
+namespace py = pybind11;
+namespace cmp = xmr::compensator;
+using nlohmann::json;
+
+namespace {
+
+using Array = py::array_t<double, py::array::c_style>;
+
+// A 1-D float64 array: as it is when contiguous (no copy), else a contiguous copy (a column of a
+// 2-D array); any other dtype or shape is a ValueError naming it. The holder keeps it alive.
+struct View {
+  py::array holder;
+  std::span<const double> span;
+  View(const py::handle& obj, const char* name) {
+    if (!py::isinstance<py::array>(obj))
+      throw std::invalid_argument(std::string(name) + ": expected a numpy array of float64, got " +
+                                  std::string(py::str(py::type::of(obj).attr("__name__"))));
+    holder = py::reinterpret_borrow<py::array>(obj);
+    if (!holder.dtype().is(py::dtype::of<double>()))
+      throw std::invalid_argument(std::string(name) + ": expected dtype float64, got " +
+                                  std::string(py::str(holder.dtype())) +
+                                  " (convert with numpy.asarray(" + name + ", dtype=float))");
+    if (holder.ndim() != 1)
+      throw std::invalid_argument(std::string(name) + ": expected a 1-D array, got " +
+                                  std::to_string(holder.ndim()) + " dimensions");
+    if (holder.strides(0) != static_cast<py::ssize_t>(sizeof(double)) && holder.shape(0) > 1)
+      holder = py::module_::import("numpy").attr("ascontiguousarray")(holder);
+    span = {static_cast<const double*>(holder.data()), static_cast<size_t>(holder.shape(0))};
+  }
+  size_t size() const { return span.size(); }
+};
+
+void SameLength(const View& x, const View& y) {
+  if (x.size() != y.size())
+    throw std::invalid_argument("x and y: " + std::to_string(x.size()) + " and " +
+                                std::to_string(y.size()) + " values; expected the same length");
+}
+
+py::object FromJson(const json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
+
+Array ToArray(const std::vector<double>& v) {
+  Array a(static_cast<py::ssize_t>(v.size()));
+  std::copy(v.begin(), v.end(), a.mutable_data());
+  return a;
+}
+
+// Calibrated parameters with the calibration's summary: what `calibrate -o PARAMS.json` writes.
+struct Params {
+  xmr::io::StoredParams stored;
+  std::string json_text;  // the file's text, as the CLI writes it (with the summary)
+  static Params FromJson(const std::string& text, const std::string& name) {
+    Params p;
+    p.stored = xmr::io::ParseParamsJson(text, name);
+    p.json_text = text;
+    return p;
+  }
+};
+
+Params Calibrate(const py::handle& x, const py::handle& y, int domains,
+                 std::optional<double> length, const std::string& method, const std::string& model,
+                 const std::string& model_input, const std::string& mode, double period,
+                 const std::string& unit, int common_mode_period, double min_self_check_gain,
+                 int modulation_order, std::optional<py::tuple> holdout, bool refine,
+                 int max_domains, int filter, const std::string& source) {
+  xmr::app::CalibrateCommand c;
+  c.input = source;
+  c.domains = domains;
+  c.length = length.value_or(0.0);
+  c.method = method;
+  c.model = model;
+  c.model_input = model_input;
+  c.mode = mode;
+  c.format.period = period;
+  c.format.unit = unit;
+  c.common_mode_periods = common_mode_period;
+  c.min_self_check_gain = min_self_check_gain;
+  c.modulation_order = modulation_order;
+  c.refine = refine;
+  c.max_domains = max_domains;
+  c.filter_window = filter;
+  const auto xs = View(x, "x"), ys = View(y, "y");
+  SameLength(xs, ys);
+  auto at = [](const char* n) {
+    return [n](size_t k) { return std::string(n) + "[" + std::to_string(k) + "]"; };
+  };
+  const xmr::app::LogArrays sweep{
+      source, {xs.span.begin(), xs.span.end()}, {ys.span.begin(), ys.span.end()}, at("y")};
+  std::optional<xmr::app::LogArrays> hold;
+  if (holdout) {
+    if (holdout->size() != 2)
+      throw std::invalid_argument("holdout: expected a tuple (x, y) of the held-out log");
+    const auto hx = View((*holdout)[0], "holdout x"), hy = View((*holdout)[1], "holdout y");
+    SameLength(hx, hy);
+    c.holdout = "holdout";
+    hold = xmr::app::LogArrays{"holdout",
+                               {hx.span.begin(), hx.span.end()},
+                               {hy.span.begin(), hy.span.end()},
+                               at("holdout y")};
+  }
+  xmr::app::CalibrationOutcome r;
+  {
+    py::gil_scoped_release release;
+    r = xmr::app::CalibrateLogs(c, sweep, hold ? &*hold : nullptr);
+  }
+  return Params::FromJson(r.params_json, source);
+}
+
+py::tuple Compensate(const Params& p, const py::handle& y, std::optional<std::string> mode,
+                     bool wrap, int threads) {
+  const auto ys = View(y, "y");
+  const cmp::CompensationMode m =
+      mode ? cmp::ParseMode(*mode, p.stored.model_input) : p.stored.mode;
+  Array yc(static_cast<py::ssize_t>(ys.size())), eh(static_cast<py::ssize_t>(ys.size()));
+  const int t =
+      threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  size_t bad = 0;
+  {
+    py::gil_scoped_release release;  // the batch path on the numpy buffers, no copy
+    bad =
+        xmr::app::CompensateArrays(p.stored.params, m, ys.span, t, size_t{1} << 16, wrap,
+                                   {yc.mutable_data(), ys.size()}, {eh.mutable_data(), ys.size()});
+  }
+  if (bad < ys.size())
+    throw std::invalid_argument(
+        "y[" + std::to_string(bad) +
+        "]: the compensated value is not finite (y = " + std::to_string(ys.span[bad]) + ")");
+  return py::make_tuple(yc, eh);
+}
+
+py::object Hme(const py::handle& x, const py::handle& y, double period,
+               std::optional<double> period_length_mm, double grid_step) {
+  const auto xs = View(x, "x"), ys = View(y, "y");
+  SameLength(xs, ys);
+  cmp::HmeOptions o;
+  o.period = period;
+  o.period_length_m = period_length_mm.value_or(0.0) * 1e-3;
+  o.grid_step = grid_step;
+  const cmp::HmeResult r = cmp::ComputeHme(xs.span, ys.span, o);
+  if (!r.valid) throw std::invalid_argument(r.message);
+  return FromJson(xmr::app::HmeJson(r));
+}
+
+py::object Suitability(const py::handle& x, const py::handle& y, double period,
+                       double settle_length, double max_relative_spread, const std::string& unit) {
+  const auto xs = View(x, "x"), ys = View(y, "y");
+  SameLength(xs, ys);
+  cmp::SuitabilityOptions o;
+  o.period = period;
+  o.settle_length = settle_length;
+  o.max_relative_spread = max_relative_spread;
+  const auto r = cmp::Suitability(xs.span, ys.span, o);
+  if (!r.valid) throw std::invalid_argument(r.message);
+  return FromJson(xmr::app::SuitabilityJson(r, unit));
+}
+
+xmr::sim::Scenario LoadScenario(const std::string& path_or_text, const py::dict& set) {
+  // A YAML text holds a newline or a ':'; anything else is a path (as `xmrsim run PATH`).
+  const bool text =
+      path_or_text.find('\n') != std::string::npos || path_or_text.find(": ") != std::string::npos;
+  std::vector<std::string> sets;
+  for (const auto& kv : set) {
+    // Python's True/False as YAML's true/false; numbers and strings as they print.
+    const std::string v = py::isinstance<py::bool_>(kv.second)
+                              ? (kv.second.cast<bool>() ? "true" : "false")
+                              : std::string(py::str(kv.second));
+    sets.push_back(std::string(py::str(kv.first)) + "=" + v);
+  }
+  if (!text) return xmr::app::ScenarioOf(path_or_text, sets);
+  xmr::sim::Scenario s = xmr::io::ParseScenario(path_or_text, "<text>");
+  for (const auto& kv : sets) {  // as ScenarioOf does for a file
+    const auto eq = kv.find('=');
+    xmr::sim::SetScenarioKey(&s, kv.substr(0, eq), kv.substr(eq + 1), "set " + kv.substr(0, eq));
+  }
+  if (!sets.empty()) xmr::sim::ValidateScenario(s, "set");
+  return s;
+}
+
+py::dict SegmentDict(const xmr::sim::SegmentData& d) {
+  py::dict out, units;
+  auto col = [&](const char* name, const std::vector<double>& v, const char* unit) {
+    out[name] = ToArray(v);
+    units[name] = unit;
+  };
+  col("time", d.time_s, "s");
+  col("position", d.position_m, "m");
+  col("x", d.x_deg, "deg");
+  col("y", d.y_deg, "deg");
+  col("amplitude_ratio", d.amplitude_ratio, "1");
+  col("film_saturation", d.film_saturation, "1");
+  const size_t n = d.x_deg.size(), films = static_cast<size_t>(d.films);
+  py::array_t<double> field({static_cast<py::ssize_t>(n), py::ssize_t{3}});
+  py::array_t<double> signals({static_cast<py::ssize_t>(n), py::ssize_t{2}});
+  py::array_t<double> mag({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(films)});
+  auto f = field.mutable_unchecked<2>();
+  auto s = signals.mutable_unchecked<2>();
+  auto m = mag.mutable_unchecked<2>();
+  for (size_t k = 0; k < n; ++k) {
+    for (int c = 0; c < 3; ++c) f(k, c) = d.field[k][c];
+    s(k, 0) = d.signals_V[k].x();
+    s(k, 1) = d.signals_V[k].y();
+    for (size_t g = 0; g < films; ++g) m(k, g) = d.magnetization_deg[k * films + g];
+  }
+  out["field"] = field;
+  units["field"] = "A/m";
+  out["signals"] = signals;
+  units["signals"] = "V";
+  out["magnetization_angle"] = mag;
+  units["magnetization_angle"] = "deg";
+  out["units"] = units;
+  return out;
+}
+
+xmr::sim::Simulation SimulateScenario(const xmr::sim::Scenario& s, int threads) {
+  xmr::sim::SimulateOptions o;
+  o.encoder.threads = threads;
+  py::gil_scoped_release release;
+  return xmr::sim::Simulate(s, o);
+}
+
+}  // namespace
+
+PYBIND11_MODULE(xmrsim, m) {
+  m.doc() =
+      "xmrsim: a virtual magnetoresistive position encoder and the Lagging-domain hysteresis "
+      "compensator (Domajnko & Krizaj, Sensors 18(7):2281, 2018). Angles in electrical degrees, "
+      "SI units otherwise; arrays are 1-D float64.";
+  py::register_exception<xmr::IoError>(m, "FileError", PyExc_OSError);
+
+  py::class_<Params>(m, "Params", "Calibrated Lagging-domain parameters and their summary")
+      .def_static(
+          "from_json", [](const std::string& t) { return Params::FromJson(t, "<json>"); },
+          py::arg("text"), "parameters from the text of a calibrate -o file")
+      .def(
+          "to_json", [](const Params& p) { return p.json_text; },
+          "the text calibrate -o writes for the same inputs")
+      .def_property_readonly("domains",
+                             [](const Params& p) { return p.stored.params.num_domains(); })
+      .def_property_readonly("phi", [](const Params& p) { return ToArray(p.stored.params.phi); })
+      .def_property_readonly("w", [](const Params& p) { return ToArray(p.stored.params.w); })
+      .def_property_readonly("length", [](const Params& p) { return p.stored.length; })
+      .def_property_readonly("period", [](const Params& p) { return p.stored.params.period; })
+      .def_property_readonly("unit", [](const Params& p) { return p.stored.unit; })
+      .def_property_readonly(
+          "mode", [](const Params& p) { return std::string(cmp::ToString(p.stored.mode)); })
+      .def_property_readonly(
+          "summary",
+          [](const Params& p) {
+            const json j = json::parse(p.json_text);
+            return FromJson(j.value("calibration", json::object()));
+          },
+          "the calibration's summary (t1, t2, L, warnings, fit, self-check)")
+      .def_property_readonly("compensable",
+                             [](const Params& p) {
+                               return json::parse(p.json_text)
+                                   .value("calibration", json::object())
+                                   .value("compensable", true);
+                             })
+      .def(
+          "inverse",
+          [](const Params& p) {
+            Params q = p;
+            q.stored.params = cmp::InverseOf(p.stored.params);
+            q.stored.mode = cmp::CompensationMode::kInverse;
+            q.json_text = xmr::io::ParamsToJson(q.stored, nullptr);
+            return q;
+          },
+          "the exact inverse model (Params.mode = inverse); ValueError if it has none")
+      .def("__repr__", [](const Params& p) {
+        return "<xmrsim.Params N=" + std::to_string(p.stored.params.num_domains()) +
+               " L=" + std::to_string(p.stored.length) + " " + p.stored.unit + ">";
+      });
+
+  m.def("calibrate", &Calibrate, py::arg("x"), py::arg("y"), py::kw_only(), py::arg("domains") = 5,
+        py::arg("length") = py::none(), py::arg("method") = "whole_sweep",
+        py::arg("model") = "plain", py::arg("input") = "output", py::arg("mode") = "auto",
+        py::arg("period") = 360.0, py::arg("unit") = "deg", py::arg("common_mode_period") = 0,
+        py::arg("min_self_check_gain") = 0.15, py::arg("modulation_order") = 2,
+        py::arg("holdout") = py::none(), py::arg("refine") = false, py::arg("max_domains") = 0,
+        py::arg("filter") = 0, py::arg("source") = "python",
+        "calibrate on one down-turn-up sweep, as `xmrsim calibrate` (same options, same bits); "
+        "holdout=(x, y) for model='position' or refine");
+  m.def("compensate", &Compensate, py::arg("params"), py::arg("y"), py::kw_only(),
+        py::arg("mode") = py::none(), py::arg("wrap") = false, py::arg("threads") = 0,
+        "(y_comp, e_hat) as `xmrsim compensate` (the batch path for long arrays, no copy)");
+  m.def("hme", &Hme, py::arg("x"), py::arg("y"), py::kw_only(), py::arg("period") = 360.0,
+        py::arg("period_length_mm") = py::none(), py::arg("grid_step") = 0.0,
+        "the hysteresis impact of a log, as `xmrsim hme --json`");
+  m.def("suitability", &Suitability, py::arg("x"), py::arg("y"), py::kw_only(),
+        py::arg("period") = 360.0, py::arg("settle_length") = 0.0,
+        py::arg("max_relative_spread") = 0.25, py::arg("unit") = "deg",
+        "the paper's suitability test, as `xmrsim suitability --json`");
+
+  py::class_<xmr::sim::Scenario>(m, "Scenario", "a resolved scenario")
+      .def("to_yaml", [](const xmr::sim::Scenario& s) { return xmr::io::ScenarioToYaml(s); })
+      .def_property_readonly("name", [](const xmr::sim::Scenario& s) { return s.name; })
+      .def_property_readonly("seed", [](const xmr::sim::Scenario& s) { return s.seed; });
+  m.def("load_scenario", &LoadScenario, py::arg("path_or_text") = "", py::arg("set") = py::dict(),
+        "a scenario file (\"\" = the built-in default) or YAML text, then set={'key': value} "
+        "as `--set key=value`");
+  m.def(
+      "simulate",
+      [](const xmr::sim::Scenario& s, int threads) {
+        const xmr::sim::Simulation sim = SimulateScenario(s, threads);
+        py::dict d;
+        d["calibration"] = SegmentDict(sim.calibration);
+        d["validation"] = SegmentDict(sim.validation);
+        d["films"] = sim.films;
+        return d;
+      },
+      py::arg("scenario"), py::kw_only(), py::arg("threads") = 1,
+      "the datasets of `xmrsim simulate` as numpy arrays: {'calibration': {...}, "
+      "'validation': {...}}, each with its 'units'");
+  m.def(
+      "run",
+      [](const xmr::sim::Scenario& s) {
+        json j;
+        {
+          py::gil_scoped_release release;
+          xmr::sim::Simulation sim = xmr::sim::Simulate(s);
+          const xmr::sim::RunReport r = xmr::sim::CalibrateAndCompensate(&sim);
+          j = xmr::app::ReportJson(sim, r);
+        }
+        return FromJson(j);
+      },
+      py::arg("scenario"), "simulate, calibrate, compensate and rate: `xmrsim run`'s report.json");
+
+  py::class_<xmr::sim::EncoderModel>(m, "EncoderModel")
+      .def(py::init<const xmr::sim::Scenario&>(), py::arg("scenario"));
+  py::class_<xmr::sim::EncoderState>(m, "Encoder", "the streaming encoder: one sample per step()")
+      .def(py::init([](const xmr::sim::EncoderModel& model, double x_el0_deg, double t0_s) {
+             return std::make_unique<xmr::sim::EncoderState>(model, x_el0_deg, t0_s);
+           }),
+           py::arg("model"), py::arg("x_el0_deg") = 0.0, py::arg("t0_s") = 0.0,
+           py::keep_alive<1, 2>())
+      .def(
+          "step",
+          [](xmr::sim::EncoderState& e, double x_el_deg, double t_s) {
+            const xmr::sim::EncoderSample s = e.StepElectrical(x_el_deg, t_s);
+            return s.y_deg;
+          },
+          py::arg("x_el_deg"), py::arg("t_s"),
+          "advance to the reference electrical angle at time t; the decoded y [deg]");
+
+  // For the Python-overhead benchmark: in C++, timed inside the module [s], into buffers
+  // allocated and touched beforehand. what = "core": compensate's whole core (y_comp and e_hat,
+  // CompensateArrays); "batch": the batch path alone (y_comp).
+  m.def(
+      "_time_batch",
+      [](const Params& p, const py::handle& y, int threads, const std::string& what) {
+        const View ys(y, "y");
+        std::vector<double> yc(ys.size(), 0.0), eh(ys.size(), 0.0);
+        py::gil_scoped_release release;
+        const auto t0 = std::chrono::steady_clock::now();
+        if (what == "core")
+          xmr::app::CompensateArrays(p.stored.params, p.stored.mode, ys.span, threads,
+                                     size_t{1} << 16, false, yc, eh);
+        else
+          cmp::CompensateLogAuto(p.stored.params, p.stored.mode, ys.span, yc, threads);
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      },
+      py::arg("params"), py::arg("y"), py::arg("threads") = 1, py::arg("what") = "batch");
+}

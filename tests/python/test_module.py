@@ -1,0 +1,153 @@
+"""The Python module against the command line: the same inputs give the same bits (issue 19).
+
+Run by ctest (Python.Module) with PYTHONPATH at the built module and XMRSIM at the binary.
+"""
+import json
+import os
+import subprocess
+
+import h5py
+import numpy as np
+import pytest
+
+import xmrsim
+
+XMRSIM = os.environ["XMRSIM"]
+SCENARIO = "name: py\nfilm:\n  hard_grains: 256\nmotion:\n  validation:\n    moves: 8\n"
+
+
+def cli(*args, cwd):
+    return subprocess.run([XMRSIM, *args], cwd=cwd, capture_output=True, text=True)
+
+
+@pytest.fixture(scope="module")
+def work(tmp_path_factory):
+    d = tmp_path_factory.mktemp("py")
+    (d / "s.yaml").write_text(SCENARIO)
+    r = cli("simulate", "s.yaml", "-o", "d.h5", cwd=d)
+    assert r.returncode == 0, r.stderr
+    return d
+
+
+@pytest.fixture(scope="module")
+def sim(work):
+    return xmrsim.simulate(xmrsim.load_scenario(str(work / "s.yaml")))
+
+
+def test_simulate_matches_the_hdf5_dataset(work, sim):
+    with h5py.File(work / "d.h5") as f:
+        for seg in ("calibration", "validation"):
+            for name, arr in sim[seg].items():
+                if name == "units":
+                    continue
+                ds = f[seg][name]
+                assert arr.shape == ds.shape, (seg, name)
+                assert sim[seg]["units"][name] == ds.attrs["units"], (seg, name)
+                assert np.array_equal(arr, ds[...]), (seg, name)  # bit for bit
+
+
+def test_calibrate_gives_the_clis_parameter_file(work, sim):
+    r = cli("calibrate", "d.h5", "--domains", "4", "-o", "p.json", cwd=work)
+    assert r.returncode == 0, r.stderr
+    cal = sim["calibration"]
+    p = xmrsim.calibrate(cal["x"], cal["y"], domains=4, source="d.h5")
+    assert p.to_json() == (work / "p.json").read_text()
+    assert p.domains == 4 and p.length > 0 and p.compensable
+    assert np.all(p.w >= 0) and p.phi.shape == (4,)
+    assert p.summary["self_check"]["gain"] > 0.15
+    q = xmrsim.Params.from_json(p.to_json())
+    assert np.array_equal(q.phi, p.phi) and np.array_equal(q.w, p.w)
+
+
+def test_position_model_selection_matches_the_cli(work, sim):
+    r = cli("calibrate", "d.h5", "--domains", "4", "--model", "position", "--holdout", "d.h5",
+            "-o", "pp.json", cwd=work)
+    assert r.returncode == 0, r.stderr
+    cal, val = sim["calibration"], sim["validation"]
+    p = xmrsim.calibrate(cal["x"], cal["y"], domains=4, model="position",
+                         holdout=(val["x"], val["y"]), source="d.h5")
+    mine, theirs = json.loads(p.to_json()), json.loads((work / "pp.json").read_text())
+    mine["model_selection"].pop("holdout")  # the name of the held-out log: a file vs arrays
+    theirs["model_selection"].pop("holdout")
+    assert mine == theirs
+
+
+def test_compensate_and_hme_match_the_cli(work, sim):
+    assert cli("calibrate", "d.h5", "--domains", "4", "-o", "c.json", cwd=work).returncode == 0
+    r = cli("compensate", "d.h5", "--params", "c.json", "-o", "out.h5", cwd=work)
+    assert r.returncode == 0, r.stderr
+    p = xmrsim.Params.from_json((work / "c.json").read_text())
+    val = sim["validation"]
+    y_comp, e_hat = xmrsim.compensate(p, val["y"])
+    with h5py.File(work / "out.h5") as f:
+        assert np.array_equal(y_comp, f["validation/y_comp"][...])
+        assert np.array_equal(e_hat, f["validation/e_hat"][...])
+    r = cli("hme", "out.h5", "--json", cwd=work)
+    assert r.returncode == 0, r.stderr
+    j = json.loads(r.stdout)
+    assert xmrsim.hme(val["x"], val["y"]) == j["y"]
+    assert xmrsim.hme(val["x"], y_comp) == j["y_comp"]
+    # Long arrays take the batch path: the same bits as the per-sample path.
+    y = np.tile(val["y"], 40)
+    assert np.array_equal(xmrsim.compensate(p, y, threads=2)[0],
+                          xmrsim.compensate(p, y, threads=1)[0])
+
+
+def test_suitability_and_run_match_the_cli(work, sim):
+    r = cli("suitability", "d.h5", "--json", cwd=work)
+    cal = sim["calibration"]
+    assert xmrsim.suitability(cal["x"], cal["y"]) == json.loads(r.stdout)
+    r = cli("run", "s.yaml", "--json", "-o", "run", cwd=work)
+    assert r.returncode == 0, r.stderr
+    report = xmrsim.run(xmrsim.load_scenario(str(work / "s.yaml")))
+    assert report == json.loads(r.stdout)
+
+
+def test_load_scenario_text_and_sets():
+    s = xmrsim.load_scenario(SCENARIO, {"scale.distance_mm": 1.1})
+    assert s.name == "py" and "distance_mm: 1.1" in s.to_yaml()
+    assert "distance_mm: 1.3" in xmrsim.load_scenario("").to_yaml()  # the built-in default
+
+
+def test_streaming_encoder_steps():
+    s = xmrsim.load_scenario(SCENARIO)
+    e = xmrsim.Encoder(xmrsim.EncoderModel(s), 0.0, 0.0)
+    ys = [e.step(k * 2.0, k * 1e-3) for k in range(1, 50)]
+    assert all(0 <= y < 360 for y in ys)
+    assert abs(((ys[-1] - 98.0 + 180) % 360) - 180) < 5  # follows the reference
+
+
+@pytest.mark.parametrize("bad, message", [
+    (np.arange(10), "expected dtype float64, got int64"),
+    (np.zeros((3, 3)), "expected a 1-D array, got 2 dimensions"),
+    ([1.0, 2.0], "expected a numpy array of float64, got list"),
+])
+def test_bad_arrays_raise_clear_value_errors(bad, message):
+    p = xmrsim.Params.from_json(json.dumps({
+        "format": "xmrsim-lagging-domain", "version": "0.2.0", "unit": "deg", "period": 360.0,
+        "domains": 1, "phi": [1.0], "w": [0.1], "length": 2.0, "mode": "feed_output",
+        "model_input": "output"}))
+    with pytest.raises(ValueError, match=message):
+        xmrsim.compensate(p, bad)
+
+
+def test_a_strided_column_is_taken_as_its_values():
+    p = xmrsim.Params.from_json(json.dumps({
+        "format": "xmrsim-lagging-domain", "version": "0.2.0", "unit": "deg", "period": 360.0,
+        "domains": 1, "phi": [1.0], "w": [0.1], "length": 2.0, "mode": "feed_output",
+        "model_input": "output"}))
+    table = np.column_stack([np.linspace(0, 50, 30), np.linspace(10, 60, 30)])
+    a = xmrsim.compensate(p, table[:, 1])[0]
+    b = xmrsim.compensate(p, np.ascontiguousarray(table[:, 1]))[0]
+    assert np.array_equal(a, b)
+
+
+def test_errors_carry_the_clis_messages(work):
+    with pytest.raises(ValueError, match="x and y: 5 and 4 values"):
+        xmrsim.hme(np.zeros(5), np.zeros(4))
+    with pytest.raises(OSError, match="cannot open"):
+        xmrsim.load_scenario(str(work / "missing.yaml"))
+    with pytest.raises(ValueError, match="scale.distance_mm"):
+        xmrsim.load_scenario("", {"scale.distance_mm": -1})
+    with pytest.raises(ValueError, match="calibration failed"):
+        xmrsim.calibrate(np.linspace(0, 100, 50), np.linspace(0, 100, 50))
