@@ -160,6 +160,15 @@ std::map<size_t, sim::SweepPoint> ReadCheckpoints(const std::string& dir, const 
                                                   size_t total) {
   std::map<size_t, sim::SweepPoint> done;
   for (const auto& f : CheckpointFiles(dir)) {
+    // Bounded: a line per point of this sweep, each well under 4 KiB (the status is one line).
+    std::error_code ec;
+    const auto bytes = std::filesystem::file_size(f, ec);
+    const double limit = 4096.0 * (static_cast<double>(total) + 1);
+    if (ec || static_cast<double>(bytes) > limit)
+      throw std::invalid_argument(
+          f.string() + ": " + (ec ? "cannot read its size" : std::to_string(bytes) + " bytes") +
+          "; expected a checkpoint of this sweep's " + std::to_string(total) + " points (at most " +
+          WholeNumber(limit) + " bytes)");
     std::ifstream in(f, std::ios::binary);
     std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     if (!in.good() && !in.eof()) throw xmr::IoError(f.string(), "cannot read the checkpoint");

@@ -42,6 +42,12 @@ if "$X" "${ARGS[@]}" --set motion.validation.moves=10 -j 1 --resume -o "$W/k" 2>
   fail "a different sweep resumed the checkpoint"
 fi
 grep -q "belongs to another sweep" "$W/err" || fail "$(cat "$W/err")"
+# A damaged checkpoint line is named, not guessed at.
+cp -r "$W/k" "$W/bad"
+printf '\n3,zz,0,0,ok\n' >> "$W/bad/sweep_checkpoint_0.csv"  # after any line cut short
+if "$X" "${ARGS[@]}" -j 1 --resume -o "$W/bad" 2> "$W/err"; then fail "a damaged checkpoint resumed"; fi
+grep -q "sweep_checkpoint_0.csv:[0-9]*: '.*'; expected INDEX,HME_BEFORE" "$W/err" ||
+  fail "$(cat "$W/err")"
 "$X" "${ARGS[@]}" -j 2 --resume -o "$W/k" > "$W/out"
 grep -q "($finished from the checkpoint)" "$W/out" || fail "$(cat "$W/out")"
 cmp "$W/j1/sweep.csv" "$W/k/sweep.csv" || fail "the resumed sweep differs"
