@@ -103,6 +103,58 @@ void BM_Sweep(benchmark::State& state) {
                                                       benchmark::Counter::kIsRate);
 }
 
+// Film models per sample (issue 15), the simulation alone on one core, each against the
+// quasi-static Stoner-Wohlfarth film of amr_default timed first in the same run: per sample and
+// per grain-sample (the Jiles-Atherton film is one magnetization vector per film).
+double g_qs_us_per_sample = 0, g_qs_us_per_grain_sample = 0;  // the baseline of this run
+void BM_FilmModel(benchmark::State& state) {
+  static const char* kLabels[] = {"stoner_wohlfarth quasi_static (amr_default, 1040 grains)",
+                                  "stoner_wohlfarth llg (amr_default with 16 + 16 grains)",
+                                  "jiles_atherton isotropic (amr_jiles_atherton, Ku = 0)",
+                                  "jiles_atherton anisotropic (amr_jiles_atherton)"};
+  static const double kGrains[] = {1040, 32, 1, 1};  // magnetization vectors per film
+  const int which = static_cast<int>(state.range(0));
+  Scenario s = which <= 1 ? DefaultScenario()
+                          : xmr::io::LoadScenario(std::string(XMR_SOURCE_DIR) +
+                                                  "/scenarios/amr_jiles_atherton.yaml");
+  if (which == 1) {
+    SetScenarioValue(&s, "film.hard_grains", 16);
+    SetScenarioValue(&s, "film.grains", 16);
+    s.solver = FilmSolver::kLlg;
+  }
+  if (which == 2) SetScenarioValue(&s, "film.jiles_atherton.ku_J_per_m3", 0);
+  state.SetLabel(kLabels[which]);
+  size_t samples = 0;
+  double seconds = 0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const Simulation sim = Simulate(s, {});
+    const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    state.SetIterationTime(dt);
+    seconds += dt;
+    samples = sim.calibration.x_deg.size() + sim.validation.x_deg.size();
+    benchmark::DoNotOptimize(sim.validation.y_deg.data());
+  }
+  const double per_sample = 1e6 * seconds / static_cast<double>(state.iterations() * samples);
+  const double per_grain = per_sample / kGrains[which];
+  if (which == 0) {
+    g_qs_us_per_sample = per_sample;
+    g_qs_us_per_grain_sample = per_grain;
+  }
+  state.counters["samples"] = static_cast<double>(samples);
+  state.counters["us_per_sample"] = per_sample;
+  state.counters["us_per_grain_sample"] = per_grain;
+  if (g_qs_us_per_sample > 0) {
+    state.counters["per_sample_over_qs"] = per_sample / g_qs_us_per_sample;
+    state.counters["per_grain_sample_over_qs"] = per_grain / g_qs_us_per_grain_sample;
+  }
+}
+
+BENCHMARK(BM_FilmModel)
+    ->DenseRange(0, 3)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(2)
+    ->UseManualTime();
 BENCHMARK(BM_EndToEnd)->DenseRange(0, 2)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_SimulateOnly)
     ->Arg(1)

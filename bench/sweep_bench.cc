@@ -53,10 +53,20 @@ void BM_Sweep(benchmark::State& state) {  // range(0): ranks, range(1): threads 
 #ifdef XMR_MPIEXEC
     if (ranks > 1) a = {XMR_MPIEXEC, "-n", std::to_string(ranks)};
 #endif
-    const std::vector<std::string> cmd = {
-        XMR_BINARY, "-q", "sweep", std::string(XMR_SOURCE_DIR) + "/scenarios/amr_lot.yaml",
-        "--sample", "scale.distance_mm=normal(1.3,0.15)", "--count", std::to_string(kPoints),
-        "-j", std::to_string(threads), "-o", dir.string(), "--plot-format", "svg"};
+    const std::vector<std::string> cmd = {XMR_BINARY,
+                                          "-q",
+                                          "sweep",
+                                          std::string(XMR_SOURCE_DIR) + "/scenarios/amr_lot.yaml",
+                                          "--sample",
+                                          "scale.distance_mm=normal(1.3,0.15)",
+                                          "--count",
+                                          std::to_string(kPoints),
+                                          "-j",
+                                          std::to_string(threads),
+                                          "-o",
+                                          dir.string(),
+                                          "--plot-format",
+                                          "svg"};
     a.insert(a.end(), cmd.begin(), cmd.end());
     const auto t0 = std::chrono::steady_clock::now();
     if (!Spawn(a)) {
