@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
@@ -246,6 +247,19 @@ xmr::sim::Simulation SimulateScenario(const xmr::sim::Scenario& s, int threads) 
   return xmr::sim::Simulate(s, o);
 }
 
+// The streaming encoder with the model it runs (EncoderState keeps a reference to it).
+class Encoder {
+ public:
+  Encoder(const xmr::sim::Scenario& s, double x_el0_deg, double t0_s)
+      : model_(std::make_unique<xmr::sim::EncoderModel>(s)),
+        state_(std::make_unique<xmr::sim::EncoderState>(*model_, x_el0_deg, t0_s)) {}
+  double Step(double x_el_deg, double t_s) { return state_->StepElectrical(x_el_deg, t_s).y_deg; }
+
+ private:
+  std::unique_ptr<xmr::sim::EncoderModel> model_;
+  std::unique_ptr<xmr::sim::EncoderState> state_;
+};
+
 }  // namespace
 
 PYBIND11_MODULE(xmrsim, m) {
@@ -353,22 +367,13 @@ PYBIND11_MODULE(xmrsim, m) {
       },
       py::arg("scenario"), "simulate, calibrate, compensate and rate: `xmrsim run`'s report.json");
 
-  py::class_<xmr::sim::EncoderModel>(m, "EncoderModel")
-      .def(py::init<const xmr::sim::Scenario&>(), py::arg("scenario"));
-  py::class_<xmr::sim::EncoderState>(m, "Encoder", "the streaming encoder: one sample per step()")
-      .def(py::init([](const xmr::sim::EncoderModel& model, double x_el0_deg, double t0_s) {
-             return std::make_unique<xmr::sim::EncoderState>(model, x_el0_deg, t0_s);
-           }),
-           py::arg("model"), py::arg("x_el0_deg") = 0.0, py::arg("t0_s") = 0.0,
-           py::keep_alive<1, 2>())
-      .def(
-          "step",
-          [](xmr::sim::EncoderState& e, double x_el_deg, double t_s) {
-            const xmr::sim::EncoderSample s = e.StepElectrical(x_el_deg, t_s);
-            return s.y_deg;
-          },
-          py::arg("x_el_deg"), py::arg("t_s"),
-          "advance to the reference electrical angle at time t; the decoded y [deg]");
+  py::class_<Encoder>(m, "Encoder", "the streaming encoder of a scenario: one sample per step()")
+      .def(py::init<const xmr::sim::Scenario&, double, double>(), py::arg("scenario"),
+           py::arg("x_el0_deg") = 0.0, py::arg("t0_s") = 0.0,
+           "films saturated along the field at the reference electrical angle x_el0_deg [deg] "
+           "and time t0_s [s], as every run starts")
+      .def("step", &Encoder::Step, py::arg("x_el_deg"), py::arg("t_s"),
+           "advance to the reference electrical angle [deg] at time t [s]; the decoded y [deg]");
 
   // For the Python-overhead benchmark: in C++, timed inside the module [s], into buffers
   // allocated and touched beforehand. what = "core": compensate's whole core (y_comp and e_hat,

@@ -111,10 +111,13 @@ def test_load_scenario_text_and_sets():
 
 def test_streaming_encoder_steps():
     s = xmrsim.load_scenario(SCENARIO)
-    e = xmrsim.Encoder(xmrsim.EncoderModel(s), 0.0, 0.0)
+    e = xmrsim.Encoder(s, 0.0, 0.0)
     ys = [e.step(k * 2.0, k * 1e-3) for k in range(1, 50)]
     assert all(0 <= y < 360 for y in ys)
     assert abs(((ys[-1] - 98.0 + 180) % 360) - 180) < 5  # follows the reference
+    # The same bits as the simulator's own run of the same trajectory start: a fresh encoder.
+    again = xmrsim.Encoder(s, 0.0, 0.0)
+    assert [again.step(k * 2.0, k * 1e-3) for k in range(1, 50)] == ys
 
 
 @pytest.mark.parametrize("bad, message", [
