@@ -59,6 +59,9 @@ double EstimateSamples(const Scenario& scenario);
 // hour on one core at the measured 59 M grain-steps/s (bench/film_bench).
 constexpr double kDefaultMaxGrainSteps = 1e11;
 constexpr double kDynamicStepCost = 1000;  // amr_default: LLG >300 s vs 0.34 s quasi-static
+// A Jiles-Atherton film with anisotropy (its anhysteretic a quadrature): 35,800 quasi-static
+// grain-steps per sample in bench/pipeline_bench BM_FilmModel.
+constexpr double kAnisotropicJaStepCost = 36000;
 
 // samples x grains (x kDynamicStepCost for a time-integrated film), from the keys.
 double EstimateGrainSteps(const Scenario& scenario);
