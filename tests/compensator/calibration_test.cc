@@ -362,6 +362,25 @@ TEST(WholeSweepFit, RecoversAKnownModelUnderHarmonicsOfOneAndTwoPeriods) {
 namespace xmr::compensator {
 namespace {
 
+// A log of a known model: x along xu (wrapped), y = x + the model's error + a common mode
+// `harmonic` sin(2 x) + noise (sd 0.002), all in degrees.
+std::pair<std::vector<double>, std::vector<double>> KnownModelLog(const LaggingDomainParams& truth,
+                                                                  const std::vector<double>& xu,
+                                                                  uint64_t seed, double harmonic) {
+  LaggingDomainModel<double> m(truth);
+  m.ResetNeutral(WrapPositive(xu.front(), 360.0));
+  xmr::GaussianSource noise(seed);
+  std::vector<double> x, y;
+  for (size_t k = 0; k < xu.size(); ++k) {
+    const double xw = WrapPositive(xu[k], 360.0);
+    const double err = k ? m.Update(xw) : 0.0;
+    x.push_back(xw);
+    y.push_back(WrapPositive(
+        xw + err + harmonic * std::sin(2 * xu[k] * kDegToRad) + 0.002 * noise.Next(), 360.0));
+  }
+  return {x, y};
+}
+
 // A hysteresis whose width varies +-35% over the period (as TMR's does): automatic L succeeds
 // with the plain model, and the position model recovers the modulation and compensates better.
 TEST(PositionModel, RecoversAWidthThatVariesOverThePeriod) {
@@ -370,18 +389,7 @@ TEST(PositionModel, RecoversAWidthThatVariesOverThePeriod) {
   for (size_t j = 0; j < 64; ++j)
     truth.modulation[j] = 1.0 + 0.35 * std::cos(2.0 * kPi * (static_cast<double>(j) + 0.5) / 64);
   auto make = [&](const std::vector<double>& xu, uint64_t seed) {
-    LaggingDomainModel<double> m(truth);
-    m.ResetNeutral(WrapPositive(xu.front(), 360.0));
-    xmr::GaussianSource noise(seed);
-    std::vector<double> x, y;
-    for (size_t k = 0; k < xu.size(); ++k) {
-      const double xw = WrapPositive(xu[k], 360.0);
-      const double err = k ? m.Update(xw) : 0.0;
-      x.push_back(xw);
-      y.push_back(WrapPositive(
-          xw + err + 0.3 * std::sin(2 * xu[k] * kDegToRad) + 0.002 * noise.Next(), 360.0));
-    }
-    return std::make_pair(x, y);
+    return KnownModelLog(truth, xu, seed, 0.3);
   };
   const auto [cx, cy] = make(sim::CalibrationSweep(360.0 * 7, 360.0 + 90.0, 360.0 * 7, 0.25), 1);
   const auto [vx, vy] = make(sim::ValidationRun(360.0, 360.0 * 7, 0.25, 100, 30, 4), 2);
@@ -420,17 +428,7 @@ TEST(PositionModel, HigherOrdersFollowAFourfoldRipple) {
   for (size_t j = 0; j < 64; ++j)
     truth.modulation[j] = 1.0 + 0.5 * std::cos(4 * 2.0 * kPi * (static_cast<double>(j) + 0.5) / 64);
   auto make = [&](const std::vector<double>& xu, uint64_t seed) {
-    LaggingDomainModel<double> m(truth);
-    m.ResetNeutral(WrapPositive(xu.front(), 360.0));
-    xmr::GaussianSource noise(seed);
-    std::vector<double> x, y;
-    for (size_t k = 0; k < xu.size(); ++k) {
-      const double xw = WrapPositive(xu[k], 360.0);
-      const double err = k ? m.Update(xw) : 0.0;
-      x.push_back(xw);
-      y.push_back(WrapPositive(xw + err + 0.002 * noise.Next(), 360.0));
-    }
-    return std::make_pair(x, y);
+    return KnownModelLog(truth, xu, seed, 0.0);
   };
   const auto [cx, cy] = make(sim::CalibrationSweep(360.0 * 7, 360.0 + 90.0, 360.0 * 7, 0.25), 1);
   const auto [vx, vy] = make(sim::ValidationRun(360.0, 360.0 * 7, 0.25, 100, 30, 4), 2);
