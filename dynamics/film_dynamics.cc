@@ -80,11 +80,28 @@ void FieldSchedule::Validate() const {
   }
 }
 
-struct LlgStepper::Impl {
-  Impl(const sensor::SwFilm& film, const IntegratorOptions& o)
-      : ode(film), integ(ode, o), y(static_cast<size_t>(ode.size())), grains(film.size()) {}
+// One grain of an uncoupled film, integrated on its own: its steps follow its own switching
+// only, where one system for the whole film would step at every grain's.
+struct LlgGrain {
+  LlgGrain(const sensor::SwFilm& film, int i, const IntegratorOptions& o)
+      : ode(sensor::SwFilm(film.options(), {film.grains()[static_cast<size_t>(i)]})),
+        integ(ode, o) {}
   LlgOde ode;
   CvodeIntegrator integ;
+};
+
+struct LlgStepper::Impl {
+  Impl(const sensor::SwFilm& film, const IntegratorOptions& o)
+      : ode(film), y(static_cast<size_t>(ode.size())), grains(film.size()) {
+    if (sensor::LlgFilm(film).coupled() || film.size() == 1) {
+      integ = std::make_unique<CvodeIntegrator>(ode, o);
+      return;
+    }
+    for (int i = 0; i < film.size(); ++i) split.push_back(std::make_unique<LlgGrain>(film, i, o));
+  }
+  LlgOde ode;
+  std::unique_ptr<CvodeIntegrator> integ;        // coupled grains: one system
+  std::vector<std::unique_ptr<LlgGrain>> split;  // uncoupled: one system per grain
   std::vector<double> y;
   int grains;
 };
@@ -109,7 +126,9 @@ void LlgStepper::Reset(double t0, const Eigen::Vector3d& h0,
     impl_->y[3 * i + 1] = u.y();
     impl_->y[3 * i + 2] = u.z();
   }
-  impl_->integ.Reset(t0, impl_->y.data());
+  if (impl_->integ) impl_->integ->Reset(t0, impl_->y.data());
+  for (size_t i = 0; i < impl_->split.size(); ++i)
+    impl_->split[i]->integ.Reset(t0, &impl_->y[3 * i]);
   t_ = t0;
   h_ = h0;
 }
@@ -118,12 +137,20 @@ void LlgStepper::Advance(double t1, const Eigen::Vector3d& h1) {
   if (!std::isfinite(t1) || !h1.allFinite())
     throw std::invalid_argument("LLG: a sample's time or field is not finite");
   if (!(t1 > t_)) throw std::invalid_argument("LLG: the time of a sample does not increase");
-  Segment& seg = impl_->ode.seg;
-  seg.t0 = t_;
-  seg.t1 = t1;
-  seg.h0 = h_;
-  seg.rate = (h1 - h_) / (t1 - t_);
-  impl_->integ.AdvanceTo(t1, impl_->y.data());
+  auto set = [&](Segment& seg) {
+    seg.t0 = t_;
+    seg.t1 = t1;
+    seg.h0 = h_;
+    seg.rate = (h1 - h_) / (t1 - t_);
+  };
+  if (impl_->integ) {
+    set(impl_->ode.seg);
+    impl_->integ->AdvanceTo(t1, impl_->y.data());
+  }
+  for (size_t i = 0; i < impl_->split.size(); ++i) {
+    set(impl_->split[i]->ode.seg);
+    impl_->split[i]->integ.AdvanceTo(t1, &impl_->y[3 * i]);
+  }
   t_ = t1;
   h_ = h1;
 }
@@ -135,7 +162,20 @@ std::vector<Eigen::Vector3d> LlgStepper::m() const {
   return ms;
 }
 
-IntegratorStats LlgStepper::stats() const { return impl_->integ.stats(); }
+IntegratorStats LlgStepper::stats() const {
+  if (impl_->integ) return impl_->integ->stats();
+  IntegratorStats total;
+  for (const auto& g : impl_->split) {
+    const IntegratorStats s = g->integ.stats();
+    total.steps += s.steps;
+    total.rhs_evals += s.rhs_evals;
+    total.jac_evals += s.jac_evals;
+    total.newton_iters += s.newton_iters;
+    total.newton_fails += s.newton_fails;
+    total.error_fails += s.error_fails;
+  }
+  return total;
+}
 
 LlgTrajectory IntegrateLlg(const sensor::SwFilm& film, const FieldSchedule& s,
                            const std::vector<Eigen::Vector3d>& m0,
