@@ -165,15 +165,7 @@ std::vector<Eigen::Vector3d> LlgStepper::m() const {
 IntegratorStats LlgStepper::stats() const {
   if (impl_->integ) return impl_->integ->stats();
   IntegratorStats total;
-  for (const auto& g : impl_->split) {
-    const IntegratorStats s = g->integ.stats();
-    total.steps += s.steps;
-    total.rhs_evals += s.rhs_evals;
-    total.jac_evals += s.jac_evals;
-    total.newton_iters += s.newton_iters;
-    total.newton_fails += s.newton_fails;
-    total.error_fails += s.error_fails;
-  }
+  for (const auto& g : impl_->split) total += g->integ.stats();
   return total;
 }
 

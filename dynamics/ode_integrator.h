@@ -45,6 +45,16 @@ struct IntegratorOptions {
 
 struct IntegratorStats {
   long steps = 0, rhs_evals = 0, jac_evals = 0, newton_iters = 0, newton_fails = 0, error_fails = 0;
+  // The counts of several integrators together (a film whose grains run one system each).
+  IntegratorStats& operator+=(const IntegratorStats& o) {
+    steps += o.steps;
+    rhs_evals += o.rhs_evals;
+    jac_evals += o.jac_evals;
+    newton_iters += o.newton_iters;
+    newton_fails += o.newton_fails;
+    error_fails += o.error_fails;
+    return *this;
+  }
 };
 
 class CvodeIntegrator {

@@ -174,6 +174,36 @@ TEST(Llg, SlowDriveAtOrderTwoNeedsNoStepBound) {
   EXPECT_FALSE(bad.IsValid(nullptr));
 }
 
+// An uncoupled film's grains run one integrator each: grain for grain the same bits as the grain
+// integrated alone, and the film's counts are their sum.
+TEST(Llg, UncoupledGrainsIntegrateAsIfAlone) {
+  sensor::FilmOptions o;
+  o.grains = 3;
+  o.easy_axis = sensor::EasyAxisDistribution::kIsotropic;
+  o.hk_median_A_per_m = 20e-3 / kMu0;
+  const sensor::SwFilm film(o);
+  FieldSchedule s;
+  for (int k = 0; k <= 36; ++k) {
+    const double phi = 2 * kPi * k / 36.0;
+    s.t_s.push_back(k / 360.0);
+    s.h_A_per_m.emplace_back(16e-3 / kMu0 * std::cos(phi), 16e-3 / kMu0 * std::sin(phi), 0.0);
+  }
+  IntegratorOptions io;
+  io.rtol = 1e-6;
+  io.atol = 1e-8;
+  io.max_order = 2;
+  const auto all = IntegrateLlg(film, s, std::vector<Eigen::Vector3d>(3, {1, 0, 0}), io);
+  long steps = 0;
+  for (int i = 0; i < 3; ++i) {
+    const sensor::SwFilm one(film.options(), {film.grains()[static_cast<size_t>(i)]});
+    const auto alone = IntegrateLlg(one, s, {Eigen::Vector3d(1, 0, 0)}, io);
+    for (size_t k = 0; k < all.m.size(); ++k) EXPECT_EQ(all.m[k][i], alone.m[k][0]) << k;
+    steps += alone.stats.steps;
+  }
+  EXPECT_EQ(all.stats.steps, steps);
+  EXPECT_GT(steps, 0);
+}
+
 TEST(JilesAtherton, BenchmarkLoop) {
   const sensor::JilesAthertonParams p;
   FieldSchedule s;
