@@ -1,7 +1,9 @@
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
@@ -9,8 +11,10 @@
 
 #include "app/commands.h"
 #include "app/support.h"
+#include "common/format.h"
 #include "compensator/calibration.h"
 #include "fitting/refine.h"
+#include "io/files.h"
 #include "io/params_json.h"
 
 namespace xmr::app {
@@ -173,7 +177,181 @@ CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& swe
   return r;
 }
 
-int RunCalibrate(const CalibrateCommand& c, std::ostream& json_out) {
+namespace {
+
+// FILE@VALUE: the value of a sweep's set given on the command line (when the text after the
+// last '@' is a number and the whole text names no file).
+struct SetInput {
+  std::string path;
+  double value = 0.0;
+  bool given = false;
+};
+SetInput SplitSetInput(const std::string& spec) {
+  const size_t at = spec.rfind('@');
+  std::error_code ec;
+  if (at == std::string::npos || at == 0 || std::filesystem::exists(spec, ec)) return {spec};
+  const std::string v = spec.substr(at + 1);
+  size_t used = 0;
+  double value = 0;
+  try {
+    value = std::stod(v, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != v.size() || !std::isfinite(value))
+    throw std::invalid_argument(spec + ": '" + Echo(v) +
+                                "' after '@' is not a finite number; expected FILE@VALUE");
+  return {spec.substr(0, at), value, true};
+}
+
+double MedianOf(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// calibrate --schedule VAR SWEEP...: one set per sweep (the same options), ordered by value.
+int RunCalibrateSchedule(const CalibrateCommand& c, std::ostream& json_out) {
+  std::ostream& out = c.json ? NullStream() : json_out;
+  OptionsOf(c);
+  if (c.model != "plain" || c.refine)
+    throw std::invalid_argument(
+        "--schedule: a scheduled model is made of plain models; --model position and --refine "
+        "cannot be scheduled");
+  if (cmp::ParseMode(c.mode, cmp::ParseModelInput(c.model_input)) !=
+      cmp::CompensationMode::kFeedOutput)
+    throw std::invalid_argument(
+        "--schedule: a scheduled model runs in feed_output mode; expected --input output (the "
+        "default) or --mode feed_output");
+  const size_t k = c.inputs.size();
+  if (k < 2 || k > static_cast<size_t>(cmp::ScheduledParams::kMaxSets))
+    throw std::invalid_argument(
+        "--schedule " + c.schedule + ": " + std::to_string(k) + " sweeps; expected 2.." +
+        std::to_string(cmp::ScheduledParams::kMaxSets) + ", one per set (FILE or FILE@VALUE)");
+  const cmp::ScheduleInterpolation interp =
+      cmp::ParseScheduleInterpolation(c.schedule_interpolation);
+  CheckOutputPath(c.output, c.force);
+  struct Set {
+    SetInput in;
+    std::string unit;
+    LogArrays sweep;
+    StoredParams params;
+    json calibration;
+    bool compensable = true;
+    std::string verdict;
+  };
+  std::vector<Set> sets;
+  for (const std::string& spec : c.inputs) {
+    Set s;
+    s.in = SplitSetInput(spec);
+    const auto t = std::make_shared<const CsvTable>(LoadTable(s.in.path, "calibration", c.format));
+    if (!s.in.given) {
+      s.in.value = MedianOf(t->Numeric(c.schedule));
+      s.unit = t->Unit(c.schedule);
+    }
+    s.sweep = LogArrays{s.in.path, t->Numeric(c.format.x_column), t->Numeric(c.format.y_column),
+                        [t](size_t i) { return LineOf(*t, i); }};
+    sets.push_back(std::move(s));
+  }
+  std::sort(sets.begin(), sets.end(),
+            [](const Set& a, const Set& b) { return a.in.value < b.in.value; });
+  for (size_t j = 1; j < k; ++j) {
+    if (!(sets[j].in.value > sets[j - 1].in.value))
+      throw std::invalid_argument(sets[j].in.path + " and " + sets[j - 1].in.path + ": both at " +
+                                  c.schedule + " = " + FormatDouble(sets[j].in.value) +
+                                  "; expected one sweep per value");
+    if (sets[j].unit != sets[0].unit)
+      throw std::invalid_argument(sets[j].in.path + ": column '" + c.schedule + "' is in '" +
+                                  Echo(sets[j].unit) + "' but " + sets[0].in.path + "'s in '" +
+                                  Echo(sets[0].unit) + "'; expected one unit");
+  }
+  cmp::ScheduledParams sched;
+  sched.variable = c.schedule;
+  sched.variable_unit = sets[0].unit;
+  sched.interpolation = interp;
+  StoredParams sp;
+  std::ostringstream report;
+  size_t refused = 0;
+  for (Set& s : sets) {
+    CalibrateCommand one = c;
+    one.input = s.in.path;
+    const CalibrationOutcome r = CalibrateLogs(one, s.sweep, nullptr);
+    s.params = ParseParamsJson(r.params_json, s.in.path);
+    s.calibration = json::parse(r.params_json).value("calibration", json::object());
+    s.compensable = r.compensable;
+    s.verdict = r.verdict;
+    refused += r.compensable ? 0 : 1;
+    sched.values.push_back(s.in.value);
+    sched.sets.push_back(s.params.params);
+    sp.set_lengths.push_back(s.params.length);
+    sp.set_sources.push_back(std::filesystem::path(s.in.path).filename().string());
+    report << "set at " << c.schedule << " = " << s.in.value
+           << (sched.variable_unit.empty() ? "" : " " + sched.variable_unit) << " (" << s.in.path
+           << "): L = " << s.params.length << " " << c.format.unit
+           << ", sum w = " << s.params.params.total_weight();
+    if (s.calibration.contains("self_check"))
+      report << ", self-check gain " << std::setprecision(3)
+             << 100.0 * s.calibration["self_check"].value("gain", 0.0) << "%"
+             << std::setprecision(6);
+    report << (s.compensable ? "" : "; not compensable: " + s.verdict) << "\n";
+  }
+  std::string why;
+  if (!sched.IsValid(&why)) throw std::invalid_argument("--schedule: " + why);
+  sp.schedule = sched;
+  sp.params = sched.sets.front();
+  sp.unit = c.format.unit;
+  sp.model_input = cmp::ModelInput::kOutput;
+  sp.mode = cmp::CompensationMode::kFeedOutput;
+  json pj = json::parse(ScheduleToJson(sp, {}));
+  // Leave one out: every inner set's sweep compensated by the schedule built without it, at its
+  // value: how well the interpolation stands in for a calibration at that distance.
+  json cross = json::array();
+  const double period = c.format.Period();
+  for (size_t j = 1; j + 1 < k; ++j) {
+    cmp::ScheduledParams rest = sched;
+    rest.values.erase(rest.values.begin() + static_cast<std::ptrdiff_t>(j));
+    rest.sets.erase(rest.sets.begin() + static_cast<std::ptrdiff_t>(j));
+    const double settle = period > 0 ? period : 2.0 * sp.set_lengths[j];
+    const cmp::SelfCheck left =
+        cmp::RateOnSweep(sets[j].sweep.x, sets[j].sweep.y, rest.At(sched.values[j]),
+                         cmp::CompensationMode::kFeedOutput, period, settle);
+    const cmp::SelfCheck own = cmp::RateOnSweep(sets[j].sweep.x, sets[j].sweep.y, sched.sets[j],
+                                                cmp::CompensationMode::kFeedOutput, period, settle);
+    if (!left.valid || !own.valid) continue;
+    cross.push_back(
+        {{"value", sched.values[j]}, {"gain_left_out", left.gain}, {"gain_own", own.gain}});
+    report << "leave-one-out at " << c.schedule << " = " << sched.values[j]
+           << ": the other sets' schedule gains " << std::setprecision(3) << 100.0 * left.gain
+           << "% on its sweep, its own calibration " << 100.0 * own.gain << "%\n"
+           << std::setprecision(6);
+  }
+  pj["schedule"]["cross_check"] = cross;
+  for (size_t j = 0; j < k; ++j) pj["schedule"]["sets"][j]["calibration"] = sets[j].calibration;
+  const std::string text = pj.dump(2) + "\n";
+  WriteAtomically(c.output, c.force, [&](std::ostream& os) { os << text; });
+  if (c.json) json_out << text;
+  out << report.str() << "wrote " << c.output << " (scheduled over " << c.schedule << ", " << k
+      << " sets, " << cmp::ToString(interp) << " interpolation)\n";
+  if (refused == k) {
+    std::cerr << "xmrsim: no set is compensable: the schedule is the identity model\n";
+    return kExitNotCompensable;
+  }
+  if (refused > 0)
+    std::cerr << "xmrsim: warning: " << refused << " of " << k
+              << " sets are not compensable (identity there; see the report)\n";
+  return 0;
+}
+
+}  // namespace
+
+int RunCalibrate(const CalibrateCommand& command, std::ostream& json_out) {
+  CalibrateCommand c = command;
+  if (!c.inputs.empty()) c.input = c.inputs.front();
+  if (!c.schedule.empty()) return RunCalibrateSchedule(c, json_out);
+  if (c.inputs.size() > 1)
+    throw std::invalid_argument(std::to_string(c.inputs.size()) +
+                                " sweeps given; expected one (or --schedule VARIABLE with one "
+                                "sweep per set)");
   std::ostream& out = c.json ? NullStream() : json_out;  // --json: the parameters alone
   OptionsOf(c);                                          // the options' faults before any file's
   CheckOutputPath(c.output, c.force);

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -36,6 +37,10 @@ struct LogFormat {
 
 struct CalibrateCommand {
   std::string input, output;
+  // The command line's sweeps: one, or with `schedule` one per set (FILE or FILE@VALUE).
+  std::vector<std::string> inputs;
+  std::string schedule;  // the scheduling variable ("" = one model)
+  std::string schedule_interpolation = "geometric";
   int domains = 5;
   double length = 0.0;  // [unit]; 0 = detect
   std::string model_input = "output";
@@ -56,9 +61,12 @@ struct CalibrateCommand {
 
 struct CompensateCommand {
   std::string input, params, output;  // output: CSV, or HDF5 when it ends in .h5 / .hdf5
-  bool force = false;                 // also replaces the input's own y_comp / e_hat columns
-  bool wrap = false;                  // y_comp within [0, period) even when y is unwrapped
-  bool units_in_header = false;       // "y_comp [deg]" (input columns keep theirs either way)
+  // A scheduled model: at one value (NaN = none), or per sample from a column of the log.
+  double schedule_value = std::numeric_limits<double>::quiet_NaN();
+  std::string schedule_column;
+  bool force = false;            // also replaces the input's own y_comp / e_hat columns
+  bool wrap = false;             // y_comp within [0, period) even when y is unwrapped
+  bool units_in_header = false;  // "y_comp [deg]" (input columns keep theirs either way)
   LogFormat format;
   int threads = 0;                             // 0 = every core
   size_t batch_min_samples = size_t{1} << 16;  // the blocked path from here on (same bits)
@@ -84,6 +92,7 @@ struct ExportCCommand {
   std::string params, output;
   std::string format = "float";        // float | q32 | q16
   std::string name = "xmr_ld_params";  // prefix of the arrays; its upper case prefixes the macros
+  int resample = 4;                    // a geometric schedule: linear sets per interval
   bool force = false;
 };
 

@@ -4,14 +4,18 @@
 #include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 
 #include "app/commands.h"
 #include "app/support.h"
+#include "common/format.h"
 #include "compensator/angle.h"
 #include "compensator/batch/batch.h"
 #include "compensator/lagging_domain.h"
+#include "compensator/schedule.h"
+#include "io/files.h"
 #include "io/hdf5_dataset.h"
 #include "io/params_json.h"
 
@@ -20,30 +24,54 @@ namespace cmp = xmr::compensator;
 using nlohmann::json;
 using namespace xmr::io;
 
+namespace {
+// e_hat is the correction applied, y - y_comp (within the period): the same bits whichever path
+// compensated; it differs from the model's sum w_i d_i by rounding only. The output keeps the
+// input's convention: an unwrapped y gives an unwrapped y_comp (unless wrap), a y within
+// [0, period) a wrapped one.
+void FinishCorrection(double period, std::span<const double> y, bool wrap, std::span<double> yc,
+                      std::span<double> eh) {
+  for (size_t k = 0; k < y.size(); ++k)
+    eh[k] = period > 0 ? cmp::WrapSymmetric(y[k] - yc[k], period) : y[k] - yc[k];
+  const bool unwrapped_in =
+      period > 0 && std::any_of(y.begin(), y.end(), [&](double v) { return v < 0 || v >= period; });
+  if (unwrapped_in && !wrap)
+    for (size_t k = 0; k < y.size(); ++k) yc[k] = y[k] - eh[k];
+}
+}  // namespace
+
 size_t CompensateArrays(const cmp::LaggingDomainParams& params, cmp::CompensationMode mode,
                         std::span<const double> y, int threads, size_t batch_min_samples, bool wrap,
                         std::span<double> yc, std::span<double> eh) {
   if (yc.size() != y.size() || eh.size() != y.size())
     throw std::invalid_argument("compensate: the outputs must hold as many values as y");
   cmp::CompensateLogAuto(params, mode, y, yc, threads, batch_min_samples);
-  // e_hat is the correction applied, y - y_comp (within the period): the same bits whichever
-  // path compensated; it differs from the model's sum w_i d_i by rounding only.
-  const double period = params.period;
-  for (size_t k = 0; k < y.size(); ++k)
-    eh[k] = period > 0 ? cmp::WrapSymmetric(y[k] - yc[k], period) : y[k] - yc[k];
-  // The output keeps the input's convention: an unwrapped y gives an unwrapped y_comp (unless
-  // wrap), a y within [0, period) a wrapped one.
-  const bool unwrapped_in =
-      period > 0 && std::any_of(y.begin(), y.end(), [&](double v) { return v < 0 || v >= period; });
-  if (unwrapped_in && !wrap)
-    for (size_t k = 0; k < y.size(); ++k) yc[k] = y[k] - eh[k];
+  FinishCorrection(params.period, y, wrap, yc, eh);
   for (size_t k = 0; k < y.size(); ++k)
     if (!std::isfinite(yc[k]) || !std::isfinite(eh[k])) return k;
   return y.size();
 }
 
+void CompensateScheduledArrays(const cmp::ScheduledParams& params, std::span<const double> y,
+                               std::span<const double> s, bool wrap, std::span<double> yc,
+                               std::span<double> eh) {
+  if (yc.size() != y.size() || eh.size() != y.size())
+    throw std::invalid_argument("compensate: the outputs must hold as many values as y");
+  cmp::CompensateScheduledLog(params, y, s, yc, {});
+  FinishCorrection(params.period(), y, wrap, yc, eh);
+}
+
 int RunCompensate(const CompensateCommand& c, std::ostream& out) {
   const StoredParams sp = ReadParamsJson(c.params);
+  const bool value_given = !std::isnan(c.schedule_value), column_given = !c.schedule_column.empty();
+  if (sp.schedule && value_given == column_given)
+    throw std::invalid_argument(c.params + " is a scheduled model (over " + sp.schedule->variable +
+                                "); expected exactly one of --schedule-value VALUE (a fixed "
+                                "install) and --schedule-column COLUMN (per sample)");
+  if (!sp.schedule && (value_given || column_given))
+    throw std::invalid_argument(
+        std::string(value_given ? "--schedule-value" : "--schedule-column") + ": " + c.params +
+        " is one fixed model, not a schedule (calibrate --schedule makes one)");
   if (c.format.unit != sp.unit)
     throw std::invalid_argument("--unit " + c.format.unit + " but " + c.params +
                                 " was calibrated in " + sp.unit);
@@ -68,8 +96,40 @@ int RunCompensate(const CompensateCommand& c, std::ostream& out) {
                           ? c.threads
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::vector<double> yc(y.size()), eh(y.size());
-  const size_t bad =
-      CompensateArrays(sp.params, sp.mode, y, threads, c.batch_min_samples, c.wrap, yc, eh);
+  size_t bad = y.size();
+  std::string schedule_note;
+  if (sp.schedule) {
+    const cmp::ScheduledParams& sc = *sp.schedule;
+    std::vector<double> s;
+    if (!c.schedule_column.empty()) {
+      const std::string unit = t.Unit(c.schedule_column);
+      if (!unit.empty() && !sc.variable_unit.empty() && unit != sc.variable_unit)
+        throw std::invalid_argument(c.input + ": column '" + c.schedule_column + "' is in '" +
+                                    Echo(unit) + "' but " + c.params + " is scheduled in '" +
+                                    Echo(sc.variable_unit) + "'; expected the same unit");
+      s = t.Numeric(c.schedule_column);
+    } else {
+      s = {c.schedule_value};
+    }
+    size_t outside = 0;
+    for (double v : s) outside += sc.InRange(v) ? 0 : 1;
+    CompensateScheduledArrays(sc, y, s, c.wrap, yc, eh);
+    for (size_t k = 0; k < y.size() && bad == y.size(); ++k)
+      if (!std::isfinite(yc[k]) || !std::isfinite(eh[k])) bad = k;
+    std::ostringstream note;
+    note << "scheduled over " << sc.variable << " ("
+         << (c.schedule_column.empty() ? "at " + FormatDouble(c.schedule_value)
+                                       : "column " + c.schedule_column)
+         << ")";
+    schedule_note = note.str();
+    if (outside > 0)
+      std::cerr << "xmrsim: warning: " << (s.size() == 1 ? y.size() : outside) << " of " << y.size()
+                << " samples have " << sc.variable << " outside the calibrated range ["
+                << FormatDouble(sc.values.front()) << ", " << FormatDouble(sc.values.back()) << "] "
+                << sc.variable_unit << ": the nearest end set compensated them\n";
+  } else {
+    bad = CompensateArrays(sp.params, sp.mode, y, threads, c.batch_min_samples, c.wrap, yc, eh);
+  }
   if (bad < y.size())  // never a non-finite value in an output
     throw std::invalid_argument(
         LineOf(t, bad) + ": the compensated value is not finite (y = " + FormatDouble(y[bad]) +
@@ -112,7 +172,8 @@ int RunCompensate(const CompensateCommand& c, std::ostream& out) {
     });
   }
   out << "compensated " << y.size() << " samples (" << cmp::ToString(sp.mode)
-      << ", N = " << sp.params.num_domains() << "); wrote " << c.output << "\n";
+      << ", N = " << sp.params.num_domains() << (schedule_note.empty() ? "" : ", " + schedule_note)
+      << "); wrote " << c.output << "\n";
   return 0;
 }
 

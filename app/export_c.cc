@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "app/commands.h"
+#include "common/format.h"
 #include "common/version.h"
 #include "io/files.h"
 #include "io/params_json.h"
@@ -18,6 +19,9 @@ using namespace xmr::io;
 
 int RunExportC(const ExportCCommand& c, std::ostream& out) {
   const StoredParams sp = ReadParamsJson(c.params);
+  if (c.resample < 1 || c.resample > cmp::ScheduledParams::kMaxSets)
+    throw std::invalid_argument("--resample " + std::to_string(c.resample) + "; expected 1.." +
+                                std::to_string(cmp::ScheduledParams::kMaxSets));
   cmp::ExportCOptions o;
   o.format = cmp::ParseCFormat(c.format);
   o.name = c.name;
@@ -28,6 +32,22 @@ int RunExportC(const ExportCCommand& c, std::ostream& out) {
   o.length = sp.length;
   o.model_input = sp.model_input;
   o.mode = sp.mode;
+  if (sp.schedule) {  // the core interpolates linearly: a geometric schedule is resampled
+    const bool geometric = sp.schedule->interpolation == cmp::ScheduleInterpolation::kGeometric;
+    double err = 0;
+    const cmp::ScheduledParams lin =
+        geometric ? sp.schedule->Resampled(c.resample, &err) : *sp.schedule;
+    CheckOutputPath(c.output, c.force);
+    const std::string header = cmp::ExportCScheduleHeader(lin, o, geometric ? c.resample : 1, err);
+    WriteAtomically(c.output, c.force, [&](std::ostream& os) { os << header; });
+    out << "wrote " << c.output << " (" << c.format << ", scheduled over " << sp.schedule->variable
+        << ", " << lin.num_sets() << " sets of N = " << lin.num_domains()
+        << (geometric
+                ? ", resampled from the geometric schedule, sum |w| within " + FormatDouble(err)
+                : std::string())
+        << ")\n";
+    return 0;
+  }
   // The firmware core runs the feed-output kernel; the inverse mode's model is exported as such.
   cmp::LaggingDomainParams p = sp.params;
   if (sp.mode == cmp::CompensationMode::kInverse) {

@@ -87,7 +87,21 @@ int main(int argc, char** argv) {
   CalibrateCommand cal;
   auto* c = app.add_subcommand("calibrate",
                                "calibrate the Lagging-domain model on one sweep (CSV: x, y)");
-  c->add_option("sweep", cal.input, "calibration sweep CSV")->required();
+  c->add_option("sweep", cal.inputs,
+                "calibration sweep (CSV, or HDF5 /calibration); with --schedule one per set, "
+                "FILE or FILE@VALUE")
+      ->required();
+  c->add_option("--schedule", cal.schedule,
+                "a scheduled model over this variable: a column of the sweeps (its median is "
+                "each set's value, unless given as FILE@VALUE), e.g. field_channel or distance")
+      ->check([](const std::string& v) {
+        return v.empty() ? std::string("expected a variable name") : std::string();
+      });
+  c->add_option("--schedule-interpolation", cal.schedule_interpolation,
+                "with --schedule: geometric (the weights' sum geometric, lags and shares "
+                "linear) or linear")
+      ->check(CLI::IsMember({"geometric", "linear"}))
+      ->capture_default_str();
   c->add_option("-o,--output", cal.output, "PARAMS.json to write")->required();
   c->add_option("-N,--domains", cal.domains, "number of domains N")
       ->check(CLI::Range(1, 4096))
@@ -151,6 +165,12 @@ int main(int argc, char** argv) {
               "write the unit into the new columns' headers, e.g. y_comp [deg]");
   p->add_flag("--wrap", comp.wrap,
               "y_comp within [0, period) even for an unwrapped y (default: as the input)");
+  p->add_option("--schedule-value", comp.schedule_value,
+                "a scheduled model at this value of its variable (a fixed install)")
+      ->check(Finite(-1e300, 1e300));
+  p->add_option("--schedule-column", comp.schedule_column,
+                "a scheduled model driven per sample by this column of the log, e.g. "
+                "field_channel");
   p->add_option("-j,--threads", comp.threads,
                 "threads of the batch path for long logs (0 = every core; same result for any)")
       ->check(CLI::Range(0, 4096))
@@ -193,6 +213,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"float", "q32", "q16"}))
       ->capture_default_str();
   x->add_option("--name", ex.name, "C prefix of the arrays (macros in upper case)")
+      ->capture_default_str();
+  x->add_option("--resample", ex.resample,
+                "a geometric schedule: linear sets per calibrated interval for the firmware")
+      ->check(CLI::Range(1, 64))
       ->capture_default_str();
   x->add_flag("--force", ex.force, "replace an existing output file");
 

@@ -73,11 +73,21 @@ CsvTable LoadTable(const std::string& path, const char* segment, const LogFormat
   t.path = path + ":/" + segment;
   t.header = {"time", "position", "x", "y"};
   if (compensated) t.header.push_back("y_comp");
+  const bool channels = !log.field_channel.empty() && !log.distance.empty();
+  if (channels) {  // the scheduling signals, by name and unit
+    t.header.insert(t.header.end(), {"field_channel", "distance"});
+    t.units.assign(t.header.size(), "");
+    t.units[t.units.size() - 2] = "T";
+    t.units.back() = "m";
+  }
   for (size_t k = 0; k < log.x.size(); ++k) {
     t.rows.push_back({FormatDouble(log.time.empty() ? 0.0 : log.time[k]),
                       FormatDouble(log.position.empty() ? 0.0 : log.position[k]),
                       FormatDouble(log.x[k]), FormatDouble(log.y[k])});
     if (compensated) t.rows.back().push_back(FormatDouble(log.y_comp[k]));
+    if (channels)
+      t.rows.back().insert(t.rows.back().end(),
+                           {FormatDouble(log.field_channel[k]), FormatDouble(log.distance[k])});
     t.line.push_back(k + 1);  // sample number for messages
   }
   if (t.rows.empty()) throw std::invalid_argument(t.path + ": no samples");

@@ -12,6 +12,7 @@
 #include "app/commands.h"
 #include "compensator/lagging_domain.h"
 #include "compensator/metrics.h"
+#include "compensator/schedule.h"
 #include "io/files.h"
 #include "sim/pipeline.h"
 #include "sim/scenario.h"
@@ -64,6 +65,11 @@ size_t CompensateArrays(const compensator::LaggingDomainParams& params,
                         compensator::CompensationMode mode, std::span<const double> y, int threads,
                         size_t batch_min_samples, bool wrap, std::span<double> yc,
                         std::span<double> eh);
+
+// The same for a scheduled model: s holds one scheduling value per sample, or one for the log.
+void CompensateScheduledArrays(const compensator::ScheduledParams& params,
+                               std::span<const double> y, std::span<const double> s, bool wrap,
+                               std::span<double> yc, std::span<double> eh);
 
 // run's report.json of a simulation and its report; suitability's --json object.
 nlohmann::json ReportJson(const sim::Simulation& sim, const sim::RunReport& r);

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "compensator/lagging_domain.h"
+#include "compensator/schedule.h"
 
 namespace xmr::compensator {
 
@@ -37,5 +38,14 @@ struct ExportCOptions {
 // XMR_LD_MAX_DOMAINS, or a name that is not a C identifier. Text (file names, unit) is reduced
 // to printable ASCII without comment delimiters.
 std::string ExportCHeader(const LaggingDomainParams& feed_output_params, const ExportCOptions& o);
+
+// A scheduled model for the core's xmr_ld_sched_f32 / xmr_ld_sched_q32: K sets and their values,
+// NAME_s[K], NAME_phi[K * N], NAME_w[K * N] (q32: NAME_s in 1e-6 of the variable's unit, as
+// int32). The core interpolates linearly: a geometric schedule is passed Resampled(), with the
+// resampling's weight error for the comment. Each set is checked as ExportCHeader checks a
+// model; q16 is refused (the scheduled core runs float or q32), and so are values that do not
+// ascend after rounding or leave the int32 range.
+std::string ExportCScheduleHeader(const ScheduledParams& linear, const ExportCOptions& o,
+                                  int resampled_per_interval = 1, double resample_error = 0.0);
 
 }  // namespace xmr::compensator

@@ -178,6 +178,149 @@ static inline uint32_t xmr_ld_q32_compensate(xmr_ld_q32* m, uint32_t y) {
   }
 }
 
+/* ---- scheduled parameters: K sets at ascending values s_k of a scheduling variable -------- */
+/* Between neighbours, at t = (s - s_k) / (s_k+1 - s_k): phi_i and w_i interpolated linearly;
+ * outside [s_0, s_K-1] the end set. When s changes, each lag is clamped to its new +-phi_i, so
+ * the states carry over (compensator/schedule.h, whose linear rule this is line for line). The
+ * tables stay owned by the caller: s[k], phi[k * n + i], w[k * n + i]. */
+#ifndef XMR_LD_MAX_SETS
+#define XMR_LD_MAX_SETS 64
+#endif
+
+typedef struct {
+  xmr_ld_f32 m; /* the model at the current s */
+  int32_t k;
+  const float *s, *phi, *w;
+  float s_now;
+  int32_t valid; /* s_now set */
+} xmr_ld_sched_f32;
+
+/* Returns 0, or -1 for n outside 1..XMR_LD_MAX_DOMAINS, k outside 2..XMR_LD_MAX_SETS or values
+ * that do not ascend strictly. */
+static inline int xmr_ld_sched_f32_init(xmr_ld_sched_f32* m, int32_t n, int32_t k, const float* s,
+                                        const float* phi, const float* w, float period) {
+  int32_t j;
+  if (k < 2 || k > XMR_LD_MAX_SETS) return -1;
+  for (j = 1; j < k; ++j)
+    if (!(s[j] > s[j - 1])) return -1;
+  if (xmr_ld_f32_init(&m->m, n, phi, w, period) != 0) return -1;
+  m->k = k;
+  m->s = s;
+  m->phi = phi;
+  m->w = w;
+  m->s_now = s[0];
+  m->valid = 1;
+  return 0;
+}
+
+/* Moves the model to s: interpolated lags and weights, each lag clamped to its new phi_i. */
+static inline void xmr_ld_sched_f32_set(xmr_ld_sched_f32* m, float s) {
+  const int32_t n = m->m.n;
+  int32_t i, j = 0;
+  if (m->valid && s == m->s_now) return;
+  m->s_now = s;
+  m->valid = 1;
+  if (!(s > m->s[0]) || !(s < m->s[m->k - 1])) {
+    const int32_t e = !(s > m->s[0]) ? 0 : m->k - 1;
+    for (i = 0; i < n; ++i) {
+      m->m.phi[i] = m->phi[e * n + i];
+      m->m.w[i] = m->w[e * n + i];
+    }
+  } else {
+    float t;
+    while (!(s < m->s[j + 1])) ++j;
+    t = (s - m->s[j]) / (m->s[j + 1] - m->s[j]);
+    for (i = 0; i < n; ++i) {
+      const float pa = m->phi[j * n + i], pb = m->phi[(j + 1) * n + i];
+      const float wa = m->w[j * n + i], wb = m->w[(j + 1) * n + i];
+      m->m.phi[i] = pa + t * (pb - pa);
+      m->m.w[i] = wa + t * (wb - wa);
+    }
+  }
+  for (i = 0; i < n; ++i) {
+    float di = m->m.d[i];
+    di = di < -m->m.phi[i] ? -m->m.phi[i] : di;
+    di = di > m->m.phi[i] ? m->m.phi[i] : di;
+    m->m.d[i] = di;
+  }
+}
+
+/* Neutral start at output y0 with the scheduling variable at s0. */
+static inline void xmr_ld_sched_f32_reset(xmr_ld_sched_f32* m, float y0, float s0) {
+  xmr_ld_f32_reset(&m->m, y0);
+  m->valid = 0;
+  xmr_ld_sched_f32_set(m, s0);
+}
+
+static inline float xmr_ld_sched_f32_compensate(xmr_ld_sched_f32* m, float y, float s) {
+  xmr_ld_sched_f32_set(m, s);
+  return xmr_ld_f32_compensate(&m->m, y);
+}
+
+/* q32: s as int32 in the exported unit (export-c states it), t in Q16. */
+typedef struct {
+  xmr_ld_q32 m;
+  int32_t k;
+  const int32_t *s, *phi, *w_q31;
+  int32_t s_now, valid;
+} xmr_ld_sched_q32;
+
+static inline int xmr_ld_sched_q32_init(xmr_ld_sched_q32* m, int32_t n, int32_t k, const int32_t* s,
+                                        const int32_t* phi, const int32_t* w_q31) {
+  int32_t j;
+  if (k < 2 || k > XMR_LD_MAX_SETS) return -1;
+  for (j = 1; j < k; ++j)
+    if (!(s[j] > s[j - 1])) return -1;
+  if (xmr_ld_q32_init(&m->m, n, phi, w_q31) != 0) return -1;
+  m->k = k;
+  m->s = s;
+  m->phi = phi;
+  m->w_q31 = w_q31;
+  m->s_now = s[0];
+  m->valid = 1;
+  return 0;
+}
+
+static inline void xmr_ld_sched_q32_set(xmr_ld_sched_q32* m, int32_t s) {
+  const int32_t n = m->m.n;
+  int32_t i, j = 0;
+  if (m->valid && s == m->s_now) return;
+  m->s_now = s;
+  m->valid = 1;
+  if (s <= m->s[0] || s >= m->s[m->k - 1]) {
+    const int32_t e = s <= m->s[0] ? 0 : m->k - 1;
+    for (i = 0; i < n; ++i) {
+      m->m.phi[i] = m->phi[e * n + i];
+      m->m.w_q31[i] = m->w_q31[e * n + i];
+    }
+  } else {
+    int64_t t; /* Q16, 0..65536 */
+    while (s >= m->s[j + 1]) ++j;
+    t = (((int64_t)s - m->s[j]) * 65536) / ((int64_t)m->s[j + 1] - m->s[j]);
+    for (i = 0; i < n; ++i) {
+      const int64_t pa = m->phi[j * n + i], pb = m->phi[(j + 1) * n + i];
+      const int64_t wa = m->w_q31[j * n + i], wb = m->w_q31[(j + 1) * n + i];
+      m->m.phi[i] = (int32_t)(pa + (((pb - pa) * t + 32768) >> 16));
+      m->m.w_q31[i] = (int32_t)(wa + (((wb - wa) * t + 32768) >> 16));
+    }
+  }
+  for (i = 0; i < n; ++i) {
+    if (m->m.d[i] < -m->m.phi[i]) m->m.d[i] = -m->m.phi[i];
+    if (m->m.d[i] > m->m.phi[i]) m->m.d[i] = m->m.phi[i];
+  }
+}
+
+static inline void xmr_ld_sched_q32_reset(xmr_ld_sched_q32* m, uint32_t y0, int32_t s0) {
+  xmr_ld_q32_reset(&m->m, y0);
+  m->valid = 0;
+  xmr_ld_sched_q32_set(m, s0);
+}
+
+static inline uint32_t xmr_ld_sched_q32_compensate(xmr_ld_sched_q32* m, uint32_t y, int32_t s) {
+  xmr_ld_sched_q32_set(m, s);
+  return xmr_ld_q32_compensate(&m->m, y);
+}
+
 /* ---- q16: binary angles, period 2^16 ---------------------------------------------------- */
 typedef struct {
   int32_t n;

@@ -80,7 +80,8 @@ Column MakeColumn(H5::Group& g, const char* name, hsize_t cols, const char* unit
 
 struct SegmentColumns {
   H5::Group group;
-  Column time, position, x, y, y_comp, field, magnetization, amplitude, saturation, signals;
+  Column time, position, x, y, y_comp, field, magnetization, amplitude, saturation, signals,
+      field_channel, distance;
   bool with_y_comp = false;
 };
 
@@ -129,8 +130,14 @@ void OpenSegment(H5::H5File& f, const char* name, const char* what,
       MakeColumn(g, "film_saturation", 1, "1", "smallest |<m>| over the films (1 = saturated)");
   s->signals =
       MakeColumn(g, "signals", 2, "V", "ADC readings of bridge channels A (cos) and B (sin)");
+  s->field_channel = MakeColumn(g, "field_channel", 1, "T",
+                                "field-magnitude channel of the read head: |B| at the chip centre "
+                                "with its noise (electronics.field_channel_noise_mT)");
+  s->distance = MakeColumn(g, "distance", 1, "m",
+                           "true sensing distance of the chip centre, runout included (0 for "
+                           "uniform fields)");
   for (Column* c : {&s->position, &s->x, &s->y, &s->y_comp, &s->field, &s->magnetization,
-                    &s->amplitude, &s->saturation, &s->signals})
+                    &s->amplitude, &s->saturation, &s->signals, &s->field_channel, &s->distance})
     if (c->ds.getId() > 0 && H5Iis_valid(c->ds.getId()) > 0 &&
         H5DSattach_scale(c->ds.getId(), s->time.ds.getId(), 0) < 0)
       throw H5::DataSetIException("H5DSattach_scale", "cannot attach the time scale");
@@ -201,7 +208,7 @@ std::atomic<bool> g_hdf5_write_failed{false};
 // Bytes one sample takes in the file: time, position, x, y (and y_comp), field (3), signals (2),
 // amplitude_ratio, film_saturation and one magnetization angle per film.
 double BytesPerSample(size_t films, bool y_comp) {
-  return 8.0 * (4 + (y_comp ? 1 : 0) + 3 + 2 + 2 + static_cast<double>(films));
+  return 8.0 * (4 + (y_comp ? 1 : 0) + 3 + 2 + 2 + 2 + static_cast<double>(films));
 }
 
 // Room for the last, partly filled chunk of every dataset of both segments (HDF5 allocates
@@ -295,7 +302,8 @@ void Hdf5DatasetWriter::Append(sim::Segment segment, const sim::EncoderSample* p
   if (s.with_y_comp)
     throw std::logic_error("HDF5 writer: a compensated dataset is written by AppendSegment");
   const size_t nf = impl_->films;
-  std::vector<double> t(n), pos(n), x(n), y(n), m(n * nf), amp(n), sat(n), field(3 * n), sig(2 * n);
+  std::vector<double> t(n), pos(n), x(n), y(n), m(n * nf), amp(n), sat(n), field(3 * n), sig(2 * n),
+      fc(n), dist(n);
   for (size_t k = 0; k < n; ++k) {
     t[k] = p[k].time_s;
     pos[k] = p[k].position;
@@ -306,6 +314,8 @@ void Hdf5DatasetWriter::Append(sim::Segment segment, const sim::EncoderSample* p
     sat[k] = p[k].film_saturation;
     for (int i = 0; i < 3; ++i) field[3 * k + i] = p[k].field(i);
     for (int i = 0; i < 2; ++i) sig[2 * k + i] = p[k].signals_V(i);
+    fc[k] = p[k].field_channel_T;
+    dist[k] = p[k].distance_m;
   }
   impl_->CheckRoom();
   impl_->Wrote(n);
@@ -319,6 +329,8 @@ void Hdf5DatasetWriter::Append(sim::Segment segment, const sim::EncoderSample* p
     s.amplitude.Append(amp.data(), n);
     s.saturation.Append(sat.data(), n);
     s.signals.Append(sig.data(), n);
+    s.field_channel.Append(fc.data(), n);
+    s.distance.Append(dist.data(), n);
   } catch (const H5::Exception& e) {
     g_hdf5_write_failed = true;
     throw IoError(impl_->display, "HDF5 write failed: " + e.getDetailMsg());
@@ -351,6 +363,10 @@ void Hdf5DatasetWriter::AppendSegment(sim::Segment segment, const SegmentData& d
     s.amplitude.Append(d.amplitude_ratio.data(), n);
     s.saturation.Append(d.film_saturation.data(), n);
     s.signals.Append(sig.data(), n);
+    if (d.field_channel_T.size() != n || d.distance_m.size() != n)
+      throw std::logic_error("HDF5 writer: a segment's channels differ in length");
+    s.field_channel.Append(d.field_channel_T.data(), n);
+    s.distance.Append(d.distance_m.data(), n);
   } catch (const H5::Exception& e) {
     g_hdf5_write_failed = true;
     throw IoError(impl_->display, "HDF5 write failed: " + e.getDetailMsg());
@@ -408,6 +424,8 @@ Hdf5Log ReadSegment(H5::H5File& f, const std::string& path, const std::string& s
   if (g.nameExists("y_comp")) log.y_comp = ReadVector(g, "y_comp", path);
   if (g.nameExists("time")) log.time = ReadVector(g, "time", path);
   if (g.nameExists("position")) log.position = ReadVector(g, "position", path);
+  if (g.nameExists("field_channel")) log.field_channel = ReadVector(g, "field_channel", path);
+  if (g.nameExists("distance")) log.distance = ReadVector(g, "distance", path);
   // Every dataset read must have x's length: a shorter one would be read past its end.
   const size_t n = log.x.size();
   auto same_length = [&](const std::vector<double>& v, const char* name) {
@@ -423,6 +441,8 @@ Hdf5Log ReadSegment(H5::H5File& f, const std::string& path, const std::string& s
   same_length(log.y_comp, "y_comp");
   same_length(log.time, "time");
   same_length(log.position, "position");
+  same_length(log.field_channel, "field_channel");
+  same_length(log.distance, "distance");
   return log;
 }
 
@@ -549,7 +569,8 @@ void BoundChildMemory() {
     const Hdf5Log log = ReadHdf5SegmentInThisProcess(path, segment);
     tag = kLog;
     bool ok = WriteAll(fd, &tag, 1);
-    for (const auto* v : {&log.x, &log.y, &log.y_comp, &log.time, &log.position}) {
+    for (const auto* v : {&log.x, &log.y, &log.y_comp, &log.time, &log.position, &log.field_channel,
+                          &log.distance}) {
       const uint64_t n = v->size();
       ok = ok && WriteAll(fd, &n, sizeof n) && WriteAll(fd, v->data(), n * sizeof(double));
     }
@@ -594,7 +615,8 @@ Hdf5Log ReadHdf5Segment(const std::string& path, const std::string& segment) {
   std::string message;
   bool ok = ReadAll(fds[0], &tag, 1);
   if (ok && tag == kLog) {
-    for (auto* v : {&log.x, &log.y, &log.y_comp, &log.time, &log.position}) {
+    for (auto* v : {&log.x, &log.y, &log.y_comp, &log.time, &log.position, &log.field_channel,
+                    &log.distance}) {
       uint64_t n = 0;
       ok = ok && ReadAll(fds[0], &n, sizeof n) && n <= kMaxHdf5LogSamples;
       if (!ok) break;

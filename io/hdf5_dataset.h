@@ -70,6 +70,7 @@ constexpr double kMaxHdf5ChunkBytes = 64.0 * (1 << 20);
 // Reads one segment's reference x and output y (and y_comp when present) [deg].
 struct Hdf5Log {
   std::vector<double> x, y, y_comp, time, position;
+  std::vector<double> field_channel, distance;  // [T], [m]; empty in files without them
 };
 // The file is parsed in a child process (fork): a crash, hang (over kHdf5ReadTimeoutSeconds) or
 // runaway allocation (beyond kHdf5ReaderMemoryBytes) of the HDF5 library on a malformed file is

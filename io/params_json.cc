@@ -17,6 +17,34 @@ namespace xmr::io {
 using nlohmann::json;
 namespace cmp = xmr::compensator;
 
+namespace {
+json SummaryJson(const cmp::CalibrationSummary& summary) {
+  const cmp::CalibrationSummary* s = &summary;
+  json c;
+  c["direction"] = s->direction < 0 ? "down-turn-up" : "up-turn-down";
+  c["turn_index"] = s->turn_index;
+  c["saturation_index"] = s->saturation_index;
+  c["length_detected"] = s->length_detected;
+  c["slopes"] = s->slopes;
+  c["segment_samples"] = s->segment_samples;
+  c["fit_rms"] = s->fit_rms;
+  c["warnings"] = s->warnings;
+  c["method"] = cmp::ToString(s->method);
+  c["common_mode_periods"] = s->common_mode_periods;
+  c["compensable"] = s->compensable;
+  if (!s->compensable) {
+    c["verdict"] = s->verdict;
+    c["refused_w"] = s->fitted_w;
+  }
+  if (s->self_check.valid)
+    c["self_check"] = {{"hme_before", s->self_check.hme_before},
+                       {"hme_after", s->self_check.hme_after},
+                       {"gain", s->self_check.gain},
+                       {"samples", s->self_check.samples}};
+  return c;
+}
+}  // namespace
+
 std::string ParamsToJson(const StoredParams& p, const cmp::CalibrationSummary* s) {
   json j;
   j["format"] = "xmrsim-lagging-domain";
@@ -31,31 +59,44 @@ std::string ParamsToJson(const StoredParams& p, const cmp::CalibrationSummary* s
   j["model_input"] = cmp::ToString(p.model_input);
   j["mode"] = cmp::ToString(p.mode);
   if (!p.source.empty()) j["source"] = p.source;
-  if (s) {
-    json c;
-    c["direction"] = s->direction < 0 ? "down-turn-up" : "up-turn-down";
-    c["turn_index"] = s->turn_index;
-    c["saturation_index"] = s->saturation_index;
-    c["length_detected"] = s->length_detected;
-    c["slopes"] = s->slopes;
-    c["segment_samples"] = s->segment_samples;
-    c["fit_rms"] = s->fit_rms;
-    c["warnings"] = s->warnings;
-    c["method"] = cmp::ToString(s->method);
-    c["common_mode_periods"] = s->common_mode_periods;
-    c["compensable"] = s->compensable;
-    if (!s->compensable) {
-      c["verdict"] = s->verdict;
-      c["refused_w"] = s->fitted_w;
-    }
-    if (s->self_check.valid)
-      c["self_check"] = {{"hme_before", s->self_check.hme_before},
-                         {"hme_after", s->self_check.hme_after},
-                         {"gain", s->self_check.gain},
-                         {"samples", s->self_check.samples}};
-    j["calibration"] = c;
-  }
+  if (s) j["calibration"] = SummaryJson(*s);
   return j.dump(2) + "\n";
+}
+
+std::string ScheduleToJson(const StoredParams& p,
+                           const std::vector<cmp::CalibrationSummary>& summaries) {
+  XMR_ASSERT(p.schedule.has_value());
+  const cmp::ScheduledParams& sc = *p.schedule;
+  json j;
+  j["format"] = "xmrsim-lagging-domain-schedule";
+  j["version"] = kVersion;
+  j["domains"] = sc.num_domains();
+  j["period"] = sc.period();
+  j["unit"] = p.unit;
+  j["model_input"] = cmp::ToString(p.model_input);
+  j["mode"] = cmp::ToString(p.mode);
+  json sets = json::array();
+  for (size_t k = 0; k < sc.sets.size(); ++k) {
+    json s = {{"value", sc.values[k]}, {"phi", sc.sets[k].phi}, {"w", sc.sets[k].w}};
+    if (k < p.set_lengths.size()) s["length"] = p.set_lengths[k];
+    if (k < p.set_sources.size()) s["source"] = p.set_sources[k];
+    if (k < summaries.size()) s["calibration"] = SummaryJson(summaries[k]);
+    sets.push_back(s);
+  }
+  j["schedule"] = {{"variable", sc.variable},
+                   {"variable_unit", sc.variable_unit},
+                   {"interpolation", cmp::ToString(sc.interpolation)},
+                   {"sets", sets}};
+  return j.dump(2) + "\n";
+}
+
+void RequireFixed(const StoredParams& p, const std::string& path, const std::string& command) {
+  if (p.schedule)
+    throw std::invalid_argument(path + ": a scheduled model (" +
+                                std::to_string(p.schedule->num_sets()) + " sets over " +
+                                p.schedule->variable + "); " + command +
+                                " runs one fixed model (compensate takes a schedule with "
+                                "--schedule-value or --schedule-column)");
 }
 
 StoredParams ReadParamsJson(const std::string& path) {
@@ -133,14 +174,72 @@ StoredParams ParseParamsJson(const std::string& text, const std::string& path) {
   StoredParams p;
   try {
     const std::string format = text_of("format", need("format"));
-    if (format != "xmrsim-lagging-domain")
+    const bool scheduled = format == "xmrsim-lagging-domain-schedule";
+    if (format != "xmrsim-lagging-domain" && !scheduled)
       throw std::invalid_argument("key 'format' is '" + Echo(format) +
-                                  "'; expected 'xmrsim-lagging-domain'");
-    p.params.phi = numbers_of("phi", need("phi"));
-    p.params.w = numbers_of("w", need("w"));
-    if (j.contains("modulation")) p.params.modulation = numbers_of("modulation", j["modulation"]);
+                                  "'; expected 'xmrsim-lagging-domain' or "
+                                  "'xmrsim-lagging-domain-schedule'");
+    if (scheduled) {
+      const json& sc = need("schedule");
+      if (!sc.is_object())
+        throw std::invalid_argument(std::string("key 'schedule': expected an object, found ") +
+                                    sc.type_name());
+      auto in = [&](const char* key) -> const json& {
+        if (!sc.contains(key))
+          throw std::invalid_argument(std::string("missing key 'schedule.") + key + "'");
+        return sc[key];
+      };
+      cmp::ScheduledParams s;
+      s.variable = text_of("schedule.variable", in("variable"));
+      s.variable_unit = sc.contains("variable_unit")
+                            ? text_of("schedule.variable_unit", sc["variable_unit"])
+                            : "";
+      s.interpolation =
+          cmp::ParseScheduleInterpolation(text_of("schedule.interpolation", in("interpolation")));
+      const json& sets = in("sets");
+      if (!sets.is_array() || sets.size() < 2 ||
+          sets.size() > static_cast<size_t>(cmp::ScheduledParams::kMaxSets))
+        throw std::invalid_argument("key 'schedule.sets': expected an array of 2.." +
+                                    std::to_string(cmp::ScheduledParams::kMaxSets) +
+                                    " sets, found " +
+                                    (sets.is_array() ? std::to_string(sets.size()) + " entries"
+                                                     : std::string(sets.type_name())));
+      const double period = number_of("period", need("period"));
+      for (size_t k = 0; k < sets.size(); ++k) {
+        const std::string at = "schedule.sets[" + std::to_string(k) + "]";
+        const json& e = sets[k];
+        if (!e.is_object())
+          throw std::invalid_argument("key '" + at + "': expected an object, found " +
+                                      e.type_name());
+        auto key = [&](const char* name) -> const json& {
+          if (!e.contains(name))
+            throw std::invalid_argument("missing key '" + at + "." + name + "'");
+          return e[name];
+        };
+        s.values.push_back(number_of((at + ".value").c_str(), key("value")));
+        cmp::LaggingDomainParams set;
+        set.phi = numbers_of((at + ".phi").c_str(), key("phi"));
+        set.w = numbers_of((at + ".w").c_str(), key("w"));
+        set.period = period;
+        s.sets.push_back(set);
+        p.set_lengths.push_back(
+            e.contains("length") ? number_of((at + ".length").c_str(), e["length"]) : 0.0);
+        p.set_sources.push_back(
+            e.contains("source") ? text_of((at + ".source").c_str(), e["source"]) : "");
+      }
+      std::string why;
+      if (!s.IsValid(&why)) throw std::invalid_argument(why);
+      p.params = s.sets.front();
+      p.length = p.set_lengths.front();
+      p.schedule = s;
+    } else {
+      p.params.phi = numbers_of("phi", need("phi"));
+      p.params.w = numbers_of("w", need("w"));
+    }
+    if (j.contains("modulation") && !scheduled)
+      p.params.modulation = numbers_of("modulation", j["modulation"]);
     p.params.period = number_of("period", need("period"));
-    p.length = j.contains("length") ? number_of("length", j["length"]) : 0.0;
+    if (!scheduled) p.length = j.contains("length") ? number_of("length", j["length"]) : 0.0;
     p.unit = text_of("unit", need("unit"));
     if (p.unit != "deg" && p.unit != "rad" && p.unit != "mm" && p.unit != "um" && p.unit != "m")
       throw std::invalid_argument("key 'unit' is '" + Echo(p.unit) +
@@ -148,6 +247,9 @@ StoredParams ParseParamsJson(const std::string& text, const std::string& path) {
     p.model_input = cmp::ParseModelInput(text_of("model_input", need("model_input")));
     p.mode = cmp::ParseMode(text_of("mode", need("mode")), p.model_input);
     p.source = j.contains("source") ? text_of("source", j["source"]) : "";
+    if (scheduled && p.mode != cmp::CompensationMode::kFeedOutput)
+      throw std::invalid_argument("key 'mode' is '" + std::string(cmp::ToString(p.mode)) +
+                                  "'; a scheduled model runs in 'feed_output' mode");
     const json& d = need("domains");
     if (!d.is_number_integer())
       throw std::invalid_argument(std::string("key 'domains': expected a whole number, found ") +
@@ -162,9 +264,10 @@ StoredParams ParseParamsJson(const std::string& text, const std::string& path) {
   }
   std::string why;
   if (!p.params.IsValid(&why)) throw std::invalid_argument(path + ": " + why);
-  if (!std::isfinite(p.length) || p.length < 0)
-    throw std::invalid_argument(path + ": key 'length' = " + FormatDouble(p.length) +
-                                "; expected a finite value >= 0");
+  for (double length : p.schedule ? p.set_lengths : std::vector<double>{p.length})
+    if (!std::isfinite(length) || length < 0)
+      throw std::invalid_argument(path + ": key 'length' = " + FormatDouble(length) +
+                                  "; expected a finite value >= 0");
   return p;
 }
 

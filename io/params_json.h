@@ -6,10 +6,13 @@
 // phi, length and period are in `unit`, the unit of the log's x and y columns.
 
 #include <cstddef>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "compensator/calibration.h"
 #include "compensator/lagging_domain.h"
+#include "compensator/schedule.h"
 
 namespace xmr::io {
 
@@ -24,9 +27,24 @@ struct StoredParams {
   compensator::ModelInput model_input = compensator::ModelInput::kOutput;
   compensator::CompensationMode mode = compensator::CompensationMode::kFeedOutput;
   std::string source;  // the calibration file
+  // A scheduled model (format "xmrsim-lagging-domain-schedule", compensator/schedule.h): its
+  // sets, their saturation lengths and sources; `params` is then its first set. Commands that
+  // run one fixed model refuse a schedule (RequireFixed).
+  std::optional<compensator::ScheduledParams> schedule;
+  std::vector<double> set_lengths;
+  std::vector<std::string> set_sources;
 };
 
+// Throws std::invalid_argument naming `path` and `command` when p is a scheduled model.
+void RequireFixed(const StoredParams& p, const std::string& path, const std::string& command);
+
 std::string ParamsToJson(const StoredParams& p, const compensator::CalibrationSummary* summary);
+// A scheduled model: {"format": "xmrsim-lagging-domain-schedule", "unit", "period", "domains",
+// "model_input", "mode", "schedule": {"variable", "variable_unit", "interpolation",
+// "sets": [{"value", "phi", "w", "length", "source", "calibration"}, ...]}}. `summaries` (one
+// per set, or empty) add each set's calibration summary.
+std::string ScheduleToJson(const StoredParams& p,
+                           const std::vector<compensator::CalibrationSummary>& summaries);
 // Throws std::invalid_argument naming the file and the key that is missing or wrong (JSON
 // syntax errors name the line), or whose value the model cannot use (LaggingDomainParams::
 // IsValid: finite, ascending lags, bounded weights), and for a unit other than deg, rad, mm, um

@@ -81,6 +81,7 @@ struct Params {
   static Params FromJson(const std::string& text, const std::string& name) {
     Params p;
     p.stored = xmr::io::ParseParamsJson(text, name);
+    xmr::io::RequireFixed(p.stored, name, "the Python module");
     p.json_text = text;
     return p;
   }

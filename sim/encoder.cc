@@ -258,6 +258,7 @@ struct EncoderState::Impl {
       : m(model),
         opt(o),
         el(ElectronicsOf(model.s)),
+        field_noise(model.s.seed * 7919ull + 23),
         nominal_V(model.s.electronics.gain * model.s.electronics.supply_V *
                   model.bridges.IdealAmplitude()) {}
   static sensor::ElectronicsOptions ElectronicsOf(const Scenario& s) {
@@ -274,7 +275,8 @@ struct EncoderState::Impl {
   bool llg_started = false;  // the first sample is the start state (no integration)
   double llg_t = 0, t0 = 0, x0 = 0;
   sensor::Electronics el;
-  double nominal_V;  // the readings' amplitude for a saturated film [V]
+  GaussianSource field_noise;  // of the field-magnitude channel
+  double nominal_V;            // the readings' amplitude for a saturated film [V]
   std::optional<sensor::EllipseCorrection> corr;
   // Scratch of one chunk: fields [sample * locations + l], films' moments [film][sample].
   std::vector<Eigen::Vector2d> h;
@@ -382,6 +384,10 @@ void EncoderState::Impl::Chunk(const double* x, const double* t, size_t n, Encod
       sat = std::min(sat, std::sqrt(mg.mx * mg.mx + mg.my * mg.my + mg.mz * mg.mz));
     }
     out[k].film_saturation = sat;
+    out[k].field_channel_T =
+        kMu0 * out[k].field.norm() + m.s.field_channel_noise_T * field_noise.Next();
+    out[k].distance_m =
+        m.s.field_source == FieldSourceKind::kScale ? m.head.DistanceAt(out[k].position) : 0.0;
   }
 }
 

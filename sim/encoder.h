@@ -42,6 +42,12 @@ struct EncoderSample {
   double amplitude_ratio = 0;
   // What the simulator knows besides: the smallest |<m>| over the films (1 = saturated) [1].
   double film_saturation = 0;
+  // The read head's field-magnitude channel (a 3-axis Hall element beside the bridge, the
+  // scheduling signal of distance-scheduled compensation): |B| at the chip centre plus white
+  // noise of electronics.field_channel_noise_mT, its own seeded stream [T].
+  double field_channel_T = 0;
+  // The true sensing distance of the chip centre, runout included [m] (0 for uniform fields).
+  double distance_m = 0;
 };
 
 class EncoderModel {

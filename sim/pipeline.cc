@@ -227,6 +227,8 @@ class MemorySink final : public SampleSink {
       d.amplitude_ratio.push_back(p[k].amplitude_ratio);
       d.film_saturation.push_back(p[k].film_saturation);
       d.signals_V.push_back(p[k].signals_V);
+      d.field_channel_T.push_back(p[k].field_channel_T);
+      d.distance_m.push_back(p[k].distance_m);
     }
   }
 

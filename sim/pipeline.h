@@ -28,6 +28,8 @@ struct SegmentData {
   std::vector<double> amplitude_ratio;     // readings' vector length / saturated amplitude [1]
   std::vector<double> film_saturation;     // smallest |<m>| over the films [1]
   std::vector<Eigen::Vector2d> signals_V;  // ADC readings of channels A and B [V]
+  std::vector<double> field_channel_T;     // the read head's field-magnitude channel [T]
+  std::vector<double> distance_m;          // true sensing distance [m]
 };
 
 struct Simulation {

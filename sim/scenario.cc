@@ -359,6 +359,9 @@ const std::vector<Key>& Keys() {
     k.push_back(Num(
         "electronics.min_amplitude_ratio", [](S& s) -> double& { return s.min_amplitude_ratio; }, 1,
         0, 1));
+    k.push_back(Num(
+        "electronics.field_channel_noise_mT",
+        [](S& s) -> double& { return s.field_channel_noise_T; }, 1e-3, 0, 1000));
     // Motion.
     k.push_back(Num(
         "motion.speed_mm_per_s", [](S& s) -> double& { return s.speed_m_per_s; }, 1e-3, 0, 1e7,
@@ -422,6 +425,27 @@ const std::vector<Key>& Keys() {
     k.push_back(Bool("compensator.refine", [](S& s) -> bool& { return s.refine; }));
     k.push_back(Int(
         "compensator.max_domains", [](S& s) -> int& { return s.max_domains; }, 1, 64));
+    // Distance-scheduled compensation (compensator/schedule.h, docs/compensator.md).
+    k.push_back(Int(
+        "compensator.schedule.sets", [](S& s) -> int& { return s.schedule.sets; }, 0,
+        compensator::ScheduledParams::kMaxSets));
+    k.push_back(Num(
+        "compensator.schedule.from_mm", [](S& s) -> double& { return s.schedule.from_m; }, 1e-3, 0,
+        1e3));
+    k.push_back(Num(
+        "compensator.schedule.to_mm", [](S& s) -> double& { return s.schedule.to_m; }, 1e-3, 0,
+        1e3));
+    k.push_back(Num(
+        "compensator.schedule.nominal_mm", [](S& s) -> double& { return s.schedule.nominal_m; },
+        1e-3, 0, 1e3));
+    k.push_back(Enum<std::string>("compensator.schedule.variable",
+                                  [](S& s) -> std::string& { return s.schedule.variable; },
+                                  {{"field_channel", "field_channel"}, {"distance", "distance"}}));
+    k.push_back(Enum<compensator::ScheduleInterpolation>(
+        "compensator.schedule.interpolation",
+        [](S& s) -> compensator::ScheduleInterpolation& { return s.schedule.interpolation; },
+        {{"geometric", compensator::ScheduleInterpolation::kGeometric},
+         {"linear", compensator::ScheduleInterpolation::kLinear}}));
     return k;
   }();
   return keys;
@@ -463,6 +487,27 @@ void ValidateModules(const Scenario& s, const std::string& src) {
                                 ": keys 'film.ensemble' = edge_quadrature and "
                                 "'film.solver' = llg cannot be combined yet (the LLG film has one "
                                 "shape field); expected film.solver: quasi_static");
+  if (s.schedule.sets != 0) {
+    const ScheduleOptions& sc = s.schedule;
+    if (sc.sets < 2)
+      throw std::invalid_argument(src +
+                                  ": key 'compensator.schedule.sets' = " + std::to_string(sc.sets) +
+                                  "; expected 0 (off) or 2 and more calibration distances");
+    if (!(sc.from_m > 0) || !(sc.to_m > sc.from_m))
+      throw std::invalid_argument(
+          src + ": keys 'compensator.schedule.from_mm' = " + FormatDouble(sc.from_m * 1e3) +
+          " and 'to_mm' = " + FormatDouble(sc.to_m * 1e3) + "; expected 0 < from_mm < to_mm");
+    if (s.field_source != FieldSourceKind::kScale)
+      throw std::invalid_argument(src +
+                                  ": key 'compensator.schedule.sets': distance scheduling needs "
+                                  "field_source: scale");
+    if (s.model != "plain" || s.refine ||
+        compensator::ParseMode(s.mode, s.model_input) != compensator::CompensationMode::kFeedOutput)
+      throw std::invalid_argument(src +
+                                  ": key 'compensator.schedule.sets': a scheduled model is a "
+                                  "plain feed-output model; expected compensator.model: plain, "
+                                  "refine: false and an output-fed (feed_output) mode");
+  }
   sensor::BridgeOptions b = s.bridge;
   b.kind = s.sensor;
   check(b.IsValid(&why), "bridge");

@@ -9,6 +9,7 @@
 
 #include "compensator/calibration.h"
 #include "compensator/lagging_domain.h"
+#include "compensator/schedule.h"
 #include "scale/multipole_scale.h"
 #include "scale/read_head.h"
 #include "sensor/bridge.h"
@@ -48,6 +49,21 @@ struct MotionSegment {
   double turn_deg = 90.0;
 };
 
+// Distance-scheduled compensation in `run` and `sweep`: a type calibration of `sets` sweeps at
+// distances evenly spaced over [from, to] (each the scenario's calibration sweep with the
+// distance set and no runout), scheduled on `variable` (the field-magnitude channel, per
+// sample, or the true distance); compared with the "nominal" model, calibrated the same way at
+// nominal_m, and with the in-situ calibration of the run itself. sets = 0: off.
+struct ScheduleOptions {
+  int sets = 0;
+  double from_m = 0.0, to_m = 0.0;
+  double nominal_m = 0.0;  // 0 = the middle of [from, to]
+  std::string variable = "field_channel";
+  compensator::ScheduleInterpolation interpolation = compensator::ScheduleInterpolation::kGeometric;
+  double Nominal() const { return nominal_m > 0 ? nominal_m : 0.5 * (from_m + to_m); }
+  double Distance(int k) const { return from_m + (to_m - from_m) * k / (sets - 1); }
+};
+
 struct Scenario {
   std::string name = "builtin";
   uint64_t seed = 1;
@@ -82,6 +98,9 @@ struct Scenario {
   // saturated film's amplitude must stay above this on the whole run, else the run's status is
   // "field_too_weak" (electronics.min_amplitude_ratio; 0 = no monitor).
   double min_amplitude_ratio = 0.5;
+  // White noise of the read head's field-magnitude channel (EncoderSample::field_channel_T)
+  // [T rms]; key electronics.field_channel_noise_mT.
+  double field_channel_noise_T = 0.05e-3;
   // Motion.
   double speed_m_per_s = 0.01;  // [m/s] for the scale; [electrical periods/s] x period otherwise
   MotionSegment calibration{3.0, 1.0, 0, 0, MotionProfile::kRandom, 3, "", {}};
@@ -105,6 +124,7 @@ struct Scenario {
   // HME reported on the second half only (for both the paper's and the refined parameters).
   bool refine = false;
   int max_domains = 6;
+  ScheduleOptions schedule;
 
   // Length of one electrical period along the travel [m] (scale), or 0 for uniform fields.
   double period_length_m() const;

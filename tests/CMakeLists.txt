@@ -25,7 +25,7 @@ xmr_set_warnings(xmr_test_support)
 xmr_add_test(compensator_test
   SOURCES compensator/play_operator_test.cc compensator/inverse_test.cc
           compensator/calibration_test.cc compensator/metrics_test.cc compensator/core_test.cc
-          compensator/batch_test.cc compensator/export_c_test.cc
+          compensator/batch_test.cc compensator/export_c_test.cc compensator/schedule_test.cc
   LIBS xmr::compensator xmr::compensator_batch xmr::common xmr_test_support)
 
 # Packaging: the install tree and its consumers (see tests/packaging/).

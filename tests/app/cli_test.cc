@@ -304,8 +304,12 @@ TEST_F(SimCli, SimulateThenTheCompensatorCommandsOnTheDataset) {
   ASSERT_EQ(Run("calibrate " + P("out.h5") + " -N 3 -L 90 -o " + P("p.json")).code, 0);
   r = Run("compensate " + P("out.h5") + " --params " + P("p.json") + " -o " + P("c.csv"));
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(ReadCsv(P("c.csv")).header,
-            (std::vector<std::string>{"time", "position", "x", "y", "y_comp", "e_hat"}));
+  // The dataset's scheduling signals come along, with their units (compensate --schedule-column).
+  const auto table = ReadCsv(P("c.csv"));
+  EXPECT_EQ(table.header, (std::vector<std::string>{"time", "position", "x", "y", "field_channel",
+                                                    "distance", "y_comp", "e_hat"}));
+  EXPECT_EQ(table.Unit("field_channel"), "T");
+  EXPECT_EQ(table.Unit("distance"), "m");
   r = Run("hme " + P("c.csv") + " --json");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(nlohmann::json::parse(r.out).contains("gain"));

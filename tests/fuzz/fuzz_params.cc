@@ -11,6 +11,7 @@
 
 #include "compensator/export_c.h"
 #include "compensator/lagging_domain.h"
+#include "compensator/schedule.h"
 #include "io/params_json.h"
 
 namespace cmp = xmr::compensator;
@@ -21,6 +22,32 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {
     p = xmr::io::ParseParamsJson(text, "fuzz.json");
   } catch (const std::invalid_argument&) {
+    return 0;
+  }
+  if (p.schedule) {  // a scheduled model: its firmware headers and a wandering schedule
+    for (const auto f : {cmp::CFormat::kFloat, cmp::CFormat::kQ32, cmp::CFormat::kQ16}) {
+      cmp::ExportCOptions o;
+      o.format = f;
+      try {  // resampling refuses more than kMaxSets sets
+        (void)cmp::ExportCScheduleHeader(p.schedule->Resampled(2), o, 2, 0.0);
+      } catch (const std::invalid_argument&) {
+      }
+    }
+    std::vector<double> y(64), s(64), yc(64);
+    const double lo = p.schedule->values.front(), hi = p.schedule->values.back();
+    for (size_t k = 0; k < y.size(); ++k) {
+      y[k] = 170.0 * std::sin(0.2 * static_cast<double>(k));
+      s[k] = lo + (hi - lo) * (0.5 + 0.7 * std::sin(0.31 * static_cast<double>(k)));
+    }
+    if (p.params.period > 0)
+      for (double& v : y) v = cmp::WrapPositive(v, p.params.period);
+    try {  // a range too wide for doubles gives non-finite values of s, which are refused
+      cmp::CompensateScheduledLog(*p.schedule, y, s, yc, {});
+    } catch (const std::invalid_argument&) {
+      return 0;
+    }
+    for (double v : yc)
+      if (!std::isfinite(v)) std::abort();
     return 0;
   }
   for (const auto f : {cmp::CFormat::kFloat, cmp::CFormat::kQ32, cmp::CFormat::kQ16}) {
