@@ -74,6 +74,31 @@ json ReportJson(const Simulation& sim, const RunReport& r) {
       j["params"]["modulation"] = r.final_params.modulation;
     }
   }
+  if (r.schedule.enabled) {
+    const sim::ScheduleReport& sr = r.schedule;
+    json sets = json::array();
+    for (size_t k = 0; k < sr.values.size(); ++k)
+      sets.push_back(
+          {{"distance_mm", sr.distances_m[k] * 1e3},
+           {"value", sr.values[k]},
+           {"length_deg", sr.lengths_deg[k]},
+           {"self_check_gain",
+            std::isfinite(sr.self_check_gains[k]) ? json(sr.self_check_gains[k]) : json(nullptr)},
+           {"compensable", static_cast<bool>(sr.compensable[k])},
+           {"phi", sr.params.sets[k].phi},
+           {"w", sr.params.sets[k].w}});
+    j["schedule"] = {{"variable", sr.variable},
+                     {"variable_unit", sr.variable_unit},
+                     {"interpolation", compensator::ToString(sr.params.interpolation)},
+                     {"nominal_distance_mm", sr.nominal_distance_m * 1e3},
+                     {"sets", sets},
+                     {"hme_after_scheduled_deg", sr.after_scheduled.hme},
+                     {"hme_after_nominal_deg", sr.after_nominal.hme},
+                     {"gain_scheduled", sr.gain_scheduled},
+                     {"gain_nominal", sr.gain_nominal},
+                     {"gain_in_situ", r.gain},
+                     {"outside_range_share", sr.outside_share}};
+  }
   j["resolved_scenario"] = ScenarioToYaml(s);
   return j;
 }
@@ -128,6 +153,17 @@ int RunScenario(const RunCommand& c, std::ostream& json_out) {
         << (r.in_range ? r.calibration.verdict : "the field is too weak for the film") << ")\n";
   out << "gain = " << std::setprecision(4) << 100.0 * r.gain << " %\n"
       << "suitability: " << r.suitability.verdict << "\n";
+  if (r.schedule.enabled) {
+    const sim::ScheduleReport& sr = r.schedule;
+    out << "schedule over " << sr.variable << " [" << sr.variable_unit << "], " << sr.values.size()
+        << " sets at " << sc.schedule.from_m * 1e3 << ".." << sc.schedule.to_m * 1e3
+        << " mm: HME after " << sr.after_scheduled.hme << " deg, gain " << 100.0 * sr.gain_scheduled
+        << " %; the nominal model (" << sr.nominal_distance_m * 1e3 << " mm): HME after "
+        << sr.after_nominal.hme << " deg, gain " << 100.0 * sr.gain_nominal << " %\n";
+    if (sr.outside_share > 0)
+      out << "schedule: " << std::setprecision(3) << 100.0 * sr.outside_share
+          << " % of the rated samples lay outside the calibrated range (end sets used)\n";
+  }
   if (!report.empty()) {
     WriteSimulationHdf5(h5, sim, c.force);
     WriteAtomically(report, c.force,

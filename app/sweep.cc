@@ -57,10 +57,12 @@ std::string PlotKeyName(std::string key) {
 }
 
 // One finished point as a line of a checkpoint (and of what a rank sends to rank 0): the index
-// and the three results as hexadecimal floats (exact), then the status (no comma or newline).
+// and the five results as hexadecimal floats (exact), then the status (no comma or newline).
+constexpr int kPointResults = 5;
 std::string PointLine(size_t i, const sim::SweepPoint& p) {
-  char buf[160];
-  std::snprintf(buf, sizeof buf, "%zu,%a,%a,%a,", i, p.hme_before, p.hme_after, p.gain);
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%zu,%a,%a,%a,%a,%a,", i, p.hme_before, p.hme_after, p.gain,
+                p.gain_nominal, p.gain_scheduled);
   std::string st = p.status;
   for (auto& ch : st)
     if (ch == ',' || ch == '\n' || ch == '\r') ch = ';';
@@ -81,30 +83,32 @@ void ParsePointLines(const std::string& text, const std::string& where, size_t f
     ++line;
     if (l.empty()) continue;
     size_t i = 0;
-    double v[3];
+    double v[kPointResults];
     int used = 0;
     char* end = nullptr;
     const char* q = l.c_str();
     const unsigned long long idx = std::strtoull(q, &end, 10);
     bool ok = end != q && *end == ',';
     q = end + 1;
-    for (int k = 0; ok && k < 3; ++k) {
+    for (int k = 0; ok && k < kPointResults; ++k) {
       v[k] = std::strtod(q, &end);
       ok = end != q && *end == ',';
       q = end + 1;
       ++used;
     }
     i = static_cast<size_t>(idx);
-    if (!ok || used != 3 || !(idx < total))
+    if (!ok || used != kPointResults || !(idx < total))
       throw std::invalid_argument(where + ":" + std::to_string(line) + ": '" + Echo(l) +
-                                  "'; expected INDEX,HME_BEFORE,HME_AFTER,GAIN,STATUS with an "
-                                  "index below " +
+                                  "'; expected INDEX,HME_BEFORE,HME_AFTER,GAIN,GAIN_NOMINAL,"
+                                  "GAIN_SCHEDULED,STATUS with an index below " +
                                   std::to_string(total));
     sim::SweepPoint pt;
     pt.values = sim::SweepPointValues(axes, i);
     pt.hme_before = v[0];
     pt.hme_after = v[1];
     pt.gain = v[2];
+    pt.gain_nominal = v[3];
+    pt.gain_scheduled = v[4];
     pt.status = q;
     (*points)[i] = std::move(pt);
   }
@@ -394,11 +398,16 @@ int RunSweep(const SweepCommand& c, std::ostream& out) {
   for (auto& kv : done) points.push_back(std::move(kv.second));
   WriteAtomically(csv, c.force, [&](std::ostream& os) {
     for (const auto& a : axes) os << a.key << ",";
-    os << "hme_before,hme_after,gain,status\n";
+    const bool scheduled = base.schedule.sets > 0;  // the schedule's and nominal model's gains
+    os << "hme_before,hme_after,gain," << (scheduled ? "gain_nominal,gain_scheduled," : "")
+       << "status\n";
     for (const auto& r : points) {
       for (double v : r.values) os << FormatDouble(v) << ",";
       os << FormatDouble(r.hme_before) << "," << FormatDouble(r.hme_after) << ","
-         << FormatDouble(r.gain) << "," << r.status << "\n";  // no comma: PointLine replaced it
+         << FormatDouble(r.gain) << ",";
+      if (scheduled)
+        os << FormatDouble(r.gain_nominal) << "," << FormatDouble(r.gain_scheduled) << ",";
+      os << r.status << "\n";  // no comma: PointLine replaced it
     }
   });
   WriteAtomically(resolved, c.force, [&](std::ostream& os) {

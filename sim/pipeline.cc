@@ -201,6 +201,7 @@ void Simulate(const Scenario& s, SampleSink& sink, const SimulateOptions& o) {
   }
   sink.Append(Segment::kCalibration, cal.data(), ncal);
   if (o.progress) o.progress(ncal, n);
+  if (o.calibration_only) return;
   const size_t chunk = std::max<size_t>(1, o.chunk);
   std::vector<EncoderSample> buf(std::min(chunk, n - ncal));
   for (size_t k = ncal; k < n; k += chunk) {
@@ -253,6 +254,110 @@ compensator::HmeResult HmeBefore(const Simulation& sim) {
   return cmp::ComputeHme(sim.validation.x_deg, sim.validation.y_deg, ho);
 }
 
+namespace {
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n == 0 ? NAN : (n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]));
+}
+
+// The type calibration at one distance: the scenario's calibration sweep there, without runout,
+// calibrated as the run's own sweep is; `value` is the median of the scheduling variable on it.
+struct TypeSet {
+  cmp::CalibrationSummary summary;
+  double value = 0;
+};
+TypeSet CalibrateAtDistance(const Scenario& s, double distance_m, const cmp::CalibrationOptions& co,
+                            bool field_channel) {
+  Scenario t = s;
+  t.head.distance_m = distance_m;
+  t.head.runout_amplitude_m = 0;
+  t.schedule.sets = 0;
+  SimulateOptions so;
+  so.calibration_only = true;
+  Simulation sim;
+  sim.scenario = t;
+  sim.films = FilmDescriptions(t);
+  sim.calibration.films = sim.validation.films = static_cast<int>(sim.films.size());
+  MemorySink sink(&sim);
+  Simulate(t, sink, so);
+  TypeSet r;
+  r.summary = cmp::Calibrate(sim.calibration.x_deg, sim.calibration.y_deg, co);
+  if (!r.summary.success)
+    throw std::runtime_error("scenario '" + s.name + "': the type calibration at " +
+                             FormatDouble(distance_m * 1e3) + " mm failed: " + r.summary.message);
+  r.value = Median(field_channel ? sim.calibration.field_channel_T : sim.calibration.distance_m);
+  return r;
+}
+
+ScheduleReport RunSchedule(const Simulation& sim, const cmp::CalibrationOptions& co,
+                           const std::vector<double>& y, size_t report_from) {
+  const Scenario& s = sim.scenario;
+  const ScheduleOptions& o = s.schedule;
+  ScheduleReport r;
+  r.enabled = true;
+  const bool field = o.variable == "field_channel";
+  r.variable = o.variable;
+  r.variable_unit = field ? "T" : "m";
+  r.params.variable = r.variable;
+  r.params.variable_unit = r.variable_unit;
+  r.params.interpolation = o.interpolation;
+  r.nominal_distance_m = o.Nominal();
+  cmp::LaggingDomainParams nominal;
+  bool nominal_found = false;
+  std::vector<std::pair<double, TypeSet>> sets;  // (distance, set), ordered by value below
+  for (int k = 0; k < o.sets; ++k) {
+    const double d = o.Distance(k);
+    sets.emplace_back(d, CalibrateAtDistance(s, d, co, field));
+    if (std::abs(d - r.nominal_distance_m) <= 1e-12) {
+      nominal = sets.back().second.summary.params;
+      nominal_found = true;
+    }
+  }
+  // The field weakens with distance: the schedule's values ascend in the variable, not in d.
+  std::sort(sets.begin(), sets.end(),
+            [](const auto& a, const auto& b) { return a.second.value < b.second.value; });
+  for (const auto& [d, t] : sets) {
+    r.distances_m.push_back(d);
+    r.values.push_back(t.value);
+    r.lengths_deg.push_back(t.summary.length);
+    r.self_check_gains.push_back(t.summary.self_check.valid ? t.summary.self_check.gain : NAN);
+    r.compensable.push_back(t.summary.compensable);
+    r.params.values.push_back(t.value);
+    r.params.sets.push_back(t.summary.params);
+  }
+  std::string why;
+  if (!r.params.IsValid(&why))
+    throw std::runtime_error("scenario '" + s.name + "': compensator.schedule: " + why);
+  if (!nominal_found)
+    nominal = CalibrateAtDistance(s, r.nominal_distance_m, co, field).summary.params;
+  // The scheduling signal of every sample, as the encoder reads it.
+  std::vector<double> sv;
+  for (const SegmentData* d : {&sim.calibration, &sim.validation})
+    sv.insert(sv.end(), (field ? d->field_channel_T : d->distance_m).begin(),
+              (field ? d->field_channel_T : d->distance_m).end());
+  std::vector<double> ys(y.size()), yn(y.size());
+  cmp::CompensateScheduledLog(r.params, y, sv, ys, {});
+  cmp::CompensateLog(nominal, cmp::CompensationMode::kFeedOutput, y, yn, {});
+  const size_t from = sim.calibration.y_deg.size() + report_from;
+  const std::vector<double> xr(
+      sim.validation.x_deg.begin() + static_cast<std::ptrdiff_t>(report_from),
+      sim.validation.x_deg.end());
+  cmp::HmeOptions ho;
+  ho.period_length_m = s.period_length_m();
+  const std::vector<double> ysr(ys.begin() + static_cast<std::ptrdiff_t>(from), ys.end()),
+      ynr(yn.begin() + static_cast<std::ptrdiff_t>(from), yn.end());
+  r.after_scheduled = cmp::ComputeHme(xr, ysr, ho);
+  r.after_nominal = cmp::ComputeHme(xr, ynr, ho);
+  size_t outside = 0;
+  for (size_t k = from; k < sv.size(); ++k) outside += r.params.InRange(sv[k]) ? 0 : 1;
+  r.outside_share = sv.size() > from ? static_cast<double>(outside) / (sv.size() - from) : 0.0;
+  return r;
+}
+
+}  // namespace
+
 RunReport CalibrateAndCompensate(Simulation* sim) {
   const Scenario& s = sim->scenario;
   if (s.field_source == FieldSourceKind::kStep)
@@ -273,6 +378,7 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
   co.auto_common_mode_first = s.CommonModePeriods();
   r.mode = cmp::ParseMode(s.mode, s.model_input);
   co.mode = r.mode;
+  const cmp::CalibrationOptions type_options = co;  // each type calibration chooses its own
   // The working-range monitor, before anything is calibrated.
   r.min_amplitude_ratio = HUGE_VAL;
   for (const SegmentData* d : {&sim->calibration, &sim->validation})
@@ -292,9 +398,16 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
     r.status = "field_too_weak";
     return r;
   }
-  if (!r.calibration.success)
+  if (!r.calibration.success && s.schedule.sets > 0) {
+    // A scheduled run compares models: an in-situ sweep that cannot be calibrated (runout
+    // along it breaks the saturation the calibration looks for) leaves the identity in situ.
+    r.calibration.compensable = false;
+    r.calibration.verdict = "the in-situ calibration failed: " + r.calibration.message;
+    r.calibration.params = cmp::LaggingDomainParams{{1.0}, {0.0}, 360.0, {}};
+  } else if (!r.calibration.success) {
     throw std::runtime_error("scenario '" + s.name +
                              "': calibration failed: " + r.calibration.message);
+  }
   cmp::LaggingDomainParams params = r.calibration.params;
   size_t report_from = 0;  // first validation sample rated
   if (s.model == "position") {
@@ -386,6 +499,14 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
     throw std::runtime_error("HME: " + r.before.message + " / " + r.after.message);
   r.gain = cmp::Gain(r.before.hme, r.after.hme);
   if (!r.in_range) r.status = "field_too_weak";
+  if (s.schedule.sets > 0) {
+    r.schedule = RunSchedule(*sim, type_options, y, report_from);
+    if (!r.schedule.after_scheduled.valid || !r.schedule.after_nominal.valid)
+      throw std::runtime_error("HME (schedule): " + r.schedule.after_scheduled.message + " / " +
+                               r.schedule.after_nominal.message);
+    r.schedule.gain_scheduled = cmp::Gain(r.before.hme, r.schedule.after_scheduled.hme);
+    r.schedule.gain_nominal = cmp::Gain(r.before.hme, r.schedule.after_nominal.hme);
+  }
   cmp::SuitabilityOptions so;
   so.settle_length = r.calibration.length;
   r.suitability = cmp::Suitability(sim->calibration.x_deg, sim->calibration.y_deg, so);

@@ -76,6 +76,9 @@ struct SimulateOptions {
   double max_samples = kDefaultMaxSamples;  // refused beyond (std::invalid_argument)
   double max_grain_steps = kDefaultMaxGrainSteps;
   size_t chunk = 4096;  // validation samples per Append
+  // Only the calibration sweep (a type calibration at another distance): Append is called for
+  // the calibration segment alone.
+  bool calibration_only = false;
   // Called after every chunk with the samples done and the total (progress reports).
   std::function<void(size_t done, size_t total)> progress;
 };
@@ -99,6 +102,22 @@ std::vector<std::string> FilmDescriptions(const Scenario& scenario);
 void Simulate(const Scenario& scenario, SampleSink& sink, const SimulateOptions& options = {});
 // Into memory.
 Simulation Simulate(const Scenario& scenario, const SimulateOptions& options = {});
+
+// Distance-scheduled compensation of a run (scenario.schedule, compensator/schedule.h): the type
+// calibration's sets, and the validation run compensated by the schedule (per sample) and by
+// the nominal model, rated on the same samples as RunReport::after.
+struct ScheduleReport {
+  bool enabled = false;
+  std::string variable, variable_unit;  // "field_channel" [T] or "distance" [m]
+  std::vector<double> distances_m, values, lengths_deg, self_check_gains;
+  std::vector<bool> compensable;
+  double nominal_distance_m = 0;
+  compensator::HmeResult after_scheduled, after_nominal;
+  double gain_scheduled = 0, gain_nominal = 0;
+  // Share of the rated samples whose scheduling value lay outside the calibrated range.
+  double outside_share = 0;
+  compensator::ScheduledParams params;
+};
 
 struct RunReport {
   compensator::CalibrationSummary calibration;
@@ -130,6 +149,7 @@ struct RunReport {
   int refined_domains = 0;
   double refined_length = 0;
   double initial_objective = 0, refined_objective = 0;
+  ScheduleReport schedule;
 };
 
 // HME of the uncompensated validation run (needs no calibration).

@@ -162,6 +162,10 @@ SweepPoint RunSweepPoint(const Scenario& base, const std::vector<SweepAxis>& axe
     pt.hme_after = r.after.hme;
     pt.gain = r.gain;
     pt.status = r.status;
+    if (r.schedule.enabled) {
+      pt.gain_nominal = r.schedule.gain_nominal;
+      pt.gain_scheduled = r.schedule.gain_scheduled;
+    }
   } catch (const std::exception& e) {
     pt.status = std::string("error: ") + e.what();
   }

@@ -40,6 +40,8 @@ std::vector<double> SweepPointValues(const std::vector<SweepAxis>& axes, size_t 
 struct SweepPoint {
   std::vector<double> values;                            // one per axis
   double hme_before = NAN, hme_after = NAN, gain = NAN;  // [deg], [deg], [1]
+  // With compensator.schedule: the gains of the nominal model and of the schedule [1].
+  double gain_nominal = NAN, gain_scheduled = NAN;
   std::string status = "ok";  // or "not_compensated" (RunReport::status), or "error: ..."
 };
 

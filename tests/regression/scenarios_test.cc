@@ -2,6 +2,7 @@
 // the physics a user would check across them.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -30,6 +31,7 @@ const nlohmann::json& GoldenValues() {
 
 struct Result {
   double before, after, gain, spread;
+  double gain_nominal = NAN, gain_scheduled = NAN;  // scenarios with compensator.schedule
 };
 
 // Runs each scenario once per process (tests of one scenario share it).
@@ -40,7 +42,12 @@ const Result& RunScenario(const std::string& name) {
   Simulation sim =
       Simulate(LoadScenario(std::string(XMR_SOURCE_DIR) + "/scenarios/" + name + ".yaml"));
   const RunReport r = CalibrateAndCompensate(&sim);
-  return cache[name] = {r.before.hme, r.after.hme, r.gain, r.suitability.relative_spread};
+  Result out{r.before.hme, r.after.hme, r.gain, r.suitability.relative_spread};
+  if (r.schedule.enabled) {
+    out.gain_nominal = r.schedule.gain_nominal;
+    out.gain_scheduled = r.schedule.gain_scheduled;
+  }
+  return cache[name] = out;
 }
 
 class Golden : public ::testing::TestWithParam<std::string> {};
@@ -54,6 +61,13 @@ TEST_P(Golden, MatchesWithinTolerance) {
   EXPECT_NEAR(r.after, g["hme_after"].get<double>(), 0.02 * g["hme_after"].get<double>());
   EXPECT_GE(r.gain, g["gain"].get<double>() - 0.02) << "the compensation gain regressed";
   EXPECT_NEAR(r.gain, g["gain"].get<double>(), 0.02);
+  EXPECT_EQ(g.contains("gain_scheduled"), std::isfinite(r.gain_scheduled));
+  if (g.contains("gain_scheduled")) {
+    std::printf("[ measured ] %s: gain nominal %.4f, scheduled %.4f\n", GetParam().c_str(),
+                r.gain_nominal, r.gain_scheduled);
+    EXPECT_NEAR(r.gain_scheduled, g["gain_scheduled"].get<double>(), 0.02);
+    EXPECT_NEAR(r.gain_nominal, g["gain_nominal"].get<double>(), 0.02);
+  }
 }
 
 std::vector<std::string> Shipped() {
@@ -136,6 +150,35 @@ TEST(Physics, DistanceSweepIsNeverMadeWorseAndMeetsTheGainTargets) {
     }
     EXPECT_GE(sum / 14, std::string(model) == "plain" ? 0.60 : 0.70) << model << " model";
   }
+}
+
+// Issue 20: over 0.5-1.1 mm, where HME before grows 5x, the schedule of amr_schedule (type
+// calibration at 0.4, 0.8 and 1.2 mm, driven per sample by the field-magnitude channel) stands
+// in for a calibration made at each distance between its sets (within 5 points of it) and beats
+// the model calibrated at the nominal 0.8 mm by 15 points or more.
+TEST(Physics, ScheduledCompensationStandsInForACalibrationAtEachDistance) {
+  const Scenario base = LoadScenario(std::string(XMR_SOURCE_DIR) + "/scenarios/amr_schedule.yaml");
+  const SweepAxis axis{"scale.distance_mm", {0.5, 0.6, 0.7, 0.9, 1.0, 1.1}};
+  const std::vector<SweepPoint> points = RunSweep(base, {axis}, 2);
+  ASSERT_EQ(points.size(), 6u);
+  for (const SweepPoint& p : points) {
+    std::printf(
+        "[ measured ] %.1f mm: HME before %.4g deg; gain at this distance %.3f, "
+        "nominal %.3f, scheduled %.3f\n",
+        p.values[0], p.hme_before, p.gain, p.gain_nominal, p.gain_scheduled);
+    ASSERT_EQ(p.status, "ok") << p.values[0] << " mm";
+    EXPECT_GE(p.gain_scheduled, p.gain - 0.05) << p.values[0] << " mm";
+    EXPECT_GE(p.gain_scheduled, p.gain_nominal + 0.15) << p.values[0] << " mm";
+  }
+  EXPECT_GE(points.back().hme_before, 2.0 * points.front().hme_before);
+}
+
+// Issue 20: with +-25% runout of the distance along the travel, the per-sample schedule beats
+// the nominal model by 10 points or more (the in-situ calibration cannot saturate at all).
+TEST(Physics, PerSampleSchedulingFollowsRunoutAlongTheTravel) {
+  const Result& r = RunScenario("amr_runout_schedule");
+  EXPECT_GE(r.gain_scheduled, r.gain_nominal + 0.10);
+  EXPECT_GE(r.gain_scheduled, r.gain + 0.10);
 }
 
 }  // namespace
