@@ -46,8 +46,13 @@ json ReportJson(const Simulation& sim, const RunReport& r) {
     j["hme_before_um"] = r.before.hme_um;
     j["hme_after_um"] = r.after.hme_um;
   }
-  StoredParams sp{
-      r.calibration.params, r.calibration.length, "deg", r.calibration.input, r.mode, s.name};
+  StoredParams sp;
+  sp.params = r.calibration.params;
+  sp.length = r.calibration.length;
+  sp.unit = "deg";
+  sp.model_input = r.calibration.input;
+  sp.mode = r.mode;
+  sp.source = s.name;
   j["params"] = json::parse(ParamsToJson(sp, &r.calibration));
   if (r.refined) {
     j["refinement"] = {

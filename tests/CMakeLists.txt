@@ -124,7 +124,9 @@ set(XMR_FW_DIR ${PROJECT_SOURCE_DIR}/tests/firmware)
 set(XMR_FW_GEN ${CMAKE_CURRENT_BINARY_DIR}/firmware_gen)
 set(XMR_FW_HEADERS ${XMR_FW_GEN}/lagging_domain_params.h ${XMR_FW_GEN}/lagging_domain_params_q32.h
     ${XMR_FW_GEN}/firmware_vectors.h ${XMR_FW_GEN}/lagging_domain_params_pos.h
-    ${XMR_FW_GEN}/lagging_domain_params_pos_q32.h ${XMR_FW_GEN}/firmware_vectors_pos.h)
+    ${XMR_FW_GEN}/lagging_domain_params_pos_q32.h ${XMR_FW_GEN}/firmware_vectors_pos.h
+    ${XMR_FW_GEN}/lagging_domain_params_sched.h ${XMR_FW_GEN}/lagging_domain_params_sched_q32.h
+    ${XMR_FW_GEN}/firmware_vectors_sched.h)
 add_custom_command(OUTPUT ${XMR_FW_HEADERS}
   COMMAND ${CMAKE_COMMAND} -E make_directory ${XMR_FW_GEN}
   COMMAND xmrsim export-c ${XMR_FW_DIR}/params.json -o ${XMR_FW_GEN}/lagging_domain_params.h --force
@@ -137,7 +139,14 @@ add_custom_command(OUTPUT ${XMR_FW_HEADERS}
           -o ${XMR_FW_GEN}/lagging_domain_params_pos_q32.h --force
   COMMAND make_vectors ${XMR_FW_DIR}/params_position.json ${XMR_FW_GEN}/firmware_vectors_pos.h
           xmr_fwp
+  COMMAND xmrsim export-c ${XMR_FW_DIR}/params_schedule.json --name xmr_ld_sched
+          -o ${XMR_FW_GEN}/lagging_domain_params_sched.h --force
+  COMMAND xmrsim export-c ${XMR_FW_DIR}/params_schedule.json --format q32 --name xmr_ld_sched_q32
+          -o ${XMR_FW_GEN}/lagging_domain_params_sched_q32.h --force
+  COMMAND make_vectors ${XMR_FW_DIR}/params_schedule.json ${XMR_FW_GEN}/firmware_vectors_sched.h
+          xmr_fws
   DEPENDS xmrsim make_vectors ${XMR_FW_DIR}/params.json ${XMR_FW_DIR}/params_position.json
+          ${XMR_FW_DIR}/params_schedule.json
   COMMENT "firmware: export-c headers and recorded vectors")
 add_executable(firmware_host firmware/firmware_main.c ${XMR_FW_HEADERS})
 set_target_properties(firmware_host PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "common/format.h"
 #include "compensator/angle.h"
 #include "io/files.h"
 #include "tests/app/cli_fixture.h"
@@ -361,6 +362,93 @@ TEST_F(SimCli, CompensateTakesRunOutputsAndKeepsTheInputsConvention) {
 }
 
 // --set KEY=VALUE on run and simulate: the value as the scenario file would write it.
+// Issue 20 through the command line: a type calibration of three datasets scheduled on their
+// field channel; the schedule at a set's own value is that set's model, per-sample scheduling
+// runs, export-c writes the firmware tables, and every misuse gets one clear error.
+TEST_F(SimCli, ScheduledModelCalibratesCompensatesAndExports) {
+  const std::string sc = Small();
+  for (const char* d : {"0.6", "0.9", "1.2"})
+    ASSERT_EQ(
+        Run("simulate " + sc + " --set scale.distance_mm=" + d + " -o " + P(std::string(d) + ".h5"))
+            .code,
+        0);
+  const std::string opts = " -N 3 -L 60 --min-self-check-gain -1";
+  auto r = Run("calibrate --schedule field_channel " + P("1.2.h5") + " " + P("0.6.h5") + " " +
+               P("0.9.h5") + opts + " -o " + P("s.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("leave-one-out"), std::string::npos) << r.out;
+  const auto j = nlohmann::json::parse(std::ifstream(P("s.json")));
+  EXPECT_EQ(j["format"], "xmrsim-lagging-domain-schedule");
+  const auto& sets = j["schedule"]["sets"];
+  ASSERT_EQ(sets.size(), 3u);
+  EXPECT_EQ(j["schedule"]["variable_unit"], "T");
+  // The field weakens with distance: the sets ascend in field, 1.2 mm first.
+  EXPECT_LT(sets[0]["value"].get<double>(), sets[1]["value"].get<double>());
+  EXPECT_EQ(sets[0]["source"], "1.2.h5");
+  EXPECT_EQ(j["schedule"]["cross_check"].size(), 1u);
+  // At the 0.9 mm set's value, the schedule is the model calibrated on 0.9.h5 alone.
+  ASSERT_EQ(Run("calibrate " + P("0.9.h5") + opts + " -o " + P("one.json")).code, 0);
+  const std::string s09 = FormatDouble(sets[1]["value"].get<double>());
+  r = Run("compensate " + P("0.9.h5") + " --params " + P("s.json") + " --schedule-value " + s09 +
+          " -o " + P("a.csv"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  ASSERT_EQ(
+      Run("compensate " + P("0.9.h5") + " --params " + P("one.json") + " -o " + P("b.csv")).code,
+      0);
+  const auto a = ReadCsv(P("a.csv")).Numeric("y_comp"), b = ReadCsv(P("b.csv")).Numeric("y_comp");
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t k = 0; k < a.size(); ++k) ASSERT_NEAR(a[k], b[k], 1e-9) << k;
+  r = Run("compensate " + P("0.9.h5") + " --params " + P("s.json") +
+          " --schedule-column field_channel -o " + P("c.csv"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("scheduled over field_channel"), std::string::npos) << r.out;
+  // Outside the calibrated range: the end set, with a warning.
+  r = Run("compensate " + P("0.9.h5") + " --params " + P("s.json") + " --schedule-value 5 -o " +
+          P("far.csv"));
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("outside the calibrated range"), std::string::npos) << r.err;
+  // Firmware tables: a geometric schedule resampled (4 per interval: 9 sets).
+  ASSERT_EQ(Run("export-c " + P("s.json") + " -o " + P("s.h")).code, 0);
+  std::stringstream h;
+  h << std::ifstream(P("s.h")).rdbuf();
+  EXPECT_NE(h.str().find("#define XMR_LD_PARAMS_K 9"), std::string::npos) << h.str();
+  EXPECT_NE(h.str().find("xmr_ld_sched_f32_init"), std::string::npos);
+  ASSERT_EQ(Run("export-c " + P("s.json") + " --format q32 -o " + P("q.h")).code, 0);
+  ExpectError("export-c " + P("s.json") + " --format q16 -o " + P("q16.h"), "no scheduled core",
+              P("q16.h"));
+  // Misuse.
+  ExpectError("compensate " + P("0.9.h5") + " --params " + P("s.json") + " -o " + P("x.csv"),
+              "expected exactly one of --schedule-value", P("x.csv"));
+  ExpectError("compensate " + P("0.9.h5") + " --params " + P("s.json") +
+                  " --schedule-value 0.03 --schedule-column field_channel -o " + P("x.csv"),
+              "expected exactly one of --schedule-value", P("x.csv"));
+  ExpectError("compensate " + P("0.9.h5") + " --params " + P("one.json") +
+                  " --schedule-value 0.03 -o " + P("x.csv"),
+              "is one fixed model, not a schedule", P("x.csv"));
+  ExpectError("compensate " + P("0.9.h5") + " --params " + P("s.json") +
+                  " --schedule-column nothing -o " + P("x.csv"),
+              "nothing", P("x.csv"));
+  ExpectError("calibrate --schedule field_channel " + P("0.9.h5") + opts + " -o " + P("x.json"),
+              "expected 2..64, one per set", P("x.json"));
+  ExpectError("calibrate " + P("0.6.h5") + " " + P("0.9.h5") + opts + " -o " + P("x.json"),
+              "expected one (or --schedule VARIABLE", P("x.json"));
+  ExpectError("calibrate --schedule distance " + P("0.6.h5") + "@1 " + P("0.9.h5") + "@1" + opts +
+                  " -o " + P("x.json"),
+              "expected one sweep per value", P("x.json"));
+  ExpectError("calibrate --schedule distance " + P("0.6.h5") + "@x " + P("0.9.h5") + "@1" + opts +
+                  " -o " + P("x.json"),
+              "is not a finite number; expected FILE@VALUE", P("x.json"));
+  ExpectError("calibrate --schedule distance --model position --holdout " + P("0.9.h5") + " " +
+                  P("0.6.h5") + " " + P("0.9.h5") + opts + " -o " + P("x.json"),
+              "cannot be scheduled", P("x.json"));
+  // FILE@VALUE for logs without the column: the values as given.
+  r = Run("calibrate --schedule distance_mm " + P("0.6.h5") + "@0.6 " + P("1.2.h5") + "@1.2" +
+          opts + " -o " + P("d.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto d = nlohmann::json::parse(std::ifstream(P("d.json")));
+  EXPECT_EQ(d["schedule"]["sets"][1]["value"].get<double>(), 1.2);
+}
+
 TEST_F(SimCli, RunAndSimulateTakeSet) {
   auto r =
       Run("run " + Small() + " --set scale.distance_mm=0.9 --set seed=7 -o " + P("s") + " --quiet");

@@ -5,11 +5,14 @@
 
 #include "compensator/lagging_domain_core.h"
 #include "firmware_vectors.h"
-#include "lagging_domain_params.h"     /* float */
-#include "lagging_domain_params_q32.h" /* q32, prefixed */
 #include "firmware_vectors_pos.h"
-#include "lagging_domain_params_pos.h"     /* the position model, float */
-#include "lagging_domain_params_pos_q32.h" /* the position model, q32 */
+#include "firmware_vectors_sched.h"
+#include "lagging_domain_params.h"           /* float */
+#include "lagging_domain_params_pos.h"       /* the position model, float */
+#include "lagging_domain_params_pos_q32.h"   /* the position model, q32 */
+#include "lagging_domain_params_q32.h"       /* q32, prefixed */
+#include "lagging_domain_params_sched.h"     /* a scheduled model, float */
+#include "lagging_domain_params_sched_q32.h" /* a scheduled model, q32 */
 
 #ifdef XMR_FW_SEMIHOSTING
 static int semihost(int op, const void* arg) {
@@ -44,8 +47,12 @@ static char* put_u32(char* p, uint32_t v) {
 }
 
 /* One compensation step of the N = 5 model, not inlined, for the disassembly. */
-__attribute__((noinline)) float xmr_fw_step(xmr_ld_f32* m, float y) { return xmr_ld_f32_compensate(m, y); }
-__attribute__((noinline)) uint32_t xmr_fw_step_q32(xmr_ld_q32* m, uint32_t y) { return xmr_ld_q32_compensate(m, y); }
+__attribute__((noinline)) float xmr_fw_step(xmr_ld_f32* m, float y) {
+  return xmr_ld_f32_compensate(m, y);
+}
+__attribute__((noinline)) uint32_t xmr_fw_step_q32(xmr_ld_q32* m, uint32_t y) {
+  return xmr_ld_q32_compensate(m, y);
+}
 
 static char* put_text(char* p, const char* s) {
   while (*s) *p++ = *s++;
@@ -80,12 +87,53 @@ static int check(const char* label, xmr_ld_f32* mf, xmr_ld_q32* mq, uint32_t n, 
   return float_mismatch == 0 && q32_worst < 429497u;
 }
 
+/* The scheduled model: the schedule moves every sample (the field channel of a head with
+ * runout), over the calibrated range and beyond it. */
+__attribute__((noinline)) float xmr_fw_sched_step(xmr_ld_sched_f32* m, float y, float s) {
+  return xmr_ld_sched_f32_compensate(m, y, s);
+}
+static int check_sched(void) {
+  static xmr_ld_sched_f32 mf;
+  static xmr_ld_sched_q32 mq;
+  uint32_t k, float_mismatch = 0, q32_worst = 0;
+  char line[128], *p;
+  if (xmr_ld_sched_f32_init(&mf, XMR_LD_SCHED_N, XMR_LD_SCHED_K, xmr_ld_sched_s, xmr_ld_sched_phi,
+                            xmr_ld_sched_w, XMR_LD_SCHED_PERIOD) != 0 ||
+      xmr_ld_sched_q32_init(&mq, XMR_LD_SCHED_Q32_N, XMR_LD_SCHED_Q32_K, xmr_ld_sched_q32_s,
+                            xmr_ld_sched_q32_phi, xmr_ld_sched_q32_w_q31) != 0) {
+    emit("firmware: bad scheduled parameters\n");
+    return 0;
+  }
+  xmr_ld_sched_f32_reset(&mf, xmr_fws_y[0], xmr_fws_s[0]);
+  xmr_ld_sched_q32_reset(&mq, xmr_fws_y_q32[0], xmr_fws_s_q32[0]);
+  for (k = 0; k < XMR_FWS_SAMPLES; ++k) {
+    const float out = xmr_fw_sched_step(&mf, xmr_fws_y[k], xmr_fws_s[k]);
+    const uint32_t oq = xmr_ld_sched_q32_compensate(&mq, xmr_fws_y_q32[k], xmr_fws_s_q32[k]);
+    const int32_t dq = (int32_t)(oq - xmr_fws_expected_q32[k]);
+    const uint32_t adq = (uint32_t)(dq < 0 ? -dq : dq);
+    if (out != xmr_fws_expected_f32[k]) ++float_mismatch;
+    if (adq > q32_worst) q32_worst = adq;
+  }
+  p = put_text(line, "firmware, scheduled model: ");
+  p = put_u32(p, XMR_FWS_SAMPLES);
+  p = put_text(p, " samples; float results differing from the host: ");
+  p = put_u32(p, float_mismatch);
+  p = put_text(p, "; q32 worst error ");
+  p = put_u32(p, q32_worst);
+  p = put_text(p, " / 2^32 period\n");
+  *p = 0;
+  emit(line);
+  return float_mismatch == 0 && q32_worst < 429497u;
+}
+
 int main(void) {
   static xmr_ld_f32 mf, pf;
   static xmr_ld_q32 mq, pq;
   int ok;
-  if (xmr_ld_f32_init(&mf, XMR_LD_PARAMS_N, xmr_ld_params_phi, xmr_ld_params_w, XMR_LD_PARAMS_PERIOD) != 0 ||
-      xmr_ld_q32_init(&mq, XMR_LD_PARAMS_Q32_N, xmr_ld_params_q32_phi, xmr_ld_params_q32_w_q31) != 0 ||
+  if (xmr_ld_f32_init(&mf, XMR_LD_PARAMS_N, xmr_ld_params_phi, xmr_ld_params_w,
+                      XMR_LD_PARAMS_PERIOD) != 0 ||
+      xmr_ld_q32_init(&mq, XMR_LD_PARAMS_Q32_N, xmr_ld_params_q32_phi, xmr_ld_params_q32_w_q31) !=
+          0 ||
       xmr_ld_f32_init(&pf, XMR_LD_POS_N, xmr_ld_pos_phi, xmr_ld_pos_w, XMR_LD_POS_PERIOD) != 0 ||
       xmr_ld_f32_set_modulation(&pf, xmr_ld_pos_mod, XMR_LD_POS_MOD_CELLS) != 0 ||
       xmr_ld_q32_init(&pq, XMR_LD_POS_Q32_N, xmr_ld_pos_q32_phi, xmr_ld_pos_q32_w_q31) != 0 ||
@@ -98,6 +146,7 @@ int main(void) {
   ok = check("firmware, position model: ", &pf, &pq, XMR_FWP_SAMPLES, xmr_fwp_y,
              xmr_fwp_expected_f32, xmr_fwp_y_q32, xmr_fwp_expected_q32) &&
        ok;
+  ok = check_sched() && ok;
   /* float: the host's float results bit for bit; q32 within 1e-4 of the period. */
   if (ok) emit("firmware: both models reproduce the host library\n");
   finish(ok);
