@@ -299,6 +299,8 @@ int RunSweep(const SweepCommand& c, std::ostream& out) {
   const std::string report = (fs::path(c.output_dir) / "report.json").string();
   const std::string plot = "hme_vs_" + PlotKeyName(axes.front().key) + "." + c.plot_format;
   const std::string lot_plot = "lot_gain_vs_hme." + c.plot_format;
+  const bool scheduled = base.schedule.sets > 0;
+  const std::string schedule_plot = "schedule_gain." + c.plot_format;
   const std::string hash = DefinitionHash(base, axes);
   // Rank 0 checks and prepares the folder; every rank learns whether it may go on.
   std::unique_ptr<OutputFolder> folder;
@@ -313,6 +315,7 @@ int RunSweep(const SweepCommand& c, std::ostream& out) {
         CheckOutputPath(report, c.force);
         CheckOutputPath((fs::path(c.output_dir) / lot_plot).string(), c.force);
       }
+      if (scheduled) CheckOutputPath((fs::path(c.output_dir) / schedule_plot).string(), c.force);
       const auto old = CheckpointFiles(c.output_dir);
       if (!old.empty() && !c.resume) {
         if (!c.force)
@@ -398,7 +401,6 @@ int RunSweep(const SweepCommand& c, std::ostream& out) {
   for (auto& kv : done) points.push_back(std::move(kv.second));
   WriteAtomically(csv, c.force, [&](std::ostream& os) {
     for (const auto& a : axes) os << a.key << ",";
-    const bool scheduled = base.schedule.sets > 0;  // the schedule's and nominal model's gains
     os << "hme_before,hme_after,gain," << (scheduled ? "gain_nominal,gain_scheduled," : "")
        << "status\n";
     for (const auto& r : points) {
@@ -425,6 +427,9 @@ int RunSweep(const SweepCommand& c, std::ostream& out) {
   }
   folder->Keep();
   Plot("plot_sweep.py", {csv}, c.output_dir, {plot}, c.force, c.plot_format);
+  if (scheduled)  // the gains of the schedule, the nominal model and each distance's own
+    Plot("plot_schedule.py", {csv, resolved}, c.output_dir, {schedule_plot}, c.force,
+         c.plot_format);
   if (lot)
     Plot("plot_lot.py", {csv, report, ToolsDir() + "/data"}, c.output_dir, {lot_plot}, c.force,
          c.plot_format);
