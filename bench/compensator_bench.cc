@@ -1,6 +1,6 @@
 // Nanoseconds per sample of the streaming compensator (N = 1, 5, 16, 64; float and double) on
 // 10^7 samples, against a plain loop of the paper's equations (absolute form, eq. 1-2) in the same
-// run.
+// run; and of the scheduled compensator, its schedule held or moving every sample.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "compensator/lagging_domain.h"
+#include "compensator/schedule.h"
 
 namespace {
 
@@ -99,11 +100,54 @@ void BM_PaperLoop(benchmark::State& state) {
                          benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
+// The scheduled compensator (compensator/schedule.h, 3 sets, geometric): with the schedule held
+// (a fixed install: no interpolation after the first sample) and moving every sample (a field
+// channel under runout: interpolation and clamp each sample), against BM_Compensator.
+template <typename T>
+void BM_ScheduledCompensator(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const bool moving = state.range(1) != 0;
+  xmr::compensator::ScheduledParams p;
+  p.variable = "distance";
+  p.values = {0.4, 0.8, 1.2};
+  for (double f : {0.5, 1.0, 2.0}) {
+    LaggingDomainParams s = Params(n);
+    for (auto& w : s.w) w *= f;
+    for (auto& phi : s.phi) phi *= 0.8 + 0.2 * f;
+    p.sets.push_back(s);
+  }
+  const auto& y = Input<T>();
+  std::vector<double> s(kSamples);
+  for (size_t k = 0; k < kSamples; ++k) s[k] = moving ? 0.8 + 0.3 * std::sin(1e-4 * k) : 0.7;
+  std::vector<T> out(kSamples);
+  for (auto _ : state) {
+    xmr::compensator::ScheduledCompensator<T> c(p);
+    c.ResetNeutral(y[0], s[0]);
+    for (size_t k = 0; k < kSamples; ++k) out[k] = c.Compensate(y[k], s[k]);
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["ns_per_sample"] =
+      benchmark::Counter(static_cast<double>(kSamples) * state.iterations(),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
 #define XMR_ARGS ->Arg(1)->Arg(5)->Arg(16)->Arg(64)->Unit(benchmark::kMillisecond)->MinTime(0.5)
 BENCHMARK(BM_PaperLoop<double>) XMR_ARGS;
 BENCHMARK(BM_Compensator<double>) XMR_ARGS;
 BENCHMARK(BM_PaperLoop<float>) XMR_ARGS;
 BENCHMARK(BM_Compensator<float>) XMR_ARGS;
+BENCHMARK(BM_ScheduledCompensator<double>)
+    ->Args({5, 0})
+    ->Args({5, 1})
+    ->Args({16, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(0.5);
+BENCHMARK(BM_ScheduledCompensator<float>)
+    ->Args({5, 0})
+    ->Args({5, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(0.5);
 
 }  // namespace
 

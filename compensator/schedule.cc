@@ -59,77 +59,71 @@ bool ScheduledParams::IsValid(std::string* why) const {
   return m.str().empty();
 }
 
-template <typename T>
-void InterpolateSchedule(const ScheduledParams& p, std::span<const T> values,
-                         std::span<const T> phi_table, std::span<const T> w_table, T s, T* phi,
-                         T* w) {
-  const size_t n = static_cast<size_t>(p.num_domains()), k = values.size();
-  XMR_ASSERT(phi_table.size() == n * k && w_table.size() == n * k);
-  auto copy = [&](size_t j) {
-    for (size_t i = 0; i < n; ++i) {
-      phi[i] = phi_table[j * n + i];
-      w[i] = w_table[j * n + i];
-    }
-  };
-  if (!(s > values[0])) return copy(0);  // below the range (or NaN: the caller checks)
-  if (!(s < values[k - 1])) return copy(k - 1);
-  size_t j = 0;
-  while (!(s < values[j + 1])) ++j;
-  const T t = (s - values[j]) / (values[j + 1] - values[j]);
-  const T* pa = &phi_table[j * n];
-  const T* pb = &phi_table[(j + 1) * n];
-  const T* wa = &w_table[j * n];
-  const T* wb = &w_table[(j + 1) * n];
-  for (size_t i = 0; i < n; ++i) phi[i] = pa[i] + t * (pb[i] - pa[i]);
-  T sum_a = T(0), sum_b = T(0);
-  for (size_t i = 0; i < n; ++i) {
-    sum_a += wa[i];
-    sum_b += wb[i];
-  }
-  if (p.interpolation == ScheduleInterpolation::kLinear || !(sum_a > T(0)) || !(sum_b > T(0))) {
-    for (size_t i = 0; i < n; ++i) w[i] = wa[i] + t * (wb[i] - wa[i]);
-    return;
-  }
-  const T total = sum_a * std::pow(sum_b / sum_a, t);
-  for (size_t i = 0; i < n; ++i)
-    w[i] = total * ((T(1) - t) * (wa[i] / sum_a) + t * (wb[i] / sum_b));
-}
-
-template void InterpolateSchedule<float>(const ScheduledParams&, std::span<const float>,
-                                         std::span<const float>, std::span<const float>, float,
-                                         float*, float*);
-template void InterpolateSchedule<double>(const ScheduledParams&, std::span<const double>,
-                                          std::span<const double>, std::span<const double>, double,
-                                          double*, double*);
-
 namespace {
-template <typename T>
-void Tables(const ScheduledParams& p, std::vector<T>* values, std::vector<T>* phi,
-            std::vector<T>* w) {
-  values->assign(p.values.begin(), p.values.end());
-  phi->clear();
-  w->clear();
-  for (const auto& set : p.sets) {
-    phi->insert(phi->end(), set.phi.begin(), set.phi.end());
-    w->insert(w->end(), set.w.begin(), set.w.end());
-  }
-}
-
 void Check(const ScheduledParams& p) {
   std::string why;
   if (!p.IsValid(&why)) throw std::invalid_argument("scheduled parameters: " + why);
 }
 }  // namespace
 
+template <typename T>
+ScheduleTables<T>::ScheduleTables(const ScheduledParams& p)
+    : interpolation((Check(p), p.interpolation)), n(static_cast<size_t>(p.num_domains())) {
+  values.assign(p.values.begin(), p.values.end());
+  for (const auto& set : p.sets) {
+    phi.insert(phi.end(), set.phi.begin(), set.phi.end());
+    w.insert(w.end(), set.w.begin(), set.w.end());
+    T sum = T(0);
+    for (double wi : set.w) sum += static_cast<T>(wi);
+    sums.push_back(sum);
+  }
+  for (size_t j = 0; j + 1 < sums.size(); ++j)
+    log_ratio.push_back(sums[j] > T(0) && sums[j + 1] > T(0) ? std::log(sums[j + 1] / sums[j])
+                                                             : T(0));
+}
+
+template struct ScheduleTables<float>;
+template struct ScheduleTables<double>;
+
+template <typename T>
+void InterpolateSchedule(const ScheduleTables<T>& tb, T s, T* phi, T* w) {
+  const size_t n = tb.n, k = tb.values.size();
+  auto copy = [&](size_t j) {
+    for (size_t i = 0; i < n; ++i) {
+      phi[i] = tb.phi[j * n + i];
+      w[i] = tb.w[j * n + i];
+    }
+  };
+  if (!(s > tb.values[0])) return copy(0);  // below the range (or NaN: the caller checks)
+  if (!(s < tb.values[k - 1])) return copy(k - 1);
+  size_t j = 0;
+  while (!(s < tb.values[j + 1])) ++j;
+  const T t = (s - tb.values[j]) / (tb.values[j + 1] - tb.values[j]);
+  const T* pa = &tb.phi[j * n];
+  const T* pb = &tb.phi[(j + 1) * n];
+  const T* wa = &tb.w[j * n];
+  const T* wb = &tb.w[(j + 1) * n];
+  for (size_t i = 0; i < n; ++i) phi[i] = pa[i] + t * (pb[i] - pa[i]);
+  const T sum_a = tb.sums[j], sum_b = tb.sums[j + 1];
+  if (tb.interpolation == ScheduleInterpolation::kLinear || !(sum_a > T(0)) || !(sum_b > T(0))) {
+    for (size_t i = 0; i < n; ++i) w[i] = wa[i] + t * (wb[i] - wa[i]);
+    return;
+  }
+  const T total = sum_a * std::exp(t * tb.log_ratio[j]);  // W_a^(1-t) W_b^t
+  for (size_t i = 0; i < n; ++i)
+    w[i] = total * ((T(1) - t) * (wa[i] / sum_a) + t * (wb[i] / sum_b));
+}
+
+template void InterpolateSchedule<float>(const ScheduleTables<float>&, float, float*, float*);
+template void InterpolateSchedule<double>(const ScheduleTables<double>&, double, double*, double*);
+
 LaggingDomainParams ScheduledParams::At(double s) const {
-  Check(*this);
-  std::vector<double> v_t, phi_t, w_t;
-  Tables(*this, &v_t, &phi_t, &w_t);
+  const ScheduleTables<double> tables(*this);
   LaggingDomainParams out;
   out.period = period();
   out.phi.resize(static_cast<size_t>(num_domains()));
   out.w.resize(out.phi.size());
-  InterpolateSchedule<double>(*this, v_t, phi_t, w_t, s, out.phi.data(), out.w.data());
+  InterpolateSchedule<double>(tables, s, out.phi.data(), out.w.data());
   return out;
 }
 
@@ -169,16 +163,14 @@ ScheduledParams ScheduledParams::Resampled(int per_interval, double* max_weight_
 
 template <typename T>
 ScheduledCompensator<T>::ScheduledCompensator(const ScheduledParams& p)
-    : p_((Check(p), p)), c_(p.sets.front()) {
-  Tables(p_, &values_, &phi_table_, &w_table_);
+    : tables_(p), c_(p.sets.front()) {
   lags_.d.assign(c_.size(), T(0));
 }
 
 template <typename T>
 void ScheduledCompensator<T>::SetSchedule(double s) {
   if (set_ && s == s_now_) return;
-  InterpolateSchedule<T>(p_, values_, phi_table_, w_table_, static_cast<T>(s), c_.phi.data(),
-                         c_.w.data());
+  InterpolateSchedule<T>(tables_, static_cast<T>(s), c_.phi.data(), c_.w.data());
   for (size_t i = 0; i < lags_.d.size(); ++i)
     lags_.d[i] = std::min(std::max(lags_.d[i], -c_.phi[i]), c_.phi[i]);
   s_now_ = s;

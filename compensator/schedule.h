@@ -55,14 +55,22 @@ struct ScheduledParams {
   ScheduledParams Resampled(int per_interval, double* max_weight_error = nullptr) const;
 };
 
-// The interpolation of one interval into phi and w (size N each), the one definition that the
-// streaming compensator, At() and the tests share. T is float or double; s is clamped.
-// values: s_k in T; tables [k * N + i]. Every operation in T, in the order of the freestanding
-// core's xmr_ld_sched_f32_set, so that float runs give its bits.
+// The schedule in the form the interpolation uses, in T: s_k, the sets' phi and w
+// ([k * N + i]), each set's weight sum W_k and, per interval, log(W_k+1 / W_k) (0 where either
+// sum is 0: that interval is linear).
 template <typename T>
-void InterpolateSchedule(const ScheduledParams& p, std::span<const T> values,
-                         std::span<const T> phi_table, std::span<const T> w_table, T s, T* phi,
-                         T* w);
+struct ScheduleTables {
+  explicit ScheduleTables(const ScheduledParams& p);  // needs p.IsValid()
+  ScheduleInterpolation interpolation;
+  size_t n = 0;
+  std::vector<T> values, phi, w, sums, log_ratio;
+};
+
+// The model at s (clamped to the range) into phi and w (N each): the one definition that the
+// streaming compensator, At() and the tests share. Every operation in T; the linear rule in the
+// order of the freestanding core's xmr_ld_sched_f32_set, so that float runs give its bits.
+template <typename T>
+void InterpolateSchedule(const ScheduleTables<T>& t, T s, T* phi, T* w);
 
 // Streaming compensator with a scheduling input (feed-output mode: y_comp = y - e_hat(y)).
 // Allocates in its constructor only; Compensate() is allocation-free.
@@ -83,8 +91,7 @@ class ScheduledCompensator {
   std::span<const T> lags() const { return lags_.d; }
 
  private:
-  ScheduledParams p_;
-  std::vector<T> values_, phi_table_, w_table_;  // s_k; [k * N + i]
+  ScheduleTables<T> tables_;
   LaggingDomainCoefficients<T> c_;
   LaggingDomainLags<T> lags_;
   double s_now_ = 0.0;
