@@ -1,0 +1,80 @@
+#!/usr/bin/python3
+"""HME before and after compensation against the sensing distance for one or more distance
+sweeps (`xmrsim sweep SCENARIO --set scale.distance_mm=...`), beside the HME that Domajnko &
+Krizaj measured on 24 AMR and 19 TMR sensors (Tables A1/A2, tools/data). Points outside the
+working range (status field_too_weak) are drawn hollow; after-compensation points only where
+the model ran (ok).
+
+usage: plot_distance.py OUT.png DATA_DIR LABEL=SWEEP.csv [LABEL=SWEEP.csv ...]
+"""
+import csv
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+
+def paper(data_dir, name):
+    rows = [r for r in csv.DictReader(line for line in open(os.path.join(data_dir, name))
+                                      if not line.startswith("#"))]
+    return ([float(r["hme_before_deg"]) for r in rows], [float(r["hme_after_deg"]) for r in rows])
+
+
+def main(out, data_dir, *specs):
+    if not specs:
+        sys.exit(__doc__)
+    fig, (a, p) = plt.subplots(1, 2, figsize=(9.5, 6.2), sharey=True,
+                               gridspec_kw={"width_ratios": [4, 1]})
+    for i, spec in enumerate(specs):
+        label, _, path = spec.partition("=")
+        rows = list(csv.DictReader(open(path)))
+        key = list(rows[0].keys())[0]
+        rows.sort(key=lambda r: float(r[key]))
+        c = f"C{i % 10}"
+        rated = [r for r in rows if r["hme_before"] not in ("", "nan")]
+        inside = [r for r in rated if r["status"] != "field_too_weak"]
+        weak = [r for r in rated if r["status"] == "field_too_weak"]
+        ok = [r for r in rows if r["status"] == "ok"]
+        a.plot([float(r[key]) for r in inside], [float(r["hme_before"]) for r in inside], "o-",
+               color=c, label=f"{label}: before")
+        a.plot([float(r[key]) for r in ok], [float(r["hme_after"]) for r in ok], "s--", color=c,
+               alpha=0.7, markersize=4, label=f"{label}: after")
+        if weak:
+            a.plot([float(r[key]) for r in weak], [float(r["hme_before"]) for r in weak], "o",
+                   mfc="none", color=c, label=f"{label}: field too weak (flagged)")
+    a.set_xlabel("sensing distance [mm]")
+    a.set_ylabel("HME [electrical deg]")
+    a.set_yscale("log")
+    a.yaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    a.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    a.yaxis.set_minor_formatter(NullFormatter())
+    a.grid(True, which="major", alpha=0.3)
+    fig.legend(*a.get_legend_handles_labels(), fontsize=7, loc="lower center", ncol=3,
+               frameon=False)
+    a.set_title("simulated: HME against sensing distance", fontsize=10)
+    for x, (name, file) in enumerate((("AMR", "paper_table_a1_amr.csv"),
+                                      ("TMR", "paper_table_a2_tmr.csv"))):
+        before, after = paper(data_dir, file)
+        p.plot([x - 0.12] * len(before), before, "o", color="k", alpha=0.6, markersize=4,
+               label="before" if x == 0 else None)
+        p.plot([x + 0.12] * len(after), after, "s", color="0.5", alpha=0.6, markersize=4,
+               label="after" if x == 0 else None)
+        p.vlines(x - 0.12, min(before), max(before), color="k", lw=0.8)
+    p.set_xticks([0, 1], ["AMR\n(24)", "TMR\n(19)"])
+    p.set_xlim(-0.6, 1.6)
+    p.grid(True, which="major", axis="y", alpha=0.3)
+    p.legend(fontsize=7, loc="upper right")
+    p.set_title("measured\n(Domajnko & Krizaj 2018)", fontsize=9)
+    rows_of_legend = (3 * len(specs) + 2) // 3
+    fig.tight_layout(rect=(0, 0.03 + 0.035 * rows_of_legend, 1, 1))
+    fig.savefig(out, dpi=120)
+
+
+if __name__ == "__main__":
+    if len(sys.argv) < 4:
+        sys.exit(__doc__)
+    main(*sys.argv[1:])
