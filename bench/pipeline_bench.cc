@@ -111,16 +111,20 @@ void BM_FilmModel(benchmark::State& state) {
   static const char* kLabels[] = {"stoner_wohlfarth quasi_static (amr_default, 1040 grains)",
                                   "stoner_wohlfarth llg (amr_default with 16 + 16 grains)",
                                   "jiles_atherton isotropic (amr_jiles_atherton, Ku = 0)",
-                                  "jiles_atherton anisotropic (amr_jiles_atherton)"};
-  static const double kGrains[] = {1040, 32, 1, 1};  // magnetization vectors per film
+                                  "jiles_atherton anisotropic (amr_jiles_atherton)",
+                                  "stoner_wohlfarth llg, every grain-sample integrated "
+                                  "(film.llg_adiabatic_ratio 0)"};
+  static const double kGrains[] = {1040, 32, 1, 1, 32};  // magnetization vectors per film
   const int which = static_cast<int>(state.range(0));
-  Scenario s = which <= 1 ? DefaultScenario()
-                          : xmr::io::LoadScenario(std::string(XMR_SOURCE_DIR) +
-                                                  "/scenarios/amr_jiles_atherton.yaml");
-  if (which == 1) {
+  Scenario s = which <= 1 || which == 4
+                   ? DefaultScenario()
+                   : xmr::io::LoadScenario(std::string(XMR_SOURCE_DIR) +
+                                           "/scenarios/amr_jiles_atherton.yaml");
+  if (which == 1 || which == 4) {
     SetScenarioValue(&s, "film.hard_grains", 16);
     SetScenarioValue(&s, "film.grains", 16);
     s.solver = FilmSolver::kLlg;
+    if (which == 4) s.llg_adiabatic_ratio = 0;  // the baseline of the adiabatic shortcut
   }
   if (which == 2) SetScenarioValue(&s, "film.jiles_atherton.ku_J_per_m3", 0);
   state.SetLabel(kLabels[which]);
@@ -151,7 +155,7 @@ void BM_FilmModel(benchmark::State& state) {
 }
 
 BENCHMARK(BM_FilmModel)
-    ->DenseRange(0, 3)
+    ->DenseRange(0, 4)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(2)
     ->UseManualTime();

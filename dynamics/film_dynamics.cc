@@ -39,6 +39,7 @@ class LlgOde final : public OdeSystem {
     return 0;
   }
   int half_bandwidth() const override { return llg_.coupled() ? -1 : 2; }  // 3x3 diagonal blocks
+  const sensor::LlgFilm& film() const { return llg_; }
   Segment seg;
 
  private:
@@ -84,15 +85,29 @@ void FieldSchedule::Validate() const {
 // only, where one system for the whole film would step at every grain's.
 struct LlgGrain {
   LlgGrain(const sensor::SwFilm& film, int i, const IntegratorOptions& o)
-      : ode(sensor::SwFilm(film.options(), {film.grains()[static_cast<size_t>(i)]})),
-        integ(ode, o) {}
+      : sw(film.options(), {film.grains()[static_cast<size_t>(i)]}), ode(sw), integ(ode, o) {}
+  sensor::SwFilm sw;  // the grain alone: its energy for the adiabatic shortcut
   LlgOde ode;
   CvodeIntegrator integ;
+  bool at_rest = false;  // ended the last sample at rest
+  bool stale = false;    // the integrator's state lags a shortcut: reset before integrating
 };
 
+constexpr double kGamma0 = 2.211e5;  // [m/(A s)], as sensor/llg.h
+
+// The grain's torque angle |m x H_eff| / |H_eff| and its relaxation time [s] at field h.
+void RestState(const LlgGrain& g, const Eigen::Vector3d& h, const double* m, double* angle,
+               double* tau) {
+  const Eigen::Vector3d heff = g.ode.film().EffectiveField(0, h, m);
+  const Eigen::Vector3d mv(m[0], m[1], m[2]);
+  const double hn = heff.norm(), a = g.ode.film().damping();
+  *angle = hn > 0 ? mv.cross(heff).norm() / (hn * mv.norm()) : HUGE_VAL;
+  *tau = hn > 0 ? (1.0 + a * a) / (a * kGamma0 * hn) : HUGE_VAL;
+}
+
 struct LlgStepper::Impl {
-  Impl(const sensor::SwFilm& film, const IntegratorOptions& o)
-      : ode(film), y(static_cast<size_t>(ode.size())), grains(film.size()) {
+  Impl(const sensor::SwFilm& film, const IntegratorOptions& o, const AdiabaticOptions& a)
+      : ode(film), y(static_cast<size_t>(ode.size())), grains(film.size()), adiabatic(a) {
     if (sensor::LlgFilm(film).coupled() || film.size() == 1) {
       integ = std::make_unique<CvodeIntegrator>(ode, o);
       return;
@@ -104,10 +119,18 @@ struct LlgStepper::Impl {
   std::vector<std::unique_ptr<LlgGrain>> split;  // uncoupled: one system per grain
   std::vector<double> y;
   int grains;
+  AdiabaticOptions adiabatic;
+  long shortcuts = 0, integrated = 0;
 };
 
-LlgStepper::LlgStepper(const sensor::SwFilm& film, const IntegratorOptions& options)
-    : impl_(std::make_unique<Impl>(film, options)) {}
+LlgStepper::LlgStepper(const sensor::SwFilm& film, const IntegratorOptions& options,
+                       const AdiabaticOptions& adiabatic)
+    : impl_(std::make_unique<Impl>(film, options, adiabatic)) {
+  if (!(adiabatic.max_relaxation_ratio >= 0) || !(adiabatic.max_relaxation_ratio < 1) ||
+      !(adiabatic.settled_rad > 0))
+    throw std::invalid_argument(
+        "LLG adiabatic shortcut: expected 0 <= max_relaxation_ratio < 1 and settled_rad > 0");
+}
 LlgStepper::~LlgStepper() = default;
 LlgStepper::LlgStepper(LlgStepper&&) noexcept = default;
 
@@ -127,8 +150,11 @@ void LlgStepper::Reset(double t0, const Eigen::Vector3d& h0,
     impl_->y[3 * i + 2] = u.z();
   }
   if (impl_->integ) impl_->integ->Reset(t0, impl_->y.data());
-  for (size_t i = 0; i < impl_->split.size(); ++i)
+  for (size_t i = 0; i < impl_->split.size(); ++i) {
     impl_->split[i]->integ.Reset(t0, &impl_->y[3 * i]);
+    impl_->split[i]->at_rest = false;  // a start state is integrated at least once
+    impl_->split[i]->stale = false;
+  }
   t_ = t0;
   h_ = h0;
 }
@@ -147,9 +173,39 @@ void LlgStepper::Advance(double t1, const Eigen::Vector3d& h1) {
     set(impl_->ode.seg);
     impl_->integ->AdvanceTo(t1, impl_->y.data());
   }
+  const double ratio = impl_->adiabatic.max_relaxation_ratio, dt = t1 - t_;
   for (size_t i = 0; i < impl_->split.size(); ++i) {
-    set(impl_->split[i]->ode.seg);
-    impl_->split[i]->integ.AdvanceTo(t1, &impl_->y[3 * i]);
+    LlgGrain& g = *impl_->split[i];
+    double* m = &impl_->y[3 * i];
+    if (ratio > 0 && g.at_rest) {
+      double angle, tau;
+      RestState(g, h_, m, &angle, &tau);
+      if (tau < ratio * dt) {  // follow the minimum, unless it vanishes on the way
+        bool jumped = false;
+        const double th0 = std::atan2(m[1], m[0]);
+        const double th = sensor::FollowMinimum(g.sw, 0, th0, h1.head<2>(), &jumped);
+        if (!jumped && std::abs(th - th0) < 0.1 && std::abs(h1.z()) == 0.0) {
+          m[0] = std::cos(th);
+          m[1] = std::sin(th);
+          m[2] = 0.0;
+          g.stale = true;
+          ++impl_->shortcuts;
+          continue;
+        }
+      }
+    }
+    if (g.stale) {
+      g.integ.Reset(t_, m);
+      g.stale = false;
+    }
+    set(g.ode.seg);
+    g.integ.AdvanceTo(t1, m);
+    ++impl_->integrated;
+    if (ratio > 0) {
+      double angle, tau;
+      RestState(g, h1, m, &angle, &tau);
+      g.at_rest = angle < impl_->adiabatic.settled_rad;
+    }
   }
   t_ = t1;
   h_ = h1;
@@ -161,6 +217,9 @@ std::vector<Eigen::Vector3d> LlgStepper::m() const {
     ms[i] = Eigen::Vector3d(impl_->y[3 * i], impl_->y[3 * i + 1], impl_->y[3 * i + 2]).normalized();
   return ms;
 }
+
+long LlgStepper::adiabatic_steps() const { return impl_->shortcuts; }
+long LlgStepper::integrated_steps() const { return impl_->integrated; }
 
 IntegratorStats LlgStepper::stats() const {
   if (impl_->integ) return impl_->integ->stats();

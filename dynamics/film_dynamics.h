@@ -26,9 +26,25 @@ struct LlgTrajectory {
 
 // The LLG grain ensemble advanced sample by sample (the streaming encoder's dynamic film): the
 // field is linear in time between the samples given, and the integrator stops at each one.
+//
+// The adiabatic shortcut (uncoupled grains; off unless set): a grain that ended the last sample
+// at rest (its torque angle |m x H_eff| / |H_eff| below settled_rad) and whose relaxation time
+// tau = (1 + alpha^2) / (alpha gamma0 |H_eff|) is below max_relaxation_ratio of the sample's
+// duration follows its energy minimum to the new field without integration, as long as that
+// minimum persists (no switching: sensor::FollowMinimum does not jump). Its precession has then
+// decayed by exp(-dt / tau) < exp(-1 / max_relaxation_ratio) within the sample, and what the
+// shortcut leaves out is the adiabatic lag behind the moving minimum, about tau / dt of the
+// sample's turn. A grain whose minimum vanishes (a switching event), or that is not at rest, is
+// integrated by CVODE as before, from the shortcut's state.
+struct AdiabaticOptions {
+  double max_relaxation_ratio = 0.0;  // 0 = off; e.g. 1e-3
+  double settled_rad = 1e-6;
+};
+
 class LlgStepper {
  public:
-  LlgStepper(const sensor::SwFilm& film, const IntegratorOptions& options);
+  LlgStepper(const sensor::SwFilm& film, const IntegratorOptions& options,
+             const AdiabaticOptions& adiabatic = {});
   ~LlgStepper();
   LlgStepper(LlgStepper&&) noexcept;
   // m0: one start direction per grain (normalized here), at time t0 in field h0 [A/m].
@@ -38,6 +54,9 @@ class LlgStepper {
   double time() const { return t_; }
   std::vector<Eigen::Vector3d> m() const;  // unit vectors [grain]
   IntegratorStats stats() const;
+  // Grain-samples advanced by the adiabatic shortcut, and by CVODE.
+  long adiabatic_steps() const;
+  long integrated_steps() const;
 
  private:
   struct Impl;
@@ -69,6 +88,9 @@ class JilesAthertonStepper {
   double time() const { return t_; }
   Eigen::Vector3d m_A_per_m() const;
   IntegratorStats stats() const;
+  // Grain-samples advanced by the adiabatic shortcut, and by CVODE.
+  long adiabatic_steps() const;
+  long integrated_steps() const;
 
  private:
   struct Impl;

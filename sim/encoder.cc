@@ -443,7 +443,9 @@ EncoderState::EncoderState(const EncoderModel& model, double x0, double t0,
     io.atol = 1e-8;
     io.max_step_s = 0;  // steps end at every sample (the stop time): no absolute bound
     io.max_order = 2;   // A-stable: steps of a sample over the ringing of hard grains
-    st.llg.emplace_back(m.films[g], io);
+    dynamics::AdiabaticOptions ad;
+    ad.max_relaxation_ratio = m.s.llg_adiabatic_ratio;
+    st.llg.emplace_back(m.films[g], io, ad);
     st.llg.back().Reset(
         t0, Eigen::Vector3d(h0.x(), h0.y(), 0.0),
         std::vector<Eigen::Vector3d>(static_cast<size_t>(m.films[g].size()),

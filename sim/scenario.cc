@@ -305,6 +305,9 @@ const std::vector<Key>& Keys() {
         -1e3, 1e3));
     k.push_back(Num(
         "film.damping", [](S& s) -> double& { return s.film.damping; }, 1, 0, 100, true));
+    k.push_back(Num(
+        "film.llg_adiabatic_ratio", [](S& s) -> double& { return s.llg_adiabatic_ratio; }, 1, 0,
+        0.1));
     // Bridges.
     k.push_back(Num(
         "bridge.r0_ohm", [](S& s) -> double& { return s.bridge.r0_ohm; }, 1, 0, 1e9, true));

@@ -89,6 +89,11 @@ struct Scenario {
   // Film, bridges, electronics.
   sensor::FilmOptions film;
   FilmSolver solver = FilmSolver::kQuasiStatic;
+  // LLG: the adiabatic shortcut (dynamics/film_dynamics.h AdiabaticOptions): a grain at rest
+  // whose relaxation time is below this share of the sample's duration follows its minimum
+  // without integration until it switches. 0 = integrate every grain-sample. Key
+  // film.llg_adiabatic_ratio.
+  double llg_adiabatic_ratio = 1e-3;
   FilmModel film_model = FilmModel::kStonerWohlfarth;
   sensor::JilesAthertonParams jiles_atherton;  // film.jiles_atherton.* (the 1986 benchmark)
   sensor::BridgeOptions bridge;

@@ -204,6 +204,68 @@ TEST(Llg, UncoupledGrainsIntegrateAsIfAlone) {
   EXPECT_GT(steps, 0);
 }
 
+// The adiabatic shortcut: on a film of switching hard grains in a slowly rotating field (a turn
+// in 0.72 s, 0.5 deg per 1 ms sample, relaxation times ~10 ns), grains at rest follow their
+// minimum and only switching events are integrated. It reproduces full integration to 1e-5 (the
+// solver's own tolerance is 1e-6), switches in the same samples, and integrates under 1% of the
+// grain-samples. Under a field step it takes no shortcut (ringdown is integrated).
+TEST(Llg, AdiabaticShortcutReproducesFullIntegrationAndIntegratesOnlySwitching) {
+  sensor::FilmOptions o;
+  o.grains = 4;
+  o.hard_fraction = 0.5;
+  o.hard_grains = 24;
+  o.hard_hk_median_A_per_m = 20e-3 / kMu0;  // many in the rotating-field window 16-32 mT
+  const sensor::SwFilm film(o);
+  const double h = 16e-3 / kMu0;
+  IntegratorOptions io;
+  io.rtol = 1e-6;
+  io.atol = 1e-8;
+  io.max_order = 2;
+  AdiabaticOptions on;
+  on.max_relaxation_ratio = 1e-3;
+  LlgStepper full(film, io), fast(film, io, on);
+  const std::vector<Eigen::Vector3d> m0(static_cast<size_t>(film.size()), {1, 0, 0});
+  full.Reset(0, {h, 0, 0}, m0);
+  fast.Reset(0, {h, 0, 0}, m0);
+  double worst = 0;
+  int switched_full = 0, switched_fast = 0;
+  std::vector<Eigen::Vector3d> pf = full.m(), pa = fast.m();
+  for (int k = 1; k <= 1500; ++k) {
+    const double a = (k <= 750 ? k : 1500 - k) * 0.5 * kPi / 180;  // 375 deg and back
+    const Eigen::Vector3d hk(h * std::cos(a), h * std::sin(a), 0);
+    full.Advance(k * 1e-3, hk);
+    fast.Advance(k * 1e-3, hk);
+    const auto mf = full.m(), ma = fast.m();
+    for (size_t i = 0; i < mf.size(); ++i) {
+      worst = std::max(worst, (mf[i] - ma[i]).norm());
+      switched_full += (mf[i] - pf[i]).norm() > 0.3;
+      switched_fast += (ma[i] - pa[i]).norm() > 0.3;
+    }
+    pf = mf;
+    pa = ma;
+  }
+  const long grain_samples = 1500L * film.size();
+  std::printf(
+      "[ measured ] adiabatic shortcut: %ld of %ld grain-samples integrated (%ld CVODE "
+      "steps against %ld), %d switching events, worst |dm| %.3g\n",
+      fast.integrated_steps(), grain_samples, fast.stats().steps, full.stats().steps, switched_fast,
+      worst);
+  EXPECT_LT(worst, 1e-5);
+  EXPECT_EQ(switched_fast, switched_full);
+  EXPECT_GT(switched_full, 5);  // the shortcut was tested across real switching
+  EXPECT_LT(fast.integrated_steps(), grain_samples / 100);
+  EXPECT_EQ(fast.adiabatic_steps() + fast.integrated_steps(), grain_samples);
+  EXPECT_EQ(full.adiabatic_steps(), 0);
+  // A field step: 25 ps samples, 1000 of the relaxation time: always integrated.
+  LlgStepper step(film, io, on);
+  step.Reset(0, {h, 0, 0}, m0);
+  for (int k = 1; k <= 200; ++k) step.Advance(k * 25e-12, {0, h, 0});
+  EXPECT_EQ(step.adiabatic_steps(), 0);
+  AdiabaticOptions bad;
+  bad.max_relaxation_ratio = 2;
+  EXPECT_THROW(LlgStepper(film, io, bad), std::invalid_argument);
+}
+
 TEST(JilesAtherton, BenchmarkLoop) {
   const sensor::JilesAthertonParams p;
   FieldSchedule s;
