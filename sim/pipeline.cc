@@ -97,12 +97,11 @@ double EstimateSamples(const Scenario& s) {
 
 double EstimateGrainSteps(const Scenario& s) {
   const EncoderModel model(s);  // cheap next to the run: it builds the grains once
-  const double cost =
-      s.film_model == FilmModel::kJilesAtherton && s.jiles_atherton.ku_J_per_m3 > 0
-          ? kAnisotropicJaStepCost
-      : s.solver == FilmSolver::kQuasiStatic && s.film_model == FilmModel::kStonerWohlfarth
-          ? 1.0
-          : kDynamicStepCost;
+  const double cost = s.film_model == FilmModel::kJilesAtherton && s.jiles_atherton.ku_J_per_m3 > 0
+                          ? kAnisotropicJaStepCost
+                      : s.film_model == FilmModel::kJilesAtherton ? kJilesAthertonStepCost
+                      : s.solver == FilmSolver::kLlg              ? kLlgStepCost
+                                                                  : 1.0;
   // A Jiles-Atherton film is one magnetization vector, whatever its grain keys say.
   const int vectors =
       s.film_model == FilmModel::kJilesAtherton ? model.films() : std::max(1, model.grains());
@@ -127,7 +126,8 @@ void CheckWork(const Scenario& s, double max_samples, double max_grain_steps) {
         "scenario '" + s.name + "': about " + WholeNumber(steps) +
         " grain updates (samples x grains of keys film.grains, film.hard_grains, film.edge_nodes "
         "x hk_nodes x axis_nodes; x" +
-        WholeNumber(kDynamicStepCost) + " for film.solver llg or jiles_atherton, x" +
+        WholeNumber(kLlgStepCost) + " for film.solver llg, x" +
+        WholeNumber(kJilesAthertonStepCost) + " for film.model jiles_atherton, x" +
         WholeNumber(kAnisotropicJaStepCost) +
         " with film.jiles_atherton.ku_J_per_m3 > 0); the limit is " + WholeNumber(max_grain_steps) +
         " (raise it with --max-grain-steps)");

@@ -57,15 +57,20 @@ constexpr double kDefaultMaxSamples = 1e7;
 double EstimateSamples(const Scenario& scenario);
 
 // The most grain updates a run may ask for by default: samples x grains over all films, an LLG
-// or Jiles-Atherton sample counted as kDynamicStepCost quasi-static ones. 10^11 is about half an
-// hour on one core at the measured 59 M grain-steps/s (bench/film_bench).
+// grain-sample counted as kLlgStepCost quasi-static ones and a Jiles-Atherton sample as
+// kJilesAthertonStepCost. 10^11 is about half an hour on one core at the measured 59 M
+// grain-steps/s (bench/film_bench).
 constexpr double kDefaultMaxGrainSteps = 1e11;
-constexpr double kDynamicStepCost = 1000;  // amr_default: LLG >300 s vs 0.34 s quasi-static
+// bench/pipeline_bench BM_FilmModel, per grain-sample against the quasi-static film: LLG 167
+// with the adiabatic shortcut and 570 without it (amr_default as LLG: 350, 118 s vs 0.34 s);
+// isotropic Jiles-Atherton 1,385.
+constexpr double kLlgStepCost = 600;
+constexpr double kJilesAthertonStepCost = 1400;
 // A Jiles-Atherton film with anisotropy (its anhysteretic a quadrature): 35,800 quasi-static
 // grain-steps per sample in bench/pipeline_bench BM_FilmModel.
 constexpr double kAnisotropicJaStepCost = 36000;
 
-// samples x grains (x kDynamicStepCost for a time-integrated film), from the keys.
+// samples x grains (x the step cost of a time-integrated film), from the keys.
 double EstimateGrainSteps(const Scenario& scenario);
 // Throws std::invalid_argument naming the keys, the estimate and the limit (and the option
 // that raises it) when the scenario asks for more samples or grain updates than allowed.
