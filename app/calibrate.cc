@@ -191,14 +191,8 @@ SetInput SplitSetInput(const std::string& spec) {
   std::error_code ec;
   if (at == std::string::npos || at == 0 || std::filesystem::exists(spec, ec)) return {spec};
   const std::string v = spec.substr(at + 1);
-  size_t used = 0;
   double value = 0;
-  try {
-    value = std::stod(v, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != v.size() || !std::isfinite(value))
+  if (!ParseFinite(v, &value))
     throw std::invalid_argument(spec + ": '" + Echo(v) +
                                 "' after '@' is not a finite number; expected FILE@VALUE");
   return {spec.substr(0, at), value, true};

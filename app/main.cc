@@ -13,6 +13,7 @@
 
 #include "app/commands.h"
 #include "app/git_revision.h"
+#include "common/format.h"
 #include "common/version.h"
 #include "io/files.h"
 
@@ -23,17 +24,10 @@ CLI::Validator Finite(double lo, double hi) {
   return CLI::Validator(
       [lo, hi](std::string& text) -> std::string {
         double v = 0;
-        size_t used = 0;
-        try {
-          v = std::stod(text, &used);
-        } catch (const std::exception&) {
-          used = 0;
-        }
         std::ostringstream m;
         m << "'" << xmr::io::Echo(text) << "'; expected a finite number from " << lo << " to "
           << hi;
-        if (used == 0 || used != text.size() || !std::isfinite(v) || v < lo || v > hi)
-          return m.str();
+        if (!xmr::ParseFinite(text, &v) || v < lo || v > hi) return m.str();
         return "";
       },
       "NUMBER", "finite");

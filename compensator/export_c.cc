@@ -96,6 +96,25 @@ void CheckRepresentable(const LaggingDomainParams& p, const ExportCOptions& o) {
   }
 }
 
+bool IsCIdentifier(const std::string& s);
+
+// What every header needs: a period for binary angles, and a name that is a C identifier.
+void CheckPeriodAndName(bool fixed, double period, const ExportCOptions& o) {
+  if (fixed && !(period > 0))
+    throw std::invalid_argument(o.params_file +
+                                ": fixed point needs a period (binary angles); this model has "
+                                "period 0");
+  if (!IsCIdentifier(o.name) || o.name.size() > 64)
+    throw std::invalid_argument("--name " + CommentText(o.name) +
+                                "; expected a C identifier of at most 64 characters");
+}
+
+std::string MacroOf(const std::string& name) {
+  std::string macro = name;
+  for (auto& ch : macro) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+  return macro;
+}
+
 bool IsCIdentifier(const std::string& s) {
   if (s.empty() || std::isdigit(static_cast<unsigned char>(s[0]))) return false;
   for (char ch : s)
@@ -131,16 +150,9 @@ std::string ExportCHeader(const LaggingDomainParams& p, const ExportCOptions& o)
     throw std::invalid_argument(o.params_file +
                                 ": a position model (modulation table) runs in float or q32; "
                                 "q16 has no room for it");
-  if (fixed && !(p.period > 0))
-    throw std::invalid_argument(o.params_file +
-                                ": fixed point needs a period (binary angles); this model has "
-                                "period 0");
-  if (!IsCIdentifier(o.name) || o.name.size() > 64)
-    throw std::invalid_argument("--name " + CommentText(o.name) +
-                                "; expected a C identifier of at most 64 characters");
+  CheckPeriodAndName(fixed, p.period, o);
   CheckRepresentable(p, o);
-  std::string macro = o.name;
-  for (auto& ch : macro) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+  const std::string macro = MacroOf(o.name);
   const int n = p.num_domains();
   const std::string fmt = ToString(o.format);
   std::ostringstream h;
@@ -212,13 +224,7 @@ std::string ExportCScheduleHeader(const ScheduledParams& p, const ExportCOptions
     throw std::invalid_argument(o.params_file +
                                 ": a scheduled model runs in float or q32; q16 has no scheduled "
                                 "core (export-c --format q16)");
-  if (o.format == CFormat::kQ32 && !(p.period() > 0))
-    throw std::invalid_argument(o.params_file +
-                                ": fixed point needs a period (binary angles); this model has "
-                                "period 0");
-  if (!IsCIdentifier(o.name) || o.name.size() > 64)
-    throw std::invalid_argument("--name " + CommentText(o.name) +
-                                "; expected a C identifier of at most 64 characters");
+  CheckPeriodAndName(o.format == CFormat::kQ32, p.period(), o);
   const int k = p.num_sets(), n = p.num_domains();
   for (int j = 0; j < k; ++j) {
     ExportCOptions oj = o;
@@ -254,8 +260,7 @@ std::string ExportCScheduleHeader(const ScheduledParams& p, const ExportCOptions
                                     ": sum |w| >= 1.9; fixed point needs less");
     }
   }
-  std::string macro = o.name;
-  for (auto& ch : macro) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+  const std::string macro = MacroOf(o.name);
   const std::string unit = CommentText(o.unit), var = CommentText(p.variable),
                     var_unit = CommentText(p.variable_unit);
   std::ostringstream h;

@@ -276,12 +276,7 @@ TypeSet CalibrateAtDistance(const Scenario& s, double distance_m, const cmp::Cal
   t.schedule.sets = 0;
   SimulateOptions so;
   so.calibration_only = true;
-  Simulation sim;
-  sim.scenario = t;
-  sim.films = FilmDescriptions(t);
-  sim.calibration.films = sim.validation.films = static_cast<int>(sim.films.size());
-  MemorySink sink(&sim);
-  Simulate(t, sink, so);
+  const Simulation sim = Simulate(t, so);
   TypeSet r;
   r.summary = cmp::Calibrate(sim.calibration.x_deg, sim.calibration.y_deg, co);
   if (!r.summary.success)

@@ -27,14 +27,8 @@ struct Key {
 };
 
 double ParseNumber(const std::string& text, const std::string& where, const std::string& key) {
-  size_t used = 0;
   double v = 0;
-  try {
-    v = std::stod(text, &used);
-  } catch (...) {
-    used = 0;
-  }
-  if (used != text.size() || text.empty() || !std::isfinite(v))
+  if (!ParseFinite(text, &v))
     throw std::invalid_argument(where + ": key '" + key + "': '" + text +
                                 "' is not a finite number");
   return v;

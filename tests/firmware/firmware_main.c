@@ -59,22 +59,9 @@ static char* put_text(char* p, const char* s) {
   return p;
 }
 
-/* Runs a recorded trajectory through both formats; prints one line; returns 1 when float is the
- * host's bit for bit and q32 within 1e-4 of the period. */
-static int check(const char* label, xmr_ld_f32* mf, xmr_ld_q32* mq, uint32_t n, const float* y,
-                 const float* expected_f32, const uint32_t* y_q32, const uint32_t* expected_q32) {
-  uint32_t k, float_mismatch = 0, q32_worst = 0;
+/* One line per check; 1 when float is the host's bit for bit and q32 within 1e-4 of the period. */
+static int report(const char* label, uint32_t n, uint32_t float_mismatch, uint32_t q32_worst) {
   char line[128], *p;
-  xmr_ld_f32_reset(mf, y[0]);
-  xmr_ld_q32_reset(mq, y_q32[0]);
-  for (k = 0; k < n; ++k) {
-    const float out = xmr_fw_step(mf, y[k]);
-    const uint32_t oq = xmr_fw_step_q32(mq, y_q32[k]);
-    const int32_t dq = (int32_t)(oq - expected_q32[k]);
-    const uint32_t adq = (uint32_t)(dq < 0 ? -dq : dq);
-    if (out != expected_f32[k]) ++float_mismatch;
-    if (adq > q32_worst) q32_worst = adq;
-  }
   p = put_text(line, label);
   p = put_u32(p, n);
   p = put_text(p, " samples; float results differing from the host: ");
@@ -87,6 +74,24 @@ static int check(const char* label, xmr_ld_f32* mf, xmr_ld_q32* mq, uint32_t n, 
   return float_mismatch == 0 && q32_worst < 429497u;
 }
 
+/* Runs a recorded trajectory through both formats; prints one line; returns 1 when float is the
+ * host's bit for bit and q32 within 1e-4 of the period. */
+static int check(const char* label, xmr_ld_f32* mf, xmr_ld_q32* mq, uint32_t n, const float* y,
+                 const float* expected_f32, const uint32_t* y_q32, const uint32_t* expected_q32) {
+  uint32_t k, float_mismatch = 0, q32_worst = 0;
+  xmr_ld_f32_reset(mf, y[0]);
+  xmr_ld_q32_reset(mq, y_q32[0]);
+  for (k = 0; k < n; ++k) {
+    const float out = xmr_fw_step(mf, y[k]);
+    const uint32_t oq = xmr_fw_step_q32(mq, y_q32[k]);
+    const int32_t dq = (int32_t)(oq - expected_q32[k]);
+    const uint32_t adq = (uint32_t)(dq < 0 ? -dq : dq);
+    if (out != expected_f32[k]) ++float_mismatch;
+    if (adq > q32_worst) q32_worst = adq;
+  }
+  return report(label, n, float_mismatch, q32_worst);
+}
+
 /* The scheduled model: the schedule moves every sample (the field channel of a head with
  * runout), over the calibrated range and beyond it. */
 __attribute__((noinline)) float xmr_fw_sched_step(xmr_ld_sched_f32* m, float y, float s) {
@@ -96,7 +101,6 @@ static int check_sched(void) {
   static xmr_ld_sched_f32 mf;
   static xmr_ld_sched_q32 mq;
   uint32_t k, float_mismatch = 0, q32_worst = 0;
-  char line[128], *p;
   if (xmr_ld_sched_f32_init(&mf, XMR_LD_SCHED_N, XMR_LD_SCHED_K, xmr_ld_sched_s, xmr_ld_sched_phi,
                             xmr_ld_sched_w, XMR_LD_SCHED_PERIOD) != 0 ||
       xmr_ld_sched_q32_init(&mq, XMR_LD_SCHED_Q32_N, XMR_LD_SCHED_Q32_K, xmr_ld_sched_q32_s,
@@ -114,16 +118,7 @@ static int check_sched(void) {
     if (out != xmr_fws_expected_f32[k]) ++float_mismatch;
     if (adq > q32_worst) q32_worst = adq;
   }
-  p = put_text(line, "firmware, scheduled model: ");
-  p = put_u32(p, XMR_FWS_SAMPLES);
-  p = put_text(p, " samples; float results differing from the host: ");
-  p = put_u32(p, float_mismatch);
-  p = put_text(p, "; q32 worst error ");
-  p = put_u32(p, q32_worst);
-  p = put_text(p, " / 2^32 period\n");
-  *p = 0;
-  emit(line);
-  return float_mismatch == 0 && q32_worst < 429497u;
+  return report("firmware, scheduled model: ", XMR_FWS_SAMPLES, float_mismatch, q32_worst);
 }
 
 int main(void) {
