@@ -28,15 +28,18 @@ namespace {
 // e_hat is the correction applied, y - y_comp (within the period): the same bits whichever path
 // compensated; it differs from the model's sum w_i d_i by rounding only. The output keeps the
 // input's convention: an unwrapped y gives an unwrapped y_comp (unless wrap), a y within
-// [0, period) a wrapped one.
-void FinishCorrection(double period, std::span<const double> y, bool wrap, std::span<double> yc,
-                      std::span<double> eh) {
+// [0, period) a wrapped one. Returns the first sample whose result is not finite, or y.size().
+size_t FinishCorrection(double period, std::span<const double> y, bool wrap, std::span<double> yc,
+                        std::span<double> eh) {
   for (size_t k = 0; k < y.size(); ++k)
     eh[k] = period > 0 ? cmp::WrapSymmetric(y[k] - yc[k], period) : y[k] - yc[k];
   const bool unwrapped_in =
       period > 0 && std::any_of(y.begin(), y.end(), [&](double v) { return v < 0 || v >= period; });
   if (unwrapped_in && !wrap)
     for (size_t k = 0; k < y.size(); ++k) yc[k] = y[k] - eh[k];
+  for (size_t k = 0; k < y.size(); ++k)
+    if (!std::isfinite(yc[k]) || !std::isfinite(eh[k])) return k;
+  return y.size();
 }
 }  // namespace
 
@@ -46,19 +49,16 @@ size_t CompensateArrays(const cmp::LaggingDomainParams& params, cmp::Compensatio
   if (yc.size() != y.size() || eh.size() != y.size())
     throw std::invalid_argument("compensate: the outputs must hold as many values as y");
   cmp::CompensateLogAuto(params, mode, y, yc, threads, batch_min_samples);
-  FinishCorrection(params.period, y, wrap, yc, eh);
-  for (size_t k = 0; k < y.size(); ++k)
-    if (!std::isfinite(yc[k]) || !std::isfinite(eh[k])) return k;
-  return y.size();
+  return FinishCorrection(params.period, y, wrap, yc, eh);
 }
 
-void CompensateScheduledArrays(const cmp::ScheduledParams& params, std::span<const double> y,
-                               std::span<const double> s, bool wrap, std::span<double> yc,
-                               std::span<double> eh) {
+size_t CompensateScheduledArrays(const cmp::ScheduledParams& params, std::span<const double> y,
+                                 std::span<const double> s, bool wrap, std::span<double> yc,
+                                 std::span<double> eh) {
   if (yc.size() != y.size() || eh.size() != y.size())
     throw std::invalid_argument("compensate: the outputs must hold as many values as y");
   cmp::CompensateScheduledLog(params, y, s, yc, {});
-  FinishCorrection(params.period(), y, wrap, yc, eh);
+  return FinishCorrection(params.period(), y, wrap, yc, eh);
 }
 
 int RunCompensate(const CompensateCommand& c, std::ostream& out) {
@@ -113,9 +113,7 @@ int RunCompensate(const CompensateCommand& c, std::ostream& out) {
     }
     size_t outside = 0;
     for (double v : s) outside += sc.InRange(v) ? 0 : 1;
-    CompensateScheduledArrays(sc, y, s, c.wrap, yc, eh);
-    for (size_t k = 0; k < y.size() && bad == y.size(); ++k)
-      if (!std::isfinite(yc[k]) || !std::isfinite(eh[k])) bad = k;
+    bad = CompensateScheduledArrays(sc, y, s, c.wrap, yc, eh);
     std::ostringstream note;
     note << "scheduled over " << sc.variable << " ("
          << (c.schedule_column.empty() ? "at " + FormatDouble(c.schedule_value)

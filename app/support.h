@@ -67,9 +67,9 @@ size_t CompensateArrays(const compensator::LaggingDomainParams& params,
                         std::span<double> eh);
 
 // The same for a scheduled model: s holds one scheduling value per sample, or one for the log.
-void CompensateScheduledArrays(const compensator::ScheduledParams& params,
-                               std::span<const double> y, std::span<const double> s, bool wrap,
-                               std::span<double> yc, std::span<double> eh);
+size_t CompensateScheduledArrays(const compensator::ScheduledParams& params,
+                                 std::span<const double> y, std::span<const double> s, bool wrap,
+                                 std::span<double> yc, std::span<double> eh);
 
 // run's report.json of a simulation and its report; suitability's --json object.
 nlohmann::json ReportJson(const sim::Simulation& sim, const sim::RunReport& r);
