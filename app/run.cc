@@ -31,6 +31,8 @@ json ReportJson(const Simulation& sim, const RunReport& r) {
          {"working_range",
           {{"min_amplitude_ratio", r.min_amplitude_ratio},
            {"threshold", s.min_amplitude_ratio},
+           {"min_field_mT", r.min_field_T * 1e3},
+           {"field_threshold_mT", s.min_field_T * 1e3},
            {"in_range", r.in_range}}},
          {"model", r.model_chosen},
          {"mean_reversal_before", r.before.mean_reversal},
@@ -148,11 +150,15 @@ int RunScenario(const RunCommand& c, std::ostream& json_out) {
   PrintHme(out, "before", r.before, "deg");
   if (r.refined) PrintHme(out, "paper ", r.paper_after, "deg");
   PrintHme(out, "after ", r.after, "deg");
-  if (!r.in_range)
+  if (!r.in_range && r.min_amplitude_ratio < sc.min_amplitude_ratio)
     std::cerr << "xmrsim: warning: outside the working range: the readings' vector length fell "
                  "to "
               << r.min_amplitude_ratio << " of a saturated film's (limit " << sc.min_amplitude_ratio
               << ", key electronics.min_amplitude_ratio): the field is too weak\n";
+  else if (!r.in_range)
+    std::cerr << "xmrsim: warning: outside the working range: the field channel read "
+              << r.min_field_T * 1e3 << " mT (limit " << sc.min_field_T * 1e3
+              << " mT, key electronics.min_field_mT): the field is too weak\n";
   if (r.status != "ok")
     out << "status: " << r.status << " ("
         << (r.in_range ? r.calibration.verdict : "the field is too weak for the film") << ")\n";

@@ -136,6 +136,7 @@ struct RunReport {
   // working range, whatever the compensation did (identity when the calibration failed).
   std::string status = "ok";
   double min_amplitude_ratio = 0;  // over the whole run (calibration sweep and validation)
+  double min_field_T = 0;          // the field channel's lowest reading over the whole run [T]
   bool in_range = true;
   // The paper's suitability test on the calibration sweep: how constant the hysteresis is.
   compensator::SuitabilityResult suitability;

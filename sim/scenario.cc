@@ -357,6 +357,8 @@ const std::vector<Key>& Keys() {
         "electronics.min_amplitude_ratio", [](S& s) -> double& { return s.min_amplitude_ratio; }, 1,
         0, 1));
     k.push_back(Num(
+        "electronics.min_field_mT", [](S& s) -> double& { return s.min_field_T; }, 1e-3, 0, 1e4));
+    k.push_back(Num(
         "electronics.field_channel_noise_mT",
         [](S& s) -> double& { return s.field_channel_noise_T; }, 1e-3, 0, 1000));
     // Motion.

@@ -106,6 +106,12 @@ struct Scenario {
   // White noise of the read head's field-magnitude channel (EncoderSample::field_channel_T)
   // [T rms]; key electronics.field_channel_noise_mT.
   double field_channel_noise_T = 0.05e-3;
+  // The working range's field-strength monitor (what an IC with a field channel watches: a
+  // datasheet's minimum field): the field channel must read at least this on the whole run,
+  // else the status is "field_too_weak" [T]; key electronics.min_field_mT, 0 = no monitor. The
+  // default, 1 mT, is twice the default film's bulk H_K (0.5 mT): below it the bulk itself turns
+  // hysteretic. Scale and rotating sources (a linear sweep passes through zero field).
+  double min_field_T = 1e-3;
   // Motion.
   double speed_m_per_s = 0.01;  // [m/s] for the scale; [electrical periods/s] x period otherwise
   MotionSegment calibration{3.0, 1.0, 0, 0, MotionProfile::kRandom, 3, "", {}};

@@ -531,6 +531,29 @@ TEST_F(SimCli, PointsOutsideTheWorkingRangeAreFlagged) {
 
 // An HDF5 log whose optional datasets are shorter than x (a colleague's export) was read past
 // their end; now the reader names the dataset, its length and the expected one.
+// The field-strength monitor: at 3.2 mm the readings keep most of their amplitude while the
+// film's soft bulk turns hysteretic. The field channel reads 0.66 mT, below the 1 mT minimum
+// field, and the point is flagged; without the monitor it would not be.
+TEST_F(SimCli, AFieldBelowTheMinimumFieldIsFlaggedWhileTheAmplitudeHolds) {
+  const std::string sc = Small();
+  auto r = Run("run " + sc + " --set scale.distance_mm=3.2 --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto rep = nlohmann::json::parse(r.out);
+  EXPECT_EQ(rep["status"], "field_too_weak");
+  EXPECT_GT(rep["working_range"]["min_amplitude_ratio"].get<double>(), 0.5);
+  EXPECT_LT(rep["working_range"]["min_field_mT"].get<double>(), 1.0);
+  EXPECT_NE(r.err.find("the field channel read"), std::string::npos) << r.err;
+  // Without the monitor nothing flags it: the sweep's hysteresis never settles, and the run
+  // ends in a failed calibration instead of a flagged point.
+  r = Run("run " + sc + " --set scale.distance_mm=3.2 --set electronics.min_field_mT=0 --json");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("calibration failed"), std::string::npos) << r.err;
+  // At 1.3 mm (22 mT) the point is inside both monitors.
+  r = Run("run " + sc + " --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(nlohmann::json::parse(r.out)["working_range"]["in_range"].get<bool>());
+}
+
 TEST_F(SimCli, ShortOptionalHdf5DatasetsAreRefused) {
   if (std::system("/usr/bin/python3 -c 'import h5py, numpy' 2>/dev/null") != 0)
     GTEST_SKIP() << "no h5py";
