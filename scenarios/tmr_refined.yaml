@@ -8,6 +8,12 @@ scale:
   thickness_mm: 0.5
   distance_mm: 0.45
 film:
+  # The free layer of the junctions (issue 15): 50 um x 10 um, 5 nm of NiFe/CoFeB, not the
+  # default element of an AMR strip (its shape anisotropy Ms (Ny - Nx), about 1 mT, is now the
+  # free layer's).
+  length_um: 50
+  width_um: 10
+  thickness_nm: 5
   hard_grains: 2048
 bridge:
   tmr_ratio: 1.0
