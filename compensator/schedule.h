@@ -82,7 +82,8 @@ class ScheduledCompensator {
   // Neutral start at output y0 with the scheduling variable at s0.
   void ResetNeutral(T y0, double s0);
   // Moves the schedule to s (the lags are clamped to the new phi_i when it changed), then
-  // compensates y. *e_hat, if given, receives the subtracted estimate.
+  // compensates y. *e_hat, if given, receives the subtracted estimate. s must be finite
+  // (CompensateScheduledLog refuses other values; here a NaN takes the lowest set).
   T Compensate(T y, double s, T* e_hat = nullptr);
   // Moves the schedule to s without a new sample.
   void SetSchedule(double s);
