@@ -16,6 +16,7 @@
 #include "fitting/refine.h"
 #include "io/files.h"
 #include "io/params_json.h"
+#include "sim/sweep.h"
 
 namespace xmr::app {
 namespace cmp = xmr::compensator;
@@ -198,12 +199,6 @@ SetInput SplitSetInput(const std::string& spec) {
   return {spec.substr(0, at), value, true};
 }
 
-double MedianOf(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 // calibrate --schedule VAR SWEEP...: one set per sweep (the same options), ordered by value.
 int RunCalibrateSchedule(const CalibrateCommand& c, std::ostream& json_out) {
   std::ostream& out = c.json ? NullStream() : json_out;
@@ -240,7 +235,7 @@ int RunCalibrateSchedule(const CalibrateCommand& c, std::ostream& json_out) {
     s.in = SplitSetInput(spec);
     const auto t = std::make_shared<const CsvTable>(LoadTable(s.in.path, "calibration", c.format));
     if (!s.in.given) {
-      s.in.value = MedianOf(t->Numeric(c.schedule));
+      s.in.value = sim::QuantilesOf(t->Numeric(c.schedule)).median;
       s.unit = t->Unit(c.schedule);
     }
     s.sweep = LogArrays{s.in.path, t->Numeric(c.format.x_column), t->Numeric(c.format.y_column),

@@ -11,6 +11,7 @@
 #include "fitting/refine.h"
 #include "sensor/decoder.h"
 #include "sim/motion.h"
+#include "sim/sweep.h"
 
 namespace xmr::sim {
 namespace {
@@ -256,12 +257,6 @@ compensator::HmeResult HmeBefore(const Simulation& sim) {
 
 namespace {
 
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n == 0 ? NAN : (n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]));
-}
-
 // The type calibration at one distance: the scenario's calibration sweep there, without runout,
 // calibrated as the run's own sweep is; `value` is the median of the scheduling variable on it.
 struct TypeSet {
@@ -282,7 +277,9 @@ TypeSet CalibrateAtDistance(const Scenario& s, double distance_m, const cmp::Cal
   if (!r.summary.success)
     throw std::runtime_error("scenario '" + s.name + "': the type calibration at " +
                              FormatDouble(distance_m * 1e3) + " mm failed: " + r.summary.message);
-  r.value = Median(field_channel ? sim.calibration.field_channel_T : sim.calibration.distance_m);
+  r.value =
+      QuantilesOf(field_channel ? sim.calibration.field_channel_T : sim.calibration.distance_m)
+          .median;
   return r;
 }
 
