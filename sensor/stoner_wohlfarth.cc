@@ -66,6 +66,13 @@ bool FilmOptions::IsValid(std::string* why) const {
            !(length_m >= width_m))
     m << "film length " << length_m * 1e6 << " um < width " << width_m * 1e6
       << " um with square or rounded ends; expected length >= width (the strip runs along x)";
+  else if (!(array_gap_m >= 0) || !std::isfinite(array_gap_m))
+    m << "film array_gap_um = " << array_gap_m * 1e6 << "; expected a finite gap >= 0 (0 = an "
+      << "isolated strip)";
+  else if (array_gap_m > 0 && ensemble != Ensemble::kEdgeQuadrature)
+    m << "film array_gap_um = " << array_gap_m * 1e6
+      << " with drawn grains; expected 0 (the neighbouring strips' fields are the edge "
+         "quadrature's; set film.ensemble: edge_quadrature)";
   else if (ensemble == Ensemble::kEdgeQuadrature && hard_fraction > 0)
     m << "film hard_fraction = " << hard_fraction
       << " with the edge quadrature; expected 0 (the strip's edges are the hard part)";
@@ -78,16 +85,32 @@ bool FilmOptions::IsValid(std::string* why) const {
   return s.empty();
 }
 
+double StripTransverseDemag(double y, double w, double t, double gap) {
+  const double own = (std::atan(t / (2 * y)) + std::atan(t / (2 * (w - y)))) / kPi;
+  if (!(gap > 0)) return own;
+  const double p = w + gap;
+  // The nearest neighbours' facing edges (a gap beyond each of ours) carry the opposite charge.
+  const double near = (std::atan(t / (2 * (y + gap))) + std::atan(t / (2 * (w - y + gap)))) / kPi;
+  // Every face in the thin limit, less the four taken exactly.
+  const double thin_all =
+      t / (2 * p) * (1 / std::tan(kPi * y / p) + 1 / std::tan(kPi * (w - y) / p));
+  const double thin_taken =
+      t / (2 * kPi) * (1 / y + 1 / (w - y) - 1 / (y + gap) - 1 / (w - y + gap));
+  return own - near + (thin_all - thin_taken);
+}
+
 namespace {
 
 // The edge-domain quadrature (FilmOptions::Ensemble::kEdgeQuadrature).
 std::vector<SwGrain> EdgeQuadrature(const FilmOptions& o, double film_hs) {
   const double w = o.width_m, t = o.thickness_m, half = 0.5 * w;
-  auto local_n = [&](double ye) {
-    return (std::atan(t / (2 * ye)) + std::atan(t / (2 * (w - ye)))) / kPi;
-  };
+  // The side cells see the array's field; an end's cells their own edge's (the neighbours'
+  // sides run past the ends, not across them).
+  auto local_n = [&](double ye) { return StripTransverseDemag(ye, w, t, o.array_gap_m); };
+  auto end_n = [&](double ye) { return StripTransverseDemag(ye, w, t, 0.0); };
   struct Node {
-    double n, side, end;  // local N; the film's share nearest a side edge and an end
+    double n, side, end, n_end;  // local N; the film's share nearest a side edge and an end;
+                                 // the end cells' local N
   };
   // The length of the line at distance y from the edge that is nearest to a side (c0 - c1 y)
   // and to an end (e0 - e1 y), over the strip's area (StripEnds).
@@ -111,12 +134,14 @@ std::vector<SwGrain> EdgeQuadrature(const FilmOptions& o, double film_hs) {
     const double l0 = std::log(a), dl = (std::log(b) - l0) / cells;
     for (int j = 0; j < cells; ++j) {
       const double ca = std::exp(l0 + j * dl), cb = std::exp(l0 + (j + 1) * dl);
-      across.push_back({local_n(std::sqrt(ca * cb)), share(ca, cb, c0, c1), share(ca, cb, e0, e1)});
+      const double yc = std::sqrt(ca * cb);
+      across.push_back({local_n(yc), share(ca, cb, c0, c1), share(ca, cb, e0, e1), end_n(yc)});
     }
   };
   const double y0 = std::min(t / 20, 0.5 * half);
   // The outermost t/20: one node.
-  across.push_back({local_n(0.5 * y0), share(0, y0, c0, c1), share(0, y0, e0, e1)});
+  across.push_back(
+      {local_n(0.5 * y0), share(0, y0, c0, c1), share(0, y0, e0, e1), end_n(0.5 * y0)});
   if (o.window_hi_A_per_m > 0 && o.window_lo_A_per_m > 0) {
     // The distance from the edge where the local field is H_s (N decreases away from the edge).
     auto at_field = [&](double hs) {
@@ -162,7 +187,7 @@ std::vector<SwGrain> EdgeQuadrature(const FilmOptions& o, double film_hs) {
         if (node.side > 0)
           grains.push_back({hk, psi, node.side * wa, o.ms_A_per_m * node.n - film_hs});
         if (node.end > 0 && o.ends == StripEnds::kSquare)  // the end faces: easy along y
-          grains.push_back(end_grain(hk, psi, node.n, 0.5 * kPi, node.end * wa));
+          grains.push_back(end_grain(hk, psi, node.n_end, 0.5 * kPi, node.end * wa));
       }
     }
     if (node.end > 0 && o.ends == StripEnds::kRounded) {
@@ -174,7 +199,7 @@ std::vector<SwGrain> EdgeQuadrature(const FilmOptions& o, double film_hs) {
       const double stagger = std::fmod(0.5 + 0.6180339887498949 * static_cast<double>(j), 1.0);
       const double psi = o.easy_axis_mean_deg * kPi / 180.0;
       for (int e = 0; e < o.end_nodes; ++e)
-        grains.push_back(end_grain(hk_at(static_cast<int>((j + e) % o.hk_nodes)), psi, node.n,
+        grains.push_back(end_grain(hk_at(static_cast<int>((j + e) % o.hk_nodes)), psi, node.n_end,
                                    kPi * (e + stagger) / o.end_nodes, node.end / o.end_nodes));
     }
   }

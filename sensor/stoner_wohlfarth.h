@@ -93,6 +93,11 @@ struct FilmOptions {
   // of a rounded strip take no axis nodes: their tangents spread far wider than the axes).
   StripEnds ends = StripEnds::kIgnored;
   int end_nodes = 16;
+  // The gap to the neighbouring parallel strips of the element's array [m] (the strips of a
+  // bridge arm's meander lie side by side, a gap apart); 0 = an isolated strip. The side cells
+  // then take the local field of every strip's edge charges (StripTransverseDemag), which falls
+  // as 1/y^2 instead of 1/y beyond the gap. Edge quadrature only.
+  double array_gap_m = 0.0;
   // The field magnitudes the film will see [A/m] (0 = unknown). When known, edge_nodes are
   // spent where the hysteresis is, on local shape fields from window_lo to window_hi (uniform
   // in ln H_s: the rotating-field window H < H_s < 2H of every field met, with a margin), and 8
@@ -125,6 +130,17 @@ class SwFilm {
   Eigen::Vector3d n_;
   double hs_ = 0;
 };
+
+// The local transverse demagnetizing factor N(y) in the mid-plane of a thin strip (width w,
+// thickness t) magnetized uniformly across, at a distance y from one edge (0 < y < w): the field
+// of the charges on the edge faces, -Ms N(y). Isolated strip (gap <= 0):
+//   N(y) = (1/pi) [atan(t / (2 y)) + atan(t / (2 (w - y)))].
+// In an infinite array of such strips a gap g apart (pitch p = w + g), every strip's faces add;
+// the own and the nearest neighbours' faces exactly, the others in the thin limit
+// atan(x) ~ x, where the sum over the array is closed: (t / (2 p)) [cot(pi y / p) +
+// cot(pi (w - y) / p)] (the partial fractions of the cotangent). g -> infinity is the isolated
+// strip, g -> 0 a continuous film (N -> 0).
+double StripTransverseDemag(double y_m, double width_m, double thickness_m, double gap_m);
 
 // Switching field of one grain on the astroid, in units of H_K, for a field at psi from the axis.
 double AstroidSwitchingField(double psi_rad);

@@ -279,6 +279,8 @@ const std::vector<Key>& Keys() {
                                          {"rounded", sensor::StripEnds::kRounded}}));
     k.push_back(Int(
         "film.end_nodes", [](S& s) -> int& { return s.film.end_nodes; }, 1, 1000));
+    k.push_back(Num(
+        "film.array_gap_um", [](S& s) -> double& { return s.film.array_gap_m; }, 1e-6, 0, 1e5));
     k.push_back(Int(
         "film.hk_nodes", [](S& s) -> int& { return s.film.hk_nodes; }, 1, 1000));
     k.push_back(Int(

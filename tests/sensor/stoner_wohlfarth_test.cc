@@ -351,6 +351,71 @@ TEST(StonerWohlfarth, EdgeQuadratureAveragesTheStripsDemagnetizingField) {
   EXPECT_THROW(SwFilm{o}, std::invalid_argument);
 }
 
+// A strip among parallel neighbours (FilmOptions::array_gap_m). The closed form against a direct
+// sum of every face's exact field over 2 x 10^5 strips on each side (and the dipole tail beyond);
+// the limits; Pant's
+// statement that strips a gap of more than 1.8 widths apart behave essentially as isolated
+// strips (J. Appl. Phys. 79, 6123, 1996); and the quadrature's nodes against the width average.
+TEST(StonerWohlfarth, StripArrayFieldIsTheSumOfEveryStripsEdgeCharges) {
+  const double w = 20e-6, t = 30e-9;
+  auto face = [&](double u) { return std::copysign(std::atan(t / (2 * std::abs(u))), u) / kPi; };
+  auto direct = [&](double y, double g) {
+    const double p = w + g;
+    double s = 0;
+    const int m = 200000;
+    for (int n = -m; n <= m; ++n) s += face(y - n * p) - face(y - n * p - w);
+    // The strips beyond m, each a line dipole t w / (2 pi (n p)^2) against ours: -t w / (pi p^2 m).
+    return s - t * w / (kPi * p * p * m);
+  };
+  for (double g : {0.5e-6, 2e-6, 5e-6, 36e-6})
+    for (double y : {1e-9, 0.3e-6, 2e-6, 7e-6, 10e-6}) {
+      const double n = StripTransverseDemag(y, w, t, g);
+      EXPECT_NEAR(n, direct(y, g), 1e-8 * n + 2e-11) << "gap " << g << " y " << y;
+      EXPECT_LT(n, StripTransverseDemag(y, w, t, 0.0)) << "the neighbours' charges oppose ours";
+    }
+  // Isolated: the own faces; a far array tends to it; a closing gap to a continuous film.
+  EXPECT_EQ(StripTransverseDemag(3e-6, w, t, 0.0),
+            (std::atan(t / 6e-6) + std::atan(t / (2 * 17e-6))) / kPi);
+  EXPECT_NEAR(StripTransverseDemag(10e-6, w, t, 1.0), StripTransverseDemag(10e-6, w, t, 0.0), 1e-9);
+  EXPECT_LT(StripTransverseDemag(10e-6, w, t, 10e-9), 2e-3 * StripTransverseDemag(10e-6, w, t, 0));
+  // The width average (midpoint rule, fine enough to resolve the edge) at gap / width = 1.8.
+  auto average = [&](double g) {
+    const int n = 400000;
+    double s = 0;
+    for (int i = 0; i < n; ++i) s += StripTransverseDemag((i + 0.5) * w / n, w, t, g);
+    return s / n;
+  };
+  const double isolated = average(0.0), at_1_8 = average(1.8 * w), at_0_1 = average(0.1 * w);
+  std::printf("[ measured ] <N> / isolated: %.4f at gap 1.8 w, %.4f at 0.1 w\n", at_1_8 / isolated,
+              at_0_1 / isolated);
+  EXPECT_NEAR(at_1_8, isolated, 0.03 * isolated);
+  EXPECT_LT(at_0_1, 0.8 * isolated);
+  // The quadrature's side cells take the array's field: their mean is the width average.
+  FilmOptions o;
+  o.ensemble = Ensemble::kEdgeQuadrature;
+  o.width_m = w;
+  o.thickness_m = t;
+  o.length_m = 1.0;
+  o.edge_nodes = 256;
+  o.hk_nodes = 1;
+  o.axis_nodes = 1;
+  o.array_gap_m = 0.1 * w;
+  const SwFilm film(o);
+  double mean_n = 0;
+  for (const auto& g : film.grains())
+    mean_n += g.weight * (film.shape_field_A_per_m() + g.shape_A_per_m) / o.ms_A_per_m;
+  EXPECT_NEAR(mean_n, at_0_1, 2e-3 * at_0_1);
+  // Drawn grains have no edge cells to take it.
+  o.ensemble = Ensemble::kGrains;
+  std::string why;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("edge_quadrature"), std::string::npos) << why;
+  o.ensemble = Ensemble::kEdgeQuadrature;
+  o.array_gap_m = -1e-6;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find(">= 0"), std::string::npos) << why;
+}
+
 // The strip's outline (StripEnds): the cells nearest an end take that edge's tangent as their
 // local easy axis. With no intrinsic anisotropy and the film-level shape field switched off,
 // each end grain is then exactly its local shape field Ms N along the tangent, so the shares and

@@ -374,6 +374,34 @@ TEST(Encoder, RoundedStripEndsSpreadTheEdgeHysteresisOverThePeriod) {
   }
 }
 
+// The same rounded strips side by side in a meander, 2 um apart (film.array_gap_um, a tenth of
+// their width, Pant's smallest ratio): the neighbours' facing edges carry the opposite charge, so
+// the strips' mean shape field drops to 72% (the bulk saturates at a weaker field) and the edge
+// field falls faster beyond the gap. At 2.4 mm the films then keep more of their vector length
+// (measured 0.78 against 0.63 isolated), hysteresis (0.59 against 0.92 deg) sets in at a larger
+// distance, and the plain model gains 72% against 63%.
+TEST(Encoder, NeighbouringStripsOfAMeanderLowerTheShapeFieldAndDelayTheHysteresis) {
+  std::map<double, RunReport> r;
+  for (double gap : {0.0, 2.0}) {
+    Scenario s = io::ParseScenario(
+        "film:\n  ensemble: edge_quadrature\n  hard_fraction: 0\n  ends: rounded\n"
+        "  width_um: 20\n  thickness_nm: 30\n  length_um: 100\n  array_gap_um: " +
+            std::to_string(gap) + "\nscale:\n  distance_mm: 2.4\ncompensator:\n  domains: 4\n",
+        "meander.yaml");
+    ASSERT_EQ(s.film.array_gap_m, gap * 1e-6);
+    SimulateOptions o;
+    o.encoder.threads = 2;
+    Simulation sim = Simulate(s, o);
+    r[gap] = CalibrateAndCompensate(&sim);
+    std::printf("[ measured ] gap %.0f um: HME %.4f deg, gain %.1f %%, lowest vector length %.3f\n",
+                gap, r[gap].before.hme, 100 * r[gap].gain, r[gap].min_amplitude_ratio);
+  }
+  EXPECT_GT(r[2.0].min_amplitude_ratio, r[0.0].min_amplitude_ratio + 0.1);
+  EXPECT_LT(r[2.0].before.hme, 0.8 * r[0.0].before.hme);
+  EXPECT_GE(r[2.0].gain, 0.6);
+  EXPECT_EQ(r[2.0].status, "ok");
+}
+
 // The guard on held-out motion: a 50 um x 20 nm edge-domain strip at 0.2 mm has hysteresis at
 // the noise floor (0.011 deg) that varies over the period (suitability spread 86%). Its model
 // gains 26% on its own sweep, so the sweep's guard (15%) passes it, but it made the validation
