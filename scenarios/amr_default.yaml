@@ -13,6 +13,8 @@ film:
   hk_median_mT: 0.5
   hard_fraction: 0.1
   hard_grains: 1024
+  # Spent on the hysteretic window of the fields met at the distance (film.hard_window).
+  hard_window: true
   hard_hk_median_mT: 20
   hard_hk_sigma: 0.7
 compensator:

@@ -144,8 +144,11 @@ struct EncoderModel::Impl {
     if (s.field_source == FieldSourceKind::kScale) field = MakeScale(s);
     linear_centre = 360.0 * (s.calibration.span_periods + 1.0) - 180.0 * s.calibration.span_periods;
     double lo = 0, hi = 0;
+    // A linear sweep passes through zero field and does not rotate: it has no rotating-field
+    // window, so its hard grains keep the whole lognormal's strata.
     if (s.film.ensemble == sensor::Ensemble::kEdgeQuadrature ||
-        (s.film.hard_window && s.film.hard_fraction > 0))
+        (s.film.hard_window && s.film.hard_fraction > 0 &&
+         s.field_source != FieldSourceKind::kLinear))
       FieldRange(&lo, &hi);
     for (size_t g = 0; g < layout.groups.size(); ++g) {
       sensor::FilmOptions fo = s.film;

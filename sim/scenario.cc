@@ -578,6 +578,9 @@ Scenario DefaultScenario() {
   s.film.length_m = 2000e-6;
   s.film.hard_fraction = 0.1;
   s.film.hard_grains = 1024;
+  // Spent on the hysteretic window of the fields met (issue 15): at the same cost, doubling
+  // them moves HME by 2.7% at 1.3 mm (4.7% over the whole lognormal's strata).
+  s.film.hard_window = true;
   s.film.hard_hk_median_A_per_m = 20 * kMilliTesla;
   s.film.hard_hk_sigma = 0.7;
   s.electronics.noise_density_V_per_sqrtHz = 20e-9;
