@@ -464,6 +464,32 @@ bool Saturates(const PostTurnBranch& b, int n_dom, double length) {
   return std::abs(f.plateau_slope) * extent <= kMaxPlateauDrift * drop + 1e-12;
 }
 
+// The samples after the turn in each of the N segments of L/N of the model input's travel (the
+// rest are saturated: the first of them at *saturation_index, or n - 1 if none).
+std::vector<size_t> SegmentSamples(const std::vector<double>& u, size_t t1, int n_dom,
+                                   double length, size_t* saturation_index) {
+  std::vector<size_t> count(n_dom, 0);
+  const size_t n = u.size();
+  if (saturation_index) *saturation_index = n - 1;
+  bool saturated = false;
+  for (size_t k = t1; k < n; ++k) {
+    const double travel = std::abs(u[k] - u[t1]);
+    if (travel >= length) {
+      if (!saturated && saturation_index) *saturation_index = k;
+      saturated = true;
+      continue;
+    }
+    count[std::min<size_t>(n_dom - 1, static_cast<size_t>(travel / (length / n_dom)))] += 1;
+  }
+  return count;
+}
+
+bool SegmentsFilled(const std::vector<size_t>& count) {
+  for (size_t c : count)
+    if (c < kMinSegmentSamples) return false;
+  return true;
+}
+
 // Step 3-6 of the whole-sweep method: L by the least residual of the whole-sweep fit over a grid
 // and golden sections (or L as given), then lags, weights and the summary.
 bool FitWholeSweepModel(const std::vector<double>& xu, const std::vector<double>& e,
@@ -512,9 +538,11 @@ bool FitWholeSweepModel(const std::vector<double>& xu, const std::vector<double>
                   n - 1);
     // An L after which the post-turn error is not flat does not saturate the sweep: such L are
     // not candidates (a long L can lower the residual by following the ripple of a hysteresis
-    // width that varies over the period).
+    // width that varies over the period). Nor is an L with a segment too short for a line: the
+    // median step gives l_min three samples per segment, but the sweep's steps vary.
     auto sse = [&](double l) {
       if (!Saturates(branch, n_dom, l)) return HUGE_VAL;
+      if (!SegmentsFilled(SegmentSamples(u, t1, n_dom, l, nullptr))) return HUGE_VAL;
       const WholeSweepFit f = fit_at(l);
       return f.ok && f.used > 0 ? f.sse / static_cast<double>(f.used) : HUGE_VAL;
     };
@@ -541,19 +569,7 @@ bool FitWholeSweepModel(const std::vector<double>& xu, const std::vector<double>
   // segment of the post-turn travel.
   s.slopes.assign(n_dom, 0.0);
   for (int j = n_dom; j-- > 0;) s.slopes[j] = (j + 1 < n_dom ? s.slopes[j + 1] : 0.0) - fit.w[j];
-  s.segment_samples.assign(n_dom, 0);
-  s.saturation_index = n - 1;
-  bool saturated = false;
-  for (size_t k = t1; k < n; ++k) {
-    const double travel = std::abs(u[k] - u[t1]);
-    if (travel >= length) {
-      if (!saturated) s.saturation_index = k;
-      saturated = true;
-      continue;
-    }
-    const size_t j = std::min<size_t>(n_dom - 1, static_cast<size_t>(travel / (length / n_dom)));
-    s.segment_samples[j] += 1;
-  }
+  s.segment_samples = SegmentSamples(u, t1, n_dom, length, &s.saturation_index);
   for (int j = 0; j < n_dom; ++j)
     if (s.segment_samples[j] < kMinSegmentSamples)
       return Fail(s, "N = " + std::to_string(n_dom) + " is too large for this sweep: segment " +

@@ -90,6 +90,37 @@ TEST(Physics, AmrDefaultGainsAtLeastEightyPercent) {
   EXPECT_GE(RunScenario("amr_default").gain, 0.80);
 }
 
+// A unit of the shipped lot (sweep --sample, seed 2018) whose calibration failed with "N = 4 is
+// too large for this sweep": the least residual of the whole-sweep fit lay at the shortest L
+// searched (three median steps per segment), where the sweep's uneven steps left a segment of
+// two samples. Such an L is no candidate now, and the unit calibrates at the L that fits
+// (measured 103.6 deg, gain 86%).
+TEST(Physics, ALotUnitWhoseShortestLengthUnderfillsASegmentStillCalibrates) {
+  Scenario s = LoadScenario(std::string(XMR_SOURCE_DIR) + "/scenarios/amr_lot.yaml");
+  const std::pair<const char*, double> unit[] = {
+      {"scale.distance_mm", 1.301654984776727},
+      {"film.hard_fraction", 0.05353545309205976},
+      {"film.hard_hk_median_mT", 18.163782511211615},
+      {"scale.pitch_sigma_um", 0.6833432048707537},
+      {"electronics.offset_a_mV", 0.8755463966014474},
+      {"electronics.offset_b_mV", -0.6321245010294555},
+      {"electronics.gain_mismatch", 0.006422789266415199},
+      {"electronics.phase_error_deg", -0.35514603731791483}};
+  for (const auto& [key, value] : unit) SetScenarioValue(&s, key, value);
+  Simulation sim = Simulate(s);
+  const RunReport r = CalibrateAndCompensate(&sim);
+  const compensator::CalibrationSummary& c = r.calibration;
+  std::printf("[ measured ] L = %.4g deg, gain %.3f\n", c.length, r.gain);
+  ASSERT_TRUE(c.success) << c.message;
+  EXPECT_TRUE(c.length_detected);
+  ASSERT_EQ(c.segment_samples.size(), 4u);
+  for (size_t n : c.segment_samples) EXPECT_GE(n, 3u);
+  // The shortest L searched was 24 deg (3 x 4 median steps of 2 deg); the loop's L lies far
+  // beyond it, as for amr_default (128.6 deg).
+  EXPECT_GT(c.length, 60.0);
+  EXPECT_GE(r.gain, 0.8);
+}
+
 // Issue 13: TMR with the position-modulated model as a candidate (tmr_position) reaches 75%.
 // The candidate is kept only where it wins on the first half of the validation run, so it never
 // costs more than the scatter between the two halves (tmr_position is rated on the second half,
