@@ -158,29 +158,40 @@ TEST(Physics, HmeBeforeRisesWithSensingDistanceAndSpansThePapersRange) {
   EXPECT_GE(RunScenario("rotating_weak_field").before, 5.0);
 }
 
+// The shipped distance sweep, amr_distance_sweep from 0.2 to 1.5 mm (14 distances, the README's
+// command), with a model and a hard grain count; each once per process.
+const std::vector<SweepPoint>& DistanceSweep(const std::string& model, int hard_grains) {
+  static std::map<std::pair<std::string, int>, std::vector<SweepPoint>> cache;
+  const auto key = std::make_pair(model, hard_grains);
+  if (auto it = cache.find(key); it != cache.end()) return it->second;
+  Scenario s = LoadScenario(std::string(XMR_SOURCE_DIR) + "/scenarios/amr_distance_sweep.yaml");
+  s.model = model;
+  SetScenarioValue(&s, "film.hard_grains", hard_grains);
+  SweepAxis axis{"scale.distance_mm", {}};
+  for (int i = 0; i < 14; ++i) axis.values.push_back(0.2 + 0.1 * i);
+  return cache[key] = RunSweep(s, {axis}, 2);
+}
+
 // Issue 15: the shipped distance sweep's film converges. Its hard grains are spent on each
 // distance's hysteretic window (film.hard_window), so doubling them (4,096 -> 8,192) moves HME
-// by under 3% and the gain by under 3 points; 0.4 mm is where strata over the whole lognormal
-// moved HME by 8.6% (measured: windowed 0.0513 / 0.0520 deg, 55 / 56%).
+// by under 3% and the gain by under 3 points at every distance of the sweep (measured: at most
+// 2.7% and 2.5 points; strata over the whole lognormal moved HME by 8.6% at 0.4 mm).
 TEST(Physics, DistanceSweepFilmConvergesWhenItsGrainsAreDoubled) {
   const Scenario base =
       LoadScenario(std::string(XMR_SOURCE_DIR) + "/scenarios/amr_distance_sweep.yaml");
   ASSERT_TRUE(base.film.hard_window);
-  for (double d : {0.4, 1.0}) {
-    RunReport r[2];
-    for (int k = 0; k < 2; ++k) {
-      Scenario s = base;
-      SetScenarioValue(&s, "scale.distance_mm", d);
-      SetScenarioValue(&s, "film.hard_grains", 4096 << k);
-      SimulateOptions o;
-      o.encoder.threads = 2;  // the same bits as one thread
-      Simulation sim = Simulate(s, o);
-      r[k] = CalibrateAndCompensate(&sim);
-    }
+  const std::vector<SweepPoint>& a = DistanceSweep("plain", 4096);
+  const std::vector<SweepPoint>& b = DistanceSweep("plain", 8192);
+  ASSERT_EQ(a.size(), 14u);
+  ASSERT_EQ(b.size(), 14u);
+  for (size_t i = 0; i < a.size(); ++i) {
+    const double d = a[i].values[0];
     std::printf("[ measured ] %.1f mm: HME %.5f / %.5f deg, gain %.1f / %.1f %% (4096 / 8192)\n", d,
-                r[0].before.hme, r[1].before.hme, 100 * r[0].gain, 100 * r[1].gain);
-    EXPECT_NEAR(r[0].before.hme, r[1].before.hme, 0.03 * r[1].before.hme) << d << " mm";
-    EXPECT_NEAR(r[0].gain, r[1].gain, 0.03) << d << " mm";
+                a[i].hme_before, b[i].hme_before, 100 * a[i].gain, 100 * b[i].gain);
+    ASSERT_EQ(a[i].status, "ok") << d << " mm";
+    ASSERT_EQ(b[i].status, "ok") << d << " mm";
+    EXPECT_NEAR(a[i].hme_before, b[i].hme_before, 0.03 * b[i].hme_before) << d << " mm";
+    EXPECT_NEAR(a[i].gain, b[i].gain, 0.03) << d << " mm";
   }
 }
 
@@ -189,14 +200,8 @@ TEST(Physics, DistanceSweepFilmConvergesWhenItsGrainsAreDoubled) {
 // not_compensated, gain 0), the plain model gains 60% or more on average, and with the position
 // model as a candidate (kept only where it wins on held-out data) 70% or more.
 TEST(Physics, DistanceSweepIsNeverMadeWorseAndMeetsTheGainTargets) {
-  const Scenario base =
-      LoadScenario(std::string(XMR_SOURCE_DIR) + "/scenarios/amr_distance_sweep.yaml");
-  SweepAxis axis{"scale.distance_mm", {}};
-  for (int i = 0; i < 14; ++i) axis.values.push_back(0.2 + 0.1 * i);
   for (const char* model : {"plain", "position"}) {
-    Scenario s = base;
-    s.model = model;
-    const std::vector<SweepPoint> points = RunSweep(s, {axis}, 2);
+    const std::vector<SweepPoint>& points = DistanceSweep(model, 4096);
     ASSERT_EQ(points.size(), 14u);
     double sum = 0;
     for (const SweepPoint& p : points) {
