@@ -82,23 +82,39 @@ XMR_ALWAYS_INLINE int RelaxLanes(const GrainArrays& g, double hs_, double hx_, d
     for (int q = 1; q < G; ++q) any = any | active[q];
     if (!Any(any)) break;
     V step[G], cn[G], sn[G];
-    M convex[G], far[G], need = M{};
+    M convex[G], far[G], done[G], need = M{};
     for (int q = 0; q < G; ++q) {
       const Grain<V>& r = gr[q];
       const V a = s[q] * r.cp - c[q] * r.sp, b = c[q] * r.cp + s[q] * r.sp;  // sin, cos(th - psi)
-      const V grad = r.hk * (a * b) + r.hs * (s[q] * c[q]) + (hx * s[q] - hy * c[q]);
+      const V zee = hx * s[q] - hy * c[q];
+      const V grad = r.hk * (a * b) + r.hs * (s[q] * c[q]) + zee;
       const V stiff =
           r.hk * (b * b - a * a) + r.hs * (c[q] * c[q] - s[q] * s[q]) + (hx * c[q] + hy * s[q]);
+      // The torque's second derivative: the anisotropy terms are sin 2x, so theirs is -4 times
+      // their share of the torque; the field's term is its own negative.
+      const V third = -4.0 * (grad - zee) - zee;
       convex[q] = stiff > 0.0;
       left[q] = left[q] | (active[q] & ~convex[q]);
       // A grain that jumped (its start's minimum vanished) descends in longer steps.
       far[q] = left[q] & (Abs(moved[q]) > kJumpMoved_rad) & (long_steps ? ~M{} : M{});
       const V cap = far[q] ? Splat<V>(kJumpStep_rad) : Splat<V>(kMaxStep);
-      V newton = -grad / stiff;
+      // Halley's step (cubic convergence) where its denominator keeps Newton's sign, else
+      // Newton's.
+      const V den = 2.0 * (stiff * stiff) - grad * third;
+      const M halley = den > stiff * stiff;
+      V newton = (halley ? -2.0 * (grad * stiff) : -grad) / (halley ? den : stiff);
       newton = newton > cap ? cap : newton;
       newton = newton < -cap ? -cap : newton;
       const V downhill = grad > 0.0 ? -cap : cap;
       step[q] = convex[q] ? newton : downhill;
+      // Converged: Halley's step d leaves about (T / (2 S))^2 |d|^3 (Newton's, where it falls
+      // back, leaves T d^2 / (2 S), which the same test bounds harder), so stop where that is
+      // below kRelaxResidual_rad and d below kRelaxTolerance_rad.
+      {
+        const V st = Abs(step[q]), t = step[q] * third;
+        done[q] = convex[q] & (st < kRelaxTolerance_rad) &
+                  (st * (t * t) < (4.0 * kRelaxResidual_rad) * (stiff * stiff));
+      }
       Rotate(c[q], s[q], step[q], &cn[q], &sn[q]);
       need = need | (active[q] & convex[q] & (Abs(step[q]) > 1e-6)) | (active[q] & far[q]);
     }
@@ -126,6 +142,7 @@ XMR_ALWAYS_INLINE int RelaxLanes(const GrainArrays& g, double hs_, double hx_, d
           V cb, sb;
           Rotate(c[q], s[q], step[q], &cb, &sb);
           const V eb = gr[q].Energy(cb, sb, hx, hy);
+          done[q] = done[q] & ~back[q];  // a halved step is not the converged one
           cn[q] = back[q] ? cb : cn[q];
           sn[q] = back[q] ? sb : sn[q];
           en[q] = back[q] ? eb : en[q];
@@ -137,7 +154,7 @@ XMR_ALWAYS_INLINE int RelaxLanes(const GrainArrays& g, double hs_, double hx_, d
       s[q] = active[q] ? sn[q] : s[q];
       th[q] = active[q] ? th[q] + step[q] : th[q];
       moved[q] = active[q] ? moved[q] + step[q] : moved[q];
-      active[q] = active[q] & ~(convex[q] & (Abs(step[q]) < kRelaxTolerance_rad));
+      active[q] = active[q] & ~done[q];
     }
   }
   int jumps = 0;

@@ -8,10 +8,10 @@
 // in c, s and the precomputed (cos psi, sin psi): no trigonometric call per iterate. A step of
 // d rad rotates (c, s) by d with sin d and cos d from their Taylor series (|d| <= 0.25 rad: the
 // truncation is below 3e-18). The iteration is FollowMinimum's (stoner_wohlfarth.h), with the
-// same jump rule: Newton inside a convex basin clamped to 0.02 rad, bounded downhill steps
-// elsewhere, halving a Newton step that climbs; a grain that left its start's convex region and
-// moved by more than 0.05 rad jumped, and descends from there in steps of up to 0.25 rad. It stops
-// when a Newton step is below kRelaxTolerance_rad.
+// same jump rule: Newton (here Halley's third-order step) inside a convex basin clamped to 0.02
+// rad, bounded downhill steps elsewhere, halving a step that climbs; a grain that left its start's
+// convex region and moved by more than 0.05 rad jumped, and descends from there in steps of up to
+// 0.25 rad. It stops as kRelaxTolerance_rad says.
 
 #include <cstddef>
 #include <vector>
@@ -20,9 +20,13 @@
 
 namespace xmr::sensor {
 
-// Stop when a Newton step is below this [rad]. The Newton iteration converges quadratically:
-// the angle left after such a step is ~1e-20 rad, far below the output's resolution.
-constexpr double kRelaxTolerance_rad = 1e-7;
+// Stop after a Halley step d (cubic convergence: the angle left is about (T / (2 S))^2 |d|^3,
+// with S and T the torque's first and second derivatives) when |d| is below
+// kRelaxTolerance_rad and that estimate below kRelaxResidual_rad. Near a vanishing minimum S is
+// small and the estimate, not |d|, decides. Newton's step with a fixed 1e-7 rad bound, which
+// this replaced, took 48% more iterations for the same answer (to 1e-11 rad).
+constexpr double kRelaxTolerance_rad = 1e-4;
+constexpr double kRelaxResidual_rad = 1e-12;
 
 // The descent's step bounds, shared with FollowMinimum: steps of at most kFollowStep_rad while a
 // grain follows its minimum; once it has left its start's convex region and moved by more than
