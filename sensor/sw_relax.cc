@@ -116,12 +116,15 @@ XMR_ALWAYS_INLINE int RelaxLanes(const GrainArrays& g, double hs_, double hx_, d
                   (st * (t * t) < (4.0 * kRelaxResidual_rad) * (stiff * stiff));
       }
       Rotate(c[q], s[q], step[q], &cn[q], &sn[q]);
-      need = need | (active[q] & convex[q] & (Abs(step[q]) > 1e-6)) | (active[q] & far[q]);
+      need = need | (active[q] & convex[q] & (Abs(step[q]) > 1e-4)) | (active[q] & far[q]);
     }
-    // Halve a Newton step that climbs (not near the minimum, where the energy is flat to
-    // rounding and Newton converges quadratically), and a jumping grain's long downhill step
-    // down to the short one. The energies are needed only for such steps; they are functions of
-    // (c, s), so computing them only then changes no bits.
+    // Halve a convex step above 1e-4 rad that climbs, and a jumping grain's long downhill step
+    // down to the short one. A step d from the basin's own quadratic model climbs only where
+    // E(th + d) - E(th) ~ -S d^2 / 2 (1 - T d / (3 S)) turns positive, |T d| > 3 S: below
+    // 1e-4 rad only within S < 3e-5 |T| of a vanishing minimum, where the remainder test
+    // keeps the grain iterating (FollowMinimum checks from 1e-6 rad; the same minima, 6e-12 rad).
+    // The energies are needed only for such steps; they are functions of (c, s), so computing
+    // them only then changes no bits.
     if (Any(need)) {
       V e[G], en[G];
       for (int q = 0; q < G; ++q) {
@@ -133,7 +136,7 @@ XMR_ALWAYS_INLINE int RelaxLanes(const GrainArrays& g, double hs_, double hx_, d
         for (int q = 0; q < G; ++q) {
           back[q] =
               active[q] & (en[q] > e[q]) &
-              ((convex[q] & (Abs(step[q]) > 1e-6)) | (~convex[q] & (Abs(step[q]) > kMaxStep)));
+              ((convex[q] & (Abs(step[q]) > 1e-4)) | (~convex[q] & (Abs(step[q]) > kMaxStep)));
           any_back = any_back | back[q];
         }
         if (!Any(any_back)) break;
