@@ -177,7 +177,16 @@ std::vector<SwGrain> EdgeQuadrature(const FilmOptions& o, double film_hs) {
     const double im = hk * std::sin(2 * psi) + o.ms_A_per_m * n * std::sin(2 * phi);
     return SwGrain{std::hypot(re, im), 0.5 * std::atan2(im, re), weight, 0.0};
   };
-  std::vector<SwGrain> grains;
+  // The film's order: runs of one H_K and axis stratum (sides) or one tangent (rounded ends),
+  // the distance from the edge innermost. Neighbouring grains share the solver's SIMD blocks,
+  // and a block iterates until its slowest lane has settled; along a run the cells switch at
+  // neighbouring field angles, so a block's jumps come together (node-major order cost
+  // tmr_default 14% and amr_edge_strip 6% more time; the moments' sums change only in rounding).
+  std::vector<std::vector<SwGrain>> runs;
+  auto run_of = [&](size_t k) -> std::vector<SwGrain>& {
+    if (runs.size() <= k) runs.resize(k + 1);
+    return runs[k];
+  };
   auto hk_at = [&](int i) {
     const double z = o.hk_nodes == 1 ? 0.0 : NormalQuantile((i + 0.5) / o.hk_nodes);
     return o.hk_median_A_per_m * std::exp(o.hk_sigma * z);
@@ -191,10 +200,11 @@ std::vector<SwGrain> EdgeQuadrature(const FilmOptions& o, double film_hs) {
         const double psi = (o.easy_axis_mean_deg + o.easy_axis_sigma_deg * za) * kPi / 180.0;
         const double wa = 1.0 / (o.hk_nodes * o.axis_nodes);
         // The grain's shape field is the local one; the film's H_s is its average.
+        const size_t key = static_cast<size_t>(2 * (i * o.axis_nodes + a));
         if (node.side > 0)
-          grains.push_back({hk, psi, node.side * wa, o.ms_A_per_m * node.n - film_hs});
+          run_of(key).push_back({hk, psi, node.side * wa, o.ms_A_per_m * node.n - film_hs});
         if (node.end > 0 && o.ends == StripEnds::kSquare)  // the end faces: easy along y
-          grains.push_back(end_grain(hk, psi, node.n_end, 0.5 * kPi, node.end * wa));
+          run_of(key + 1).push_back(end_grain(hk, psi, node.n_end, 0.5 * kPi, node.end * wa));
       }
     }
     if (node.end > 0 && o.ends == StripEnds::kRounded) {
@@ -206,10 +216,13 @@ std::vector<SwGrain> EdgeQuadrature(const FilmOptions& o, double film_hs) {
       const double stagger = std::fmod(0.5 + 0.6180339887498949 * static_cast<double>(j), 1.0);
       const double psi = o.easy_axis_mean_deg * kPi / 180.0;
       for (int e = 0; e < o.end_nodes; ++e)
-        grains.push_back(end_grain(hk_at(static_cast<int>((j + e) % o.hk_nodes)), psi, node.n_end,
-                                   kPi * (e + stagger) / o.end_nodes, node.end / o.end_nodes));
+        run_of(static_cast<size_t>(2 * o.hk_nodes * o.axis_nodes + e))
+            .push_back(end_grain(hk_at(static_cast<int>((j + e) % o.hk_nodes)), psi, node.n_end,
+                                 kPi * (e + stagger) / o.end_nodes, node.end / o.end_nodes));
     }
   }
+  std::vector<SwGrain> grains;
+  for (const auto& r : runs) grains.insert(grains.end(), r.begin(), r.end());
   return grains;
 }
 
