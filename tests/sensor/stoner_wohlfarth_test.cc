@@ -288,6 +288,31 @@ TEST(StonerWohlfarth, JumpingGrainsLandInTheMinimumAFineDescentFinds) {
   EXPECT_LT(worst, 1e-9);
 }
 
+// Every grain the fast solver hands back sits in an energy minimum: a positive stiffness and a
+// Newton distance |torque / stiffness| that the stopping rule (sw_relax.h: Halley's step, its
+// estimated remainder below 1e-12 rad) bounds, at every sample of the scale-like run, including
+// the grains next to a vanishing minimum, where the stiffness is small.
+TEST(StonerWohlfarth, FastSolverStopsInTheEnergyMinimum) {
+  const SwFilm film(HardFilm(256));
+  QuasiStaticSolver fast(film);
+  fast.Reset(0.0);
+  double worst = 0, softest = 1e30;
+  for (const auto& h : ScaleLikeField(2000)) {
+    fast.Step(h);
+    const std::vector<double> th = fast.theta();
+    for (int i = 0; i < film.size(); ++i) {
+      const double g = film.Torque(i, th[i], h), c = film.Stiffness(i, th[i], h);
+      ASSERT_GT(c, 0.0) << "grain " << i << " is not in a minimum";
+      softest = std::min(softest, c / film.grains()[i].hk_A_per_m);
+      worst = std::max(worst, std::abs(g / c));
+    }
+  }
+  std::printf("[ measured ] largest distance to the minimum %.3g rad; softest stiffness %.3g H_K\n",
+              worst, softest);
+  EXPECT_LT(softest, 0.05);  // the run passes close to vanishing minima
+  EXPECT_LT(worst, 1e-10);
+}
+
 TEST(StonerWohlfarth, FastSolverGivesTheSameBitsOnEveryKernelAndThreadCount) {
   const SwFilm film(HardFilm(300));  // 316 grains: the last lanes and blocks are partial
   const std::vector<Eigen::Vector2d> h = ScaleLikeField(600);
