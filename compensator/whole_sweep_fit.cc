@@ -13,29 +13,40 @@ constexpr double kCommonModeRidge = 1e-13;
 
 // Solves the symmetric positive definite system A x = b (n x n, row-major) for several right
 // sides at once (b: n x m, row-major, overwritten by x) by Cholesky. Returns false when A is
-// not positive definite.
+// not positive definite. The factor keeps A's envelope: L[i][k] = 0 left of row i's first
+// nonzero, so the sums start there. Only exact zeros are skipped, so the result has the bits
+// of the full sums; the common-mode spline's normal equations are a periodic band (four
+// B-splines per row, the wrap in the last rows), which this makes O(n) instead of O(n^3).
 bool CholeskySolve(std::vector<double> a, size_t n, std::vector<double>& b, size_t m) {
+  std::vector<size_t> first(n);
+  for (size_t i = 0; i < n; ++i) {
+    size_t k = 0;
+    while (k < i && a[i * n + k] == 0.0) ++k;
+    first[i] = k;
+  }
   for (size_t j = 0; j < n; ++j) {
     double d = a[j * n + j];
-    for (size_t k = 0; k < j; ++k) d -= a[j * n + k] * a[j * n + k];
+    for (size_t k = first[j]; k < j; ++k) d -= a[j * n + k] * a[j * n + k];
     if (!(d > 0)) return false;
     const double l = std::sqrt(d);
     a[j * n + j] = l;
     for (size_t i = j + 1; i < n; ++i) {
+      if (first[i] > j) continue;  // outside the envelope: stays 0
       double s = a[i * n + j];
-      for (size_t k = 0; k < j; ++k) s -= a[i * n + k] * a[j * n + k];
+      for (size_t k = std::max(first[i], first[j]); k < j; ++k) s -= a[i * n + k] * a[j * n + k];
       a[i * n + j] = s / l;
     }
   }
   for (size_t c = 0; c < m; ++c) {
     for (size_t i = 0; i < n; ++i) {  // L y = b
       double s = b[i * m + c];
-      for (size_t k = 0; k < i; ++k) s -= a[i * n + k] * b[k * m + c];
+      for (size_t k = first[i]; k < i; ++k) s -= a[i * n + k] * b[k * m + c];
       b[i * m + c] = s / a[i * n + i];
     }
     for (size_t i = n; i-- > 0;) {  // L' x = y
       double s = b[i * m + c];
-      for (size_t k = i + 1; k < n; ++k) s -= a[k * n + i] * b[k * m + c];
+      for (size_t k = i + 1; k < n; ++k)
+        if (first[k] <= i) s -= a[k * n + i] * b[k * m + c];
       b[i * m + c] = s / a[i * n + i];
     }
   }
