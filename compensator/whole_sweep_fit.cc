@@ -16,7 +16,8 @@ constexpr double kCommonModeRidge = 1e-13;
 // not positive definite. The factor keeps A's envelope: L[i][k] = 0 left of row i's first
 // nonzero, so the sums start there. Only exact zeros are skipped, so the result has the bits
 // of the full sums; the common-mode spline's normal equations are a periodic band (four
-// B-splines per row, the wrap in the last rows), which this makes O(n) instead of O(n^3).
+// B-splines per row, the wrap in the last rows), which this makes O(n^2) instead of O(n^3)
+// (the wrap rows and the back substitution's tests stay O(n^2)).
 bool CholeskySolve(std::vector<double> a, size_t n, std::vector<double>& b, size_t m) {
   std::vector<size_t> first(n);
   for (size_t i = 0; i < n; ++i) {

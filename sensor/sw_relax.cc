@@ -107,9 +107,10 @@ XMR_ALWAYS_INLINE int RelaxLanes(const GrainArrays& g, double hs_, double hx_, d
       newton = newton < -cap ? -cap : newton;
       const V downhill = grad > 0.0 ? -cap : cap;
       step[q] = convex[q] ? newton : downhill;
-      // Converged: Halley's step d leaves about (T / (2 S))^2 |d|^3 (Newton's, where it falls
-      // back, leaves T d^2 / (2 S), which the same test bounds harder), so stop where that is
-      // below kRelaxResidual_rad and d below kRelaxTolerance_rad.
+      // Converged: Halley's step d leaves about (T / (2 S))^2 |d|^3, so stop where that is below
+      // kRelaxResidual_rad and d below kRelaxTolerance_rad. Newton's step, where Halley's falls
+      // back (there |T d| >= S), leaves T d^2 / (2 S); the same test then passes only for
+      // |d| < 4 kRelaxResidual_rad and keeps that below 2 kRelaxResidual_rad.
       {
         const V st = Abs(step[q]), t = step[q] * third;
         done[q] = convex[q] & (st < kRelaxTolerance_rad) &
