@@ -66,6 +66,12 @@ bool FilmOptions::IsValid(std::string* why) const {
            !(length_m >= width_m))
     m << "film length " << length_m * 1e6 << " um < width " << width_m * 1e6
       << " um with square or rounded ends; expected length >= width (the strip runs along x)";
+  else if (!std::isfinite(ends_tangent_offset_rad))
+    m << "film ends' tangent offset must be finite";
+  else if (ensemble == Ensemble::kEdgeQuadrature && edge_part == EdgePart::kEnds &&
+           ends == StripEnds::kIgnored)
+    m << "film edge part: the ends of a strip whose ends are ignored; expected square or "
+         "rounded ends";
   else if (!(array_gap_m >= 0) || !std::isfinite(array_gap_m))
     m << "film array_gap_um = " << array_gap_m * 1e6 << "; expected a finite gap >= 0 (0 = an "
       << "isolated strip)";
@@ -190,6 +196,7 @@ std::vector<SwGrain> EdgeQuadrature(const FilmOptions& o, double film_hs) {
   // and a block iterates until its slowest lane has settled; along a run the cells switch at
   // neighbouring field angles, so a block's jumps come together (node-major order cost
   // tmr_default 14% and amr_edge_strip 6% more time; the moments' sums change only in rounding).
+  const bool sides = o.edge_part != EdgePart::kEnds, ends = o.edge_part != EdgePart::kSides;
   std::vector<std::vector<SwGrain>> runs;
   auto run_of = [&](size_t k) -> std::vector<SwGrain>& {
     if (runs.size() <= k) runs.resize(k + 1);
@@ -209,13 +216,13 @@ std::vector<SwGrain> EdgeQuadrature(const FilmOptions& o, double film_hs) {
         const double wa = 1.0 / (o.hk_nodes * o.axis_nodes);
         // The grain's shape field is the local one; the film's H_s is its average.
         const size_t key = static_cast<size_t>(2 * (i * o.axis_nodes + a));
-        if (node.side > 0)
+        if (node.side > 0 && sides)
           run_of(key).push_back({hk, psi, node.side * wa, o.ms_A_per_m * node.n - film_hs});
-        if (node.end > 0 && o.ends == StripEnds::kSquare)  // the end faces: easy along y
+        if (node.end > 0 && ends && o.ends == StripEnds::kSquare)  // the end faces: easy along y
           run_of(key + 1).push_back(end_grain(hk, psi, node.n_end, 0.5 * kPi, node.end * wa));
       }
     }
-    if (node.end > 0 && o.ends == StripEnds::kRounded) {
+    if (node.end > 0 && ends && o.ends == StripEnds::kRounded) {
       // A rounded end's tangents, staggered from one distance node to the next by a
       // golden-ratio sequence, so that neighbouring cells switch at other field angles. The
       // tangents spread the axes far wider than the intrinsic dispersion, and near the edge
@@ -226,11 +233,15 @@ std::vector<SwGrain> EdgeQuadrature(const FilmOptions& o, double film_hs) {
       for (int e = 0; e < o.end_nodes; ++e)
         run_of(static_cast<size_t>(2 * o.hk_nodes * o.axis_nodes + e))
             .push_back(end_grain(hk_at(static_cast<int>((j + e) % o.hk_nodes)), psi, node.n_end,
-                                 kPi * (e + stagger) / o.end_nodes, node.end / o.end_nodes));
+                                 kPi * (e + stagger) / o.end_nodes + o.ends_tangent_offset_rad,
+                                 node.end / o.end_nodes));
     }
   }
   std::vector<SwGrain> grains;
   for (const auto& r : runs) grains.insert(grains.end(), r.begin(), r.end());
+  if (grains.empty())
+    throw std::invalid_argument(
+        "edge quadrature: the film holds no cells (only the ends of a strip with ignored ends?)");
   return grains;
 }
 

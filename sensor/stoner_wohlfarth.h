@@ -55,6 +55,9 @@ enum class Ensemble { kGrains, kEdgeQuadrature };
 // 2 (L - w) and arcs 2 pi (w/2 - y_e) for a stadium (L >= w for both).
 enum class StripEnds { kIgnored, kSquare, kRounded };
 
+// The cells an edge-quadrature film holds (FilmOptions::edge_part).
+enum class EdgePart { kAll, kSides, kEnds };
+
 struct FilmOptions {
   int grains = 64;                   // K
   double hk_median_A_per_m = 400.0;  // median of the lognormal H_K [A/m]
@@ -102,6 +105,15 @@ struct FilmOptions {
   // of a rounded strip take no axis nodes: their tangents spread far wider than the axes).
   StripEnds ends = StripEnds::kIgnored;
   int end_nodes = 16;
+  // A rounded end's tangent nodes lie at pi (e + stagger) / end_nodes + ends_tangent_offset_rad
+  // in the film frame. A strip turned by a on a chip whose induced axis is the chip's
+  // (easy_axis_frame: chip) takes -a, so that every strip's end cells, seen from the chip, are
+  // one set: an H_K stratum belongs to a chip-frame tangent, whatever the strip's direction.
+  double ends_tangent_offset_rad = 0.0;
+  // Which cells of the edge quadrature the film holds: all of them, or only the sides' or only
+  // the ends' (each with its share of the strip's area as weight, not renormalized), so that a
+  // chip's strips can share one set of end cells (sim/encoder.cc).
+  EdgePart edge_part = EdgePart::kAll;
   // The gap to the neighbouring parallel strips of the element's array [m] (the strips of a
   // bridge arm's meander lie side by side, a gap apart); 0 = an isolated strip. The side cells
   // then take the local field of every strip's edge charges (StripTransverseDemag), which falls

@@ -127,13 +127,52 @@ sensor::FilmMoments OutOfFilm(const sensor::FilmMoments& f, double ca, double sa
   return r;
 }
 
+// The reference solver's film moments.
+sensor::FilmMoments RefMoments(const sensor::ReferenceQuasiStaticSolver& r,
+                               const sensor::SwFilm& film) {
+  sensor::FilmState f;
+  for (int i = 0; i < film.size(); ++i) {
+    const double th = r.theta()[static_cast<size_t>(i)];
+    f.m.emplace_back(std::cos(th), std::sin(th), 0.0);
+    f.weight.push_back(film.grains()[static_cast<size_t>(i)].weight);
+  }
+  return sensor::MomentsOf(f);
+}
+
+// A part's moments added to a film's (the same frame).
+void Accumulate(sensor::FilmMoments& to, const sensor::FilmMoments& part) {
+  to.mx += part.mx;
+  to.my += part.my;
+  to.mz += part.mz;
+  to.mxx += part.mxx;
+  to.mxy += part.mxy;
+  to.myy += part.myy;
+}
+
 // Samples per chunk of StepMany: bounds the scratch memory.
 constexpr size_t kChunk = 1024;
 
 }  // namespace
 
+// Whether the films' strips can share one set of end cells: a chip-frame easy axis (so that
+// every strip's rounded ends, seen from the chip, are the same cells), at one location without
+// bias, solved quasi-statically with no interaction among a film's cells (coupling and wall
+// motion act on the whole film).
+bool CanShareEnds(const Scenario& s, const FilmLayout& layout) {
+  if (s.easy_axis_frame != EasyAxisFrame::kChip ||
+      s.film.ensemble != sensor::Ensemble::kEdgeQuadrature ||
+      s.film.ends != sensor::StripEnds::kRounded || s.sensor != sensor::BridgeKind::kAmr ||
+      s.film_model != FilmModel::kStonerWohlfarth || s.solver != FilmSolver::kQuasiStatic ||
+      s.film.coupling_A_per_m != 0 || s.film.wall_propagation_A_per_m != 0 ||
+      layout.groups.size() < 2)
+    return false;
+  for (const auto& g : layout.groups)
+    if (g.loc != layout.groups[0].loc || g.bias.norm() != 0) return false;
+  return true;
+}
+
 struct EncoderModel::Impl {
-  explicit Impl(const Scenario& sc)
+  explicit Impl(const Scenario& sc, bool share_end_cells)
       : s(sc),
         bridges(BridgeOptionsOf(sc)),
         layout(LayOutFilms(sc, bridges)),
@@ -150,17 +189,31 @@ struct EncoderModel::Impl {
         (s.film.hard_window && s.film.hard_fraction > 0 &&
          s.field_source != FieldSourceKind::kLinear))
       FieldRange(&lo, &hi);
-    for (size_t g = 0; g < layout.groups.size(); ++g) {
+    const bool share = share_end_cells && CanShareEnds(s, layout);
+    auto options_of = [&](size_t g, double orient) {
       sensor::FilmOptions fo = s.film;
       fo.seed = s.seed * 1000003ull + g;
-      // A chip-frame easy axis, seen from a strip turned by its orientation.
-      if (s.easy_axis_frame == EasyAxisFrame::kChip)
-        fo.easy_axis_mean_deg -= layout.groups[g].orient * kRadToDeg;
+      // A chip-frame easy axis, and the rounded ends' tangents, seen from a strip turned by its
+      // orientation.
+      if (s.easy_axis_frame == EasyAxisFrame::kChip) {
+        fo.easy_axis_mean_deg -= orient * kRadToDeg;
+        fo.ends_tangent_offset_rad = -orient;
+      }
       if (hi > 0) {  // the hysteretic window of every field met, with a margin
         fo.window_lo_A_per_m = lo / 1.25;
         fo.window_hi_A_per_m = 2.5 * hi;
       }
+      return fo;
+    };
+    for (size_t g = 0; g < layout.groups.size(); ++g) {
+      sensor::FilmOptions fo = options_of(g, layout.groups[g].orient);
+      if (share) fo.edge_part = sensor::EdgePart::kSides;
       films.emplace_back(fo);
+    }
+    if (share) {  // the end cells of a strip along the chip's x: the chip frame itself
+      sensor::FilmOptions fo = options_of(layout.groups.size(), 0.0);
+      fo.edge_part = sensor::EdgePart::kEnds;
+      shared_ends.emplace(fo);
     }
   }
   Scenario s;
@@ -169,6 +222,9 @@ struct EncoderModel::Impl {
   scale::ReadHead head;
   int e_per_turn;
   std::vector<sensor::SwFilm> films;
+  // The strips' shared end cells (CanShareEnds), in the chip frame at the films' location;
+  // `films` then hold their sides only.
+  std::optional<sensor::SwFilm> shared_ends;
   std::unique_ptr<scale::FieldSource> field;
   double linear_centre = 0;
 
@@ -237,15 +293,17 @@ struct EncoderModel::Impl {
   }
 };
 
-EncoderModel::EncoderModel(const Scenario& s) : impl_(std::make_unique<Impl>(s)) {}
+EncoderModel::EncoderModel(const Scenario& s, bool share_end_cells)
+    : impl_(std::make_unique<Impl>(s, share_end_cells)) {}
 EncoderModel::~EncoderModel() = default;
 const Scenario& EncoderModel::scenario() const { return impl_->s; }
 int EncoderModel::films() const { return static_cast<int>(impl_->films.size()); }
 int EncoderModel::grains() const {
   int n = 0;
   for (const auto& f : impl_->films) n += f.size();
-  return n;
+  return n + (impl_->shared_ends ? impl_->shared_ends->size() : 0);
 }
+bool EncoderModel::shares_end_cells() const { return impl_->shared_ends.has_value(); }
 double EncoderModel::PositionOf(double x) const { return impl_->PositionOf(x); }
 std::string EncoderModel::FilmDescription(int f) const {
   const Impl& m = *impl_;
@@ -278,6 +336,10 @@ struct EncoderState::Impl {
   EncoderOptions opt;
   std::vector<std::unique_ptr<sensor::QuasiStaticSolver>> qs;
   std::vector<std::unique_ptr<sensor::ReferenceQuasiStaticSolver>> ref;
+  // The shared end cells' solver (one of the two), and their moments in the chip frame.
+  std::unique_ptr<sensor::QuasiStaticSolver> qs_ends;
+  std::unique_ptr<sensor::ReferenceQuasiStaticSolver> ref_ends;
+  std::vector<sensor::FilmMoments> ends_moments;
   std::vector<dynamics::LlgStepper> llg;
   std::vector<dynamics::JilesAthertonStepper> ja;
   bool llg_started = false;  // the first sample is the start state (no integration)
@@ -337,29 +399,38 @@ void EncoderState::Impl::Chunk(const double* x, const double* t, size_t n, Encod
   }
   moments.resize(nf);
   h_in.resize(n);
+  if (m.shared_ends) {
+    const size_t l = static_cast<size_t>(m.layout.groups[0].loc);
+    for (size_t k = 0; k < n; ++k) h_in[k] = h[k * nl + l];
+    ends_moments.resize(n);
+    if (qs_ends) {
+      qs_ends->Run(h_in.data(), n, ends_moments.data(), opt.threads);
+    } else {
+      for (size_t k = 0; k < n; ++k) {
+        ref_ends->Step(h_in[k]);
+        ends_moments[k] = RefMoments(*ref_ends, *m.shared_ends);
+      }
+    }
+  }
   for (size_t g = 0; g < nf; ++g) {
     const size_t l = static_cast<size_t>(m.layout.groups[g].loc);
     const Eigen::Vector2d bias = m.layout.groups[g].bias;
     const double ca = std::cos(m.layout.groups[g].orient), sa = std::sin(m.layout.groups[g].orient);
     for (size_t k = 0; k < n; ++k) h_in[k] = IntoFilm(h[k * nl + l], ca, sa) + bias;
     moments[g].resize(n);
-    if (!qs.empty()) {
-      qs[g]->Run(h_in.data(), n, moments[g].data(), opt.threads);
+    if (!qs.empty() || !ref.empty()) {
+      if (!qs.empty()) {
+        qs[g]->Run(h_in.data(), n, moments[g].data(), opt.threads);
+      } else {
+        for (size_t k = 0; k < n; ++k) {
+          ref[g]->Step(h_in[k]);
+          moments[g][k] = RefMoments(*ref[g], m.films[g]);
+        }
+      }
       if (sa != 0.0)
         for (auto& mg : moments[g]) mg = OutOfFilm(mg, ca, sa);
-      continue;
-    }
-    if (!ref.empty()) {
-      for (size_t k = 0; k < n; ++k) {
-        ref[g]->Step(h_in[k]);
-        sensor::FilmState f;
-        for (int i = 0; i < m.films[g].size(); ++i) {
-          const double th = ref[g]->theta()[static_cast<size_t>(i)];
-          f.m.emplace_back(std::cos(th), std::sin(th), 0.0);
-          f.weight.push_back(m.films[g].grains()[static_cast<size_t>(i)].weight);
-        }
-        moments[g][k] = sensor::MomentsOf(f);
-      }
+      if (m.shared_ends)
+        for (size_t k = 0; k < n; ++k) Accumulate(moments[g][k], ends_moments[k]);
       continue;
     }
     for (size_t k = 0; k < n; ++k) {
@@ -416,6 +487,18 @@ EncoderState::EncoderState(const EncoderModel& model, double x0, double t0,
   std::vector<Eigen::Vector2d> h(nl);
   Eigen::Vector3d centre;
   m.Fields(x0, m.PositionOf(x0), h.data(), &centre);
+  if (m.shared_ends) {  // the chip frame: starts along the field as every film does
+    const Eigen::Vector2d h0 = h[static_cast<size_t>(m.layout.groups[0].loc)];
+    const double th0 = m.s.field_source == FieldSourceKind::kStep ? m.s.step_initial_angle_rad
+                                                                  : std::atan2(h0.y(), h0.x());
+    if (options.reference_solver) {
+      st.ref_ends = std::make_unique<sensor::ReferenceQuasiStaticSolver>(*m.shared_ends);
+      st.ref_ends->Reset(th0);
+    } else {
+      st.qs_ends = std::make_unique<sensor::QuasiStaticSolver>(*m.shared_ends, options.kernels);
+      st.qs_ends->Reset(th0);
+    }
+  }
   for (size_t g = 0; g < m.films.size(); ++g) {
     const double orient = m.layout.groups[g].orient;
     const Eigen::Vector2d h0 = IntoFilm(h[static_cast<size_t>(m.layout.groups[g].loc)],

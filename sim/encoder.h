@@ -52,7 +52,12 @@ struct EncoderSample {
 
 class EncoderModel {
  public:
-  explicit EncoderModel(const Scenario& scenario);  // throws std::invalid_argument
+  // With `share_end_cells` (the default), the strips of a chip-frame AMR film with rounded ends
+  // solve their end cells once: seen from the chip they are one set (FilmOptions::
+  // ends_tangent_offset_rad), so each strip adds the shared cells' moments to its sides'. The
+  // same film either way, to the summation's rounding; false solves each strip's own copy.
+  explicit EncoderModel(const Scenario& scenario,
+                        bool share_end_cells = true);  // throws std::invalid_argument
   ~EncoderModel();
   EncoderModel(const EncoderModel&) = delete;
   EncoderModel& operator=(const EncoderModel&) = delete;
@@ -61,7 +66,8 @@ class EncoderModel {
   int films() const;  // distinct films on the chip (location and bias), <= kMaxFilms
   // "film f: elements ..., at (x, y, z) um, bias (x, y) A/m" for dataset attributes.
   std::string FilmDescription(int f) const;
-  int grains() const;  // over all films
+  int grains() const;  // over all films (shared end cells once)
+  bool shares_end_cells() const;
   // The motion coordinate: electrical reference angle [deg, unwrapped] <-> head position [m]
   // (scale) or field angle [rad] (rotating; linear: the sweep coordinate in rad).
   double PositionOf(double x_el_deg) const;

@@ -594,3 +594,63 @@ TEST(Encoder, WallMotionCutsTheWindowCellsLagAndSweepsThePinnedRim) {
 
 }  // namespace
 }  // namespace xmr::sim
+
+namespace xmr::sim {
+namespace {
+
+// A chip-frame AMR film with rounded ends: every strip's end cells, seen from the chip, are one
+// set (their tangents and H_K strata belong to chip-frame directions), so the strips solve them
+// once and add their moments. Against each strip solving its own copy: the same readings, to
+// the summation's rounding, with 4 x sides + 1 x ends grains instead of 4 x (sides + ends).
+TEST(Encoder, ChipFrameStripsShareTheirEndCells) {
+  const Scenario s = io::ParseScenario(
+      "film:\n  ensemble: edge_quadrature\n  hard_fraction: 0\n  ends: rounded\n"
+      "  width_um: 20\n  thickness_nm: 30\n  length_um: 100\n  edge_nodes: 24\n"
+      "  end_nodes: 8\n  easy_axis_frame: chip\nscale:\n  distance_mm: 2.4\n",
+      "shared.yaml");
+  const EncoderModel shared(s), own(s, false);
+  ASSERT_TRUE(shared.shares_end_cells());
+  ASSERT_FALSE(own.shares_end_cells());
+  ASSERT_EQ(shared.films(), 4);
+  ASSERT_EQ(own.films(), 4);
+  // 24 distance nodes, each with 3 x 3 H_K and axis strata on the sides and 8 tangents on the
+  // ends.
+  EXPECT_EQ(own.grains(), 4 * 24 * (9 + 8));
+  EXPECT_EQ(shared.grains(), 4 * 24 * 9 + 24 * 8);
+  // Forward over two periods and back: the end cells switch.
+  std::vector<double> x;
+  for (int k = 0; k <= 360; ++k) x.push_back(2.0 * k);
+  for (int k = 359; k >= 0; --k) x.push_back(2.0 * k);
+  std::vector<double> t(x.size(), 0.0);
+  for (size_t k = 0; k < t.size(); ++k) t[k] = 1e-3 * static_cast<double>(k);
+  for (const bool reference : {false, true}) {
+    EncoderOptions o;
+    o.reference_solver = reference;
+    EncoderState a(shared, x[0], t[0], o), b(own, x[0], t[0], o);
+    std::vector<EncoderSample> sa(x.size()), sb(x.size());
+    a.StepMany(x.data(), t.data(), x.size(), sa.data());
+    b.StepMany(x.data(), t.data(), x.size(), sb.data());
+    double dy = 0, dm = 0, lag = 0;
+    for (size_t k = 0; k < x.size(); ++k) {
+      dy = std::max(dy, std::abs(compensator::WrapSymmetric(sa[k].y_deg - sb[k].y_deg, 360.0)));
+      for (int f = 0; f < 4; ++f)
+        dm = std::max(dm, std::abs(compensator::WrapSymmetric(
+                              sa[k].magnetization_deg[f] - sb[k].magnetization_deg[f], 360.0)));
+      lag = std::max(lag, std::abs(compensator::WrapSymmetric(sa[k].y_deg - x[k], 360.0)));
+    }
+    std::printf(
+        "[ measured ] %s solver: shared against own end cells: y within %.2e deg, film "
+        "angles within %.2e deg (largest |y - x| %.3f deg); grains %d against %d\n",
+        reference ? "reference" : "fast", dy, dm, lag, shared.grains(), own.grains());
+    EXPECT_LT(dy, 1e-9);
+    EXPECT_LT(dm, 1e-9);
+    EXPECT_GT(lag, 0.05);  // the film lags: the comparison is not between two idle films
+  }
+  // The strip frame's induced axis turns with each strip: its ends are not one set.
+  Scenario strip = s;
+  strip.easy_axis_frame = EasyAxisFrame::kStrip;
+  EXPECT_FALSE(EncoderModel(strip).shares_end_cells());
+}
+
+}  // namespace
+}  // namespace xmr::sim
