@@ -102,16 +102,61 @@ CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& swe
       if (!r.valid) throw std::invalid_argument(holdout->name + ": " + r.message);
       return r.hme;
     };
-    const double h_plain = hme_after(s.params);
-    const double h_pos = ps.success && ps.compensable ? hme_after(ps.params) : HUGE_VAL;
-    const bool keep = h_pos < h_plain;
-    if (keep) sp.params = ps.params;
+    // Both models at the sweep's L and at each near tie of its residual
+    // (CalibrationSummary::length_candidates): the held-out log chooses among them all.
+    struct Rated {
+      cmp::CalibrationSummary plain;
+      cmp::LaggingDomainParams position;
+      double h_plain, h_pos;
+      std::string position_failed;
+    };
+    std::vector<Rated> rated{{s, ps.params, hme_after(s.params),
+                              ps.success && ps.compensable ? hme_after(ps.params) : HUGE_VAL,
+                              ps.success ? "" : ps.message}};
+    if (s.compensable)
+      for (double l : s.length_candidates) {
+        cmp::CalibrationOptions at = o;
+        at.length = l;
+        const cmp::CalibrationSummary pl = cmp::Calibrate(x, y, at);
+        if (!pl.success || !pl.compensable) continue;
+        at = op;
+        at.length = l;
+        const cmp::CalibrationSummary pp = cmp::Calibrate(x, y, at);
+        rated.push_back({pl, pp.params, hme_after(pl.params),
+                         pp.success && pp.compensable ? hme_after(pp.params) : HUGE_VAL,
+                         pp.success ? "" : pp.message});
+      }
+    size_t best = 0;
+    bool keep = false;
+    double best_hme = HUGE_VAL;
+    json lengths = json::array();
+    for (size_t i = 0; i < rated.size(); ++i) {
+      if (rated[i].h_plain < best_hme) best = i, keep = false, best_hme = rated[i].h_plain;
+      if (rated[i].h_pos < best_hme) best = i, keep = true, best_hme = rated[i].h_pos;
+      json l = {{"length", rated[i].plain.length}, {"holdout_hme_plain", rated[i].h_plain}};
+      if (std::isfinite(rated[i].h_pos)) l["holdout_hme_position"] = rated[i].h_pos;
+      lengths.push_back(l);
+    }
+    const Rated& chosen = rated[best];
+    if (best > 0) {
+      s = chosen.plain;
+      s.length_detected = true;
+      sp.length = s.length;
+    }
+    sp.params = keep ? chosen.position : chosen.plain.params;
+    const double h_plain = chosen.h_plain, h_pos = chosen.h_pos;
     model_selection = {{"holdout", holdout->name},
                        {"holdout_hme_plain", h_plain},
                        {"chose", keep ? "position" : "plain"},
-                       {"modulation_order", c.modulation_order}};
+                       {"modulation_order", c.modulation_order},
+                       {"length", s.length},
+                       {"length_from", best > 0 ? "a near tie of the sweep's residual, chosen on "
+                                                  "the held-out log"
+                                                : "the sweep's least residual"},
+                       {"lengths", lengths}};
     if (std::isfinite(h_pos)) model_selection["holdout_hme_position"] = h_pos;
-    if (!ps.success) model_selection["position_failed"] = ps.message;
+    if (!chosen.position_failed.empty())
+      model_selection["position_failed"] = chosen.position_failed;
     out << "position model: held-out HME plain " << h_plain << ", position "
         << (std::isfinite(h_pos) ? std::to_string(h_pos) : std::string("(not fitted)"))
         << "; chose " << (keep ? "position" : "plain") << "\n";

@@ -87,6 +87,18 @@ json ReportJson(const Simulation& sim, const RunReport& r) {
         {"hme_position", r.selection_hme_position},
         {"chose", r.model_chosen},
         {"rated_on", "second half of the validation run (the first half chose the model)"}};
+    json lengths = json::array();
+    for (const auto& c : r.length_candidates) {
+      json l = {{"length", c.length}, {"hme_plain", c.hme_plain}};
+      if (std::isfinite(c.hme_position)) l["hme_position"] = c.hme_position;
+      lengths.push_back(l);
+    }
+    j["model_selection"]["lengths"] = lengths;
+    j["model_selection"]["length"] = r.calibration.length;
+    j["model_selection"]["length_from"] =
+        r.length_chosen_held_out
+            ? "a near tie of the sweep's residual, chosen on the first half of the validation run"
+            : "the sweep's least residual";
     if (r.model_chosen == "position") {
       j["params"]["w"] = r.final_params.w;
       j["params"]["modulation"] = r.final_params.modulation;

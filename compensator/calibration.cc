@@ -243,6 +243,7 @@ constexpr double kGoldenSectionTolerance = 1e-12;  // of l_max
 struct GridMinimum {
   double x, f;    // the minimizer and its value
   double grid_f;  // the best grid value (HUGE_VAL: f was nowhere finite on the grid)
+  std::vector<double> grid, value;  // every grid point and its value
 };
 template <class F>
 GridMinimum MinimizeOnGrid(F&& f, double lo_x, double hi_x, int points, double tol) {
@@ -269,10 +270,13 @@ GridMinimum MinimizeOnGrid(F&& f, double lo_x, double hi_x, int points, double t
       fd = f(d);
     }
   }
-  GridMinimum m{fc <= fd ? c : d, std::min({fc, fd, value[best]}), value[best]};
+  GridMinimum m{fc <= fd ? c : d, std::min({fc, fd, value[best]}), value[best], grid, value};
   if (value[best] < std::min(fc, fd)) m.x = grid[best];
   return m;
 }
+// At most this many near-tie L are offered to a held-out choice (CalibrationSummary), spread
+// evenly over them.
+constexpr size_t kLengthCandidates = 4;
 // The shortest L gives each of the N segments this many median sampling steps.
 constexpr double kSamplesPerSegmentAtShortestL = 3.0;
 // The model needs L below the period (a lag range of a whole period means no hysteresis).
@@ -574,6 +578,25 @@ bool FitWholeSweepModel(const std::vector<double>& xu, const std::vector<double>
                   n - 1);
     length = m.x;
     fit = fit_at(length);
+    // The near ties: grid L whose residual lies within the mean square's own scatter,
+    // sqrt(2 / n) of it, of the best, away from the chosen L. The residual cannot tell them
+    // apart (on a chip-frame strip film it stays within 0.7% over L = 120-260 deg, while the
+    // validation gain is 79-82% below 180 and 70% above 220), so a held-out log may choose.
+    if (fit.ok && fit.used > 0) {
+      const double bound = m.f * (1.0 + std::sqrt(2.0 / static_cast<double>(fit.used)));
+      const double spacing = (l_max - l_min) / (kWholeSweepGridPoints - 1);
+      std::vector<double> near;
+      // The grid's ends are where the admissible range cuts the search off (the longest L
+      // spans nearly the whole period, where issue 13 found the weights to be differences of
+      // noisy slopes), not fits of their own: not offered.
+      for (size_t g = 1; g + 1 < m.grid.size(); ++g)
+        if (m.value[g] <= bound && std::abs(m.grid[g] - length) > 1.5 * spacing)
+          near.push_back(m.grid[g]);
+      const size_t k = std::min(near.size(), kLengthCandidates);
+      for (size_t i = 0; i < k; ++i)
+        s.length_candidates.push_back(
+            near[k == 1 ? near.size() / 2 : i * (near.size() - 1) / (k - 1)]);
+    }
   }
   if (!fit.ok)
     return Fail(s, "the whole-sweep fit failed at L = " + Num(length) +

@@ -103,9 +103,13 @@ struct CalibrationSummary {
   size_t saturation_index = 0;                  // t2, first post-turn sample with travel >= L
   double length = 0.0;                          // L [input unit]
   bool length_detected = false;                 // L found automatically
-  double pre_turn_travel = 0.0;                 // reference travel before the turn [input unit]
-  double post_turn_travel = 0.0;                // model-input travel after the turn [input unit]
-  std::vector<double> slopes;                   // k_j, j = 1..N [1]
+  // With L found automatically (whole-sweep method): up to 4 other L, spread over those whose
+  // fit residual lies within its own statistical scatter (sqrt(2 / n) of the mean square) of
+  // the best; the sweep cannot tell them from the chosen L, a held-out log can (sim/pipeline).
+  std::vector<double> length_candidates;
+  double pre_turn_travel = 0.0;   // reference travel before the turn [input unit]
+  double post_turn_travel = 0.0;  // model-input travel after the turn [input unit]
+  std::vector<double> slopes;     // k_j, j = 1..N [1]
   std::vector<size_t> segment_samples;
   double fit_rms = 0.0;        // RMS residual of the piecewise fit incl. the plateau [unit]
   LaggingDomainParams params;  // phi, w, period

@@ -446,15 +446,45 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
     cmp::CalibrationOptions cp = co;
     cp.position_model = true;
     cp.modulation_order = s.modulation_order;
-    const cmp::CalibrationSummary pos =
-        cmp::Calibrate(sim->calibration.x_deg, sim->calibration.y_deg, cp);
-    r.selection_hme_plain = hme_first_half(params);
-    r.selection_hme_position =
-        pos.success && pos.compensable ? hme_first_half(pos.params) : HUGE_VAL;
-    if (r.selection_hme_position < r.selection_hme_plain) {
-      params = pos.params;
-      r.model_chosen = "position";
+    // Both models at the sweep's L and, when the sweep's residual cannot tell L apart, at each
+    // near tie (CalibrationSummary::length_candidates): the first half chooses among them all.
+    auto candidate = [&](const cmp::CalibrationSummary& plain, bool given_length) {
+      cmp::CalibrationOptions pl = cp;
+      if (given_length) pl.length = plain.length;
+      const cmp::CalibrationSummary pos =
+          cmp::Calibrate(sim->calibration.x_deg, sim->calibration.y_deg, pl);
+      LengthCandidate c{plain.length, plain, pos.params, hme_first_half(plain.params), HUGE_VAL};
+      if (pos.success && pos.compensable) c.hme_position = hme_first_half(pos.params);
+      return c;
+    };
+    r.length_candidates.push_back(candidate(r.calibration, false));
+    if (r.calibration.compensable)
+      for (double l : r.calibration.length_candidates) {
+        cmp::CalibrationOptions at = co;
+        at.length = l;
+        const cmp::CalibrationSummary plain =
+            cmp::Calibrate(sim->calibration.x_deg, sim->calibration.y_deg, at);
+        if (plain.success && plain.compensable)
+          r.length_candidates.push_back(candidate(plain, true));
+      }
+    size_t best = 0;
+    bool position = false;
+    double best_hme = HUGE_VAL;
+    for (size_t i = 0; i < r.length_candidates.size(); ++i) {
+      const LengthCandidate& c = r.length_candidates[i];
+      if (c.hme_plain < best_hme) best = i, position = false, best_hme = c.hme_plain;
+      if (c.hme_position < best_hme) best = i, position = true, best_hme = c.hme_position;
     }
+    const LengthCandidate& chosen = r.length_candidates[best];
+    if (best > 0) {
+      r.calibration = chosen.plain;
+      r.calibration.length_detected = true;
+      r.length_chosen_held_out = true;
+    }
+    params = position ? chosen.position_params : chosen.plain.params;
+    r.selection_hme_plain = chosen.hme_plain;
+    r.selection_hme_position = chosen.hme_position;
+    if (position) r.model_chosen = "position";
     report_from = half;
   }
   if (s.refine && r.calibration.compensable) {

@@ -124,6 +124,14 @@ struct ScheduleReport {
   compensator::ScheduledParams params;
 };
 
+// One L rated on held-out data (RunReport::length_candidates).
+struct LengthCandidate {
+  double length = 0;                                 // L [deg]
+  compensator::CalibrationSummary plain;             // the plain model's calibration at L
+  compensator::LaggingDomainParams position_params;  // the position model's at L
+  double hme_plain = 0, hme_position = 0;            // first half of the validation run [deg]
+};
+
 struct RunReport {
   compensator::CalibrationSummary calibration;
   compensator::CompensationMode mode = compensator::CompensationMode::kFeedOutput;
@@ -158,6 +166,12 @@ struct RunReport {
   std::string model_chosen = "plain";
   double selection_hme_plain = 0,
          selection_hme_position = 0;  // "refined" | "paper" | "none", picked on held-out data
+  // Also with compensator.model: position: every L rated, the sweep's own first and then its
+  // near ties (CalibrationSummary::length_candidates), each with both models' first-half HME
+  // (HUGE_VAL: the position model was not fitted). length_chosen_held_out: a near tie won, and
+  // `calibration` is its summary.
+  std::vector<LengthCandidate> length_candidates;
+  bool length_chosen_held_out = false;
   // Held-out verification (every run but refine and schedule ones, whose model has weight):
   // HME of the first half of the validation run without and with the chosen model. When the
   // model makes it worse, the identity is handed out (status "not_compensated", the

@@ -140,6 +140,20 @@ TEST_F(Cli, PositionModelIsKeptOnlyOnHeldOutEvidence) {
   const double position = j["model_selection"].value("holdout_hme_position", HUGE_VAL);
   EXPECT_EQ(chose == "position", position < plain) << plain << " vs " << position;
   EXPECT_EQ(j["model_selection"]["modulation_order"], 2);
+  // Every L rated is listed, the sweep's own first; the chosen one is the file's L and has the
+  // least held-out HME of them all.
+  const auto& lengths = j["model_selection"]["lengths"];
+  ASSERT_GE(lengths.size(), 1u);
+  double least = HUGE_VAL;
+  bool listed = false;
+  for (const auto& l : lengths) {
+    least = std::min(
+        {least, l["holdout_hme_plain"].get<double>(), l.value("holdout_hme_position", HUGE_VAL)});
+    listed = listed || l["length"].get<double>() == j["model_selection"]["length"].get<double>();
+  }
+  EXPECT_TRUE(listed);
+  EXPECT_EQ(std::min(plain, position), least);
+  EXPECT_EQ(j["model_selection"]["length"].get<double>(), j["length"].get<double>());
   // The order is settable (1..16) and recorded.
   const auto r4 = Run("calibrate " + P("cal.csv") + " --model position --modulation-order 4 " +
                       "--holdout " + P("val.csv") + " -o " + P("pm4.json"));

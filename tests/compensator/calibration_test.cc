@@ -509,3 +509,49 @@ TEST(PositionModel, HigherOrdersFollowAFourfoldRipple) {
 
 }  // namespace
 }  // namespace xmr::compensator
+
+namespace xmr::compensator {
+namespace {
+
+// The near ties of the L search (CalibrationSummary::length_candidates), offered to a held-out
+// choice: none where the sweep identifies L sharply (a loop far above the noise), several and
+// spread where the residual is nearly flat in L (a loop of the noise's size), each fitting the
+// sweep within the residual's own scatter of the chosen L.
+TEST(WholeSweepFit, OffersTheNearTiesOfItsLengthSearch) {
+  const std::vector<double> xu = sim::CalibrationSweep(360.0 * 7, 360.0 + 90.0, 360.0 * 7, 0.25);
+  CalibrationOptions o;
+  o.num_domains = 4;
+  o.min_self_check_gain = -1e9;  // rate every L; the guard is not what is tested
+  const auto [sx, sy] = KnownModelLog(testing::EquidistantTruth(4, 24.0, 360.0), xu, 3, 0.3);
+  const auto sharp = Calibrate(sx, sy, o);
+  ASSERT_TRUE(sharp.success) << sharp.message;
+  EXPECT_TRUE(sharp.length_candidates.empty()) << sharp.length_candidates.front();
+  LaggingDomainParams faint = testing::EquidistantTruth(4, 120.0, 360.0);
+  for (double& w : faint.w) w *= 0.0005;
+  const auto [fx, fy] = KnownModelLog(faint, xu, 4, 0.3);
+  const auto flat = Calibrate(fx, fy, o);
+  ASSERT_TRUE(flat.success) << flat.message;
+  std::printf(
+      "[ measured ] sharp L = %.2f with %zu near ties; faint loop (%.4f deg) L = %.2f, "
+      "rms %.5f; near ties:",
+      sharp.length, sharp.length_candidates.size(), faint.loop_width(), flat.length, flat.fit_rms);
+  ASSERT_GE(flat.length_candidates.size(), 2u);
+  EXPECT_LE(flat.length_candidates.size(), 4u);
+  double lo = HUGE_VAL, hi = 0;
+  for (double l : flat.length_candidates) {
+    CalibrationOptions at = o;
+    at.length = l;
+    const auto c = Calibrate(fx, fy, at);
+    ASSERT_TRUE(c.success) << l << ": " << c.message;
+    std::printf(" %.1f (rms %.5f)", l, c.fit_rms);
+    EXPECT_LE(c.fit_rms * c.fit_rms, flat.fit_rms * flat.fit_rms * 1.1) << l;
+    EXPECT_GT(std::abs(l - flat.length), 1.0) << l;
+    lo = std::min(lo, l);
+    hi = std::max(hi, l);
+  }
+  std::printf("\n");
+  EXPECT_GT(hi - lo, 60.0);
+}
+
+}  // namespace
+}  // namespace xmr::compensator
