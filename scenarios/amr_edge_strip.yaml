@@ -2,11 +2,15 @@
 # 20 um wide, 30 nm thick and 100 um long with semicircular ends, whose hysteresis comes from
 # the strips' own geometry instead of a free "hard fraction": the cells near an edge see a strong
 # local demagnetizing field, easy along the edge's tangent (the edge-domain quadrature,
-# docs/film.md). The sides' cells switch where the field crosses each strip's hard axis; the
-# position model (order 4) follows that ripple, kept only where it wins on held-out data.
-# HME rises monotonically with the distance over the whole working range (0.049 deg at 0.2 mm
-# to 1.7 deg at 2.6 mm) and every point beyond is flagged. Not yet the default: its plain gain
-# over 0.2-1.5 mm averages 56% (issue 13 promises 60% on the shipped sweep) and a run costs 1.1-1.5 s.
+# docs/film.md). The film's induced axis is the chip's (film.easy_axis_frame: chip): it was set
+# by one field across the wafer, so each of the four strip directions meets it at its own angle
+# (the second-harmonic error of Guo, Deng and Wang 2017), and the four strips share one set of
+# end cells. The position model (order 4) follows the ripple that leaves over the period, kept
+# only where it wins on held-out data, as are the near ties of L.
+# HME rises monotonically with the distance over the whole working range (0.050 deg at 0.2 mm
+# to 3.1 deg at 2.75 mm) and every point beyond is flagged. Not yet the default: a run costs
+# 0.6 s (amr_default's budget is 0.5 s), and the gain does not converge between quadratures at
+# every distance (docs/film.md).
 name: amr_edge_strip
 sensor: amr
 scale:
@@ -21,6 +25,7 @@ film:
   width_um: 20
   thickness_nm: 30
   length_um: 100
+  easy_axis_frame: chip
 compensator:
   domains: 4
   model: position

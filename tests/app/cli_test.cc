@@ -641,16 +641,16 @@ TEST_F(SimCli, TmrHysteresisRisesWithDistanceAndIsFlaggedBeyondTheWorkingRange) 
   EXPECT_GE(ExpectHmeRisesUntilTheWorkingRangeEnds(P("tmr_d/sweep.csv"), 8), 5.0);
 }
 
-// AMR with realistic strips (amr_edge_strip: 20 um x 30 nm x 100 um, rounded ends). Measured:
-// 0.049 deg at 0.2 mm to 1.7 deg at 2.6 mm, flagged from 2.8 mm (3.0 mm on this grid). The AMR
-// default's hard-fraction film does not rise monotonically (docs/film.md), and 5 deg before
-// the flag is not reached either.
+// AMR with realistic strips (amr_edge_strip: 20 um x 30 nm x 100 um, rounded ends, one chip
+// easy axis). Measured on this grid: 0.050 deg at 0.2 mm to 1.80 deg at 2.6 mm, flagged at
+// 3.0 mm (in range up to 2.75 mm, 3.1 deg). The AMR default's hard-fraction film does not rise
+// monotonically (docs/film.md), and 5 deg before the flag is not reached either.
 TEST_F(SimCli, AmrEdgeStripHysteresisRisesWithDistanceAndIsFlaggedBeyondTheWorkingRange) {
   auto r = Run("sweep " + std::string(XMR_SOURCE_DIR) +
                "/scenarios/amr_edge_strip.yaml --set scale.distance_mm=0.2:3.0:8 -j 2 -o " +
                P("edge_d"));
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_GT(ExpectHmeRisesUntilTheWorkingRangeEnds(P("edge_d/sweep.csv"), 6), 1.0);
+  EXPECT_GT(ExpectHmeRisesUntilTheWorkingRangeEnds(P("edge_d/sweep.csv"), 6), 1.5);
 }
 
 // An HDF5 log whose optional datasets are shorter than x (a colleague's export) was read past
