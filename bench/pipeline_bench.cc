@@ -1,15 +1,17 @@
 // End to end (simulate, calibrate, compensate, HME) on one core, in seconds and samples per
 // second: amr_default (the built-in default), tmr_default, rotating_amr (the largest shipped
 // run in grain-steps, with amr_default) and amr_edge_strip (the edge-domain film that is not the
-// default yet, its cost the reason); the simulation alone with 1 and 2 grain threads; the
-// ratio of the reference solver's end to end to the fast one, timed back to back in the same
-// run; and the sweep's scaling from 1 to 2 threads on the same 4-point grid.
+// default yet, its cost one reason); the simulation alone with 1 and 2 grain threads; the
+// ratios of the reference solver's end to end to the fast one and of amr_edge_strip's strips
+// each solving their own end cells to sharing them, timed back to back in the same run; and
+// the sweep's scaling from 1 to 2 threads on the same 4-point grid.
 #include <benchmark/benchmark.h>
 
 #include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <utility>
 
 #include "app/commands.h"
 #include "io/scenario_yaml.h"
@@ -63,24 +65,42 @@ void BM_SimulateOnly(benchmark::State& state) {  // amr_default; range(0): grain
   SampleRate(state, samples);
 }
 
-void BM_ReferenceOverFast(benchmark::State& state) {  // amr_default end to end, one core
-  const Scenario s = DefaultScenario();
-  SimulateOptions ref;
-  ref.encoder.reference_solver = true;
+// End to end with `baseline` and then the default options, back to back in every iteration (a
+// ratio robust to the drift of a shared machine); the iteration's time is the default's.
+// Returns the baseline's total time over the default's, and the baseline's mean [s].
+std::pair<double, double> BaselineOverDefault(benchmark::State& state, const Scenario& s,
+                                              const SimulateOptions& baseline) {
   using Clock = std::chrono::steady_clock;
-  double t_ref = 0, t_fast = 0;
+  double t_base = 0, t_default = 0;
   for (auto _ : state) {
     const auto t0 = Clock::now();
-    RunOnce(s, ref);
+    RunOnce(s, baseline);
     const auto t1 = Clock::now();
     RunOnce(s, {});
     const auto t2 = Clock::now();
-    t_ref += std::chrono::duration<double>(t1 - t0).count();
-    t_fast += std::chrono::duration<double>(t2 - t1).count();
+    t_base += std::chrono::duration<double>(t1 - t0).count();
+    t_default += std::chrono::duration<double>(t2 - t1).count();
     state.SetIterationTime(std::chrono::duration<double>(t2 - t1).count());
   }
-  state.counters["reference_s"] = t_ref / static_cast<double>(state.iterations());
-  state.counters["reference_over_fast"] = t_ref / t_fast;
+  return {t_base / t_default, t_base / static_cast<double>(state.iterations())};
+}
+
+void BM_ReferenceOverFast(benchmark::State& state) {  // amr_default end to end, one core
+  SimulateOptions ref;
+  ref.encoder.reference_solver = true;
+  const auto [ratio, t_ref] = BaselineOverDefault(state, DefaultScenario(), ref);
+  state.counters["reference_s"] = t_ref;
+  state.counters["reference_over_fast"] = ratio;
+}
+
+// amr_edge_strip end to end, one core: each strip solving its own end cells against the four
+// sharing one set (the same film; sim/encoder.h).
+void BM_OwnOverSharedEndCells(benchmark::State& state) {
+  SimulateOptions own;
+  own.share_end_cells = false;
+  const auto [ratio, t_own] = BaselineOverDefault(state, Shipped(3), own);
+  state.counters["own_s"] = t_own;
+  state.counters["own_over_shared"] = ratio;
 }
 
 void BM_Sweep(benchmark::State& state) {
@@ -171,6 +191,7 @@ BENCHMARK(BM_SimulateOnly)
     ->Iterations(3)
     ->UseRealTime();
 BENCHMARK(BM_ReferenceOverFast)->Unit(benchmark::kMillisecond)->Iterations(2)->UseManualTime();
+BENCHMARK(BM_OwnOverSharedEndCells)->Unit(benchmark::kMillisecond)->Iterations(3)->UseManualTime();
 BENCHMARK(BM_Sweep)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->Iterations(2)->UseRealTime();
 
 }  // namespace

@@ -181,7 +181,7 @@ std::vector<std::string> FilmDescriptions(const Scenario& s) {
 void Simulate(const Scenario& s, SampleSink& sink, const SimulateOptions& o) {
   CheckWork(s, o.max_samples, o.max_grain_steps);  // refused before any work
   const MotionSamples motion = MotionOf(s, o.max_samples);
-  const EncoderModel model(s);
+  const EncoderModel model(s, o.share_end_cells);
   const size_t n = motion.x_el_deg.size(), ncal = motion.calibration;
   if (n == 0) throw std::invalid_argument("scenario '" + s.name + "': the motion has no samples");
   EncoderState state(model, motion.x_el_deg[0], motion.time_s[0], o.encoder);

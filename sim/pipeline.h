@@ -77,7 +77,10 @@ double EstimateGrainSteps(const Scenario& scenario);
 void CheckWork(const Scenario& scenario, double max_samples, double max_grain_steps);
 
 struct SimulateOptions {
-  EncoderOptions encoder;                   // threads and kernels: the same bits for any choice
+  EncoderOptions encoder;  // threads and kernels: the same bits for any choice
+  // EncoderModel's: chip-frame strips solve their shared end cells once (false: each its own
+  // copy, the same film; a benchmark's baseline).
+  bool share_end_cells = true;
   double max_samples = kDefaultMaxSamples;  // refused beyond (std::invalid_argument)
   double max_grain_steps = kDefaultMaxGrainSteps;
   size_t chunk = 4096;  // validation samples per Append
