@@ -5,6 +5,8 @@
 
 #include <cmath>
 #include <complex>
+#include <set>
+#include <tuple>
 
 #include "common/constants.h"
 #include "scale/cuboid_scale.h"
@@ -605,6 +607,64 @@ TEST(StonerWohlfarth, EdgeQuadratureOutlineSharesAndTangentsFollowTheGeometry) {
   EXPECT_THROW(SwFilm{o}, std::invalid_argument);
   o.ends = StripEnds::kIgnored;
   EXPECT_NO_THROW(SwFilm{o});
+}
+
+// FilmOptions::edge_part splits a strip's cells into its sides' and its ends' (the encoder's
+// shared end cells): the two parts are the whole film's grains, weights not renormalized. And
+// ends_tangent_offset_rad turns every end cell's tangent by the offset: a strip along 45 deg
+// with offset -45 deg, seen from the chip, has the end cells of a strip along x.
+TEST(StonerWohlfarth, EdgePartsPartitionTheStripAndTheTangentOffsetTurnsTheEnds) {
+  FilmOptions o;
+  o.ensemble = Ensemble::kEdgeQuadrature;
+  o.ends = StripEnds::kRounded;
+  o.edge_nodes = 24;
+  o.end_nodes = 8;
+  o.window_lo_A_per_m = 1.5e-3 / kMu0;
+  o.window_hi_A_per_m = 5e-3 / kMu0;
+  const SwFilm all(o);
+  o.edge_part = EdgePart::kSides;
+  const SwFilm sides(o);
+  o.edge_part = EdgePart::kEnds;
+  const SwFilm ends(o);
+  ASSERT_EQ(sides.size() + ends.size(), all.size());
+  EXPECT_EQ(ends.size(), 24 * 8);
+  double w_sides = 0, w_ends = 0, w_all = 0;
+  for (const auto& g : sides.grains()) w_sides += g.weight;
+  for (const auto& g : ends.grains()) w_ends += g.weight;
+  for (const auto& g : all.grains()) w_all += g.weight;
+  EXPECT_NEAR(w_all, 1.0, 1e-12);
+  EXPECT_NEAR(w_sides + w_ends, w_all, 1e-12);
+  EXPECT_GT(w_ends, 0.1);  // the stadium's half discs: pi w / (4 (l - w) + pi w) = 16%
+  // Every cell of the whole film is in one of the parts, with the same parameters.
+  std::multiset<std::tuple<double, double, double, double>> parts, whole;
+  for (const SwFilm* f : {&sides, &ends})
+    for (const auto& g : f->grains())
+      parts.insert({g.hk_A_per_m, g.easy_axis_rad, g.weight, g.shape_A_per_m});
+  for (const auto& g : all.grains())
+    whole.insert({g.hk_A_per_m, g.easy_axis_rad, g.weight, g.shape_A_per_m});
+  EXPECT_EQ(parts, whole);
+  // A strip turned by a = 45 deg (its intrinsic axis turned back by a, as the chip frame does,
+  // and its tangents offset by -a): each end cell's total anisotropy, turned by a into the chip
+  // frame and less the film's own H_s along the strip, is that of the strip along x.
+  const double a = kPi / 4;
+  FilmOptions turned = o;
+  turned.easy_axis_mean_deg = -45;
+  turned.ends_tangent_offset_rad = -a;
+  const SwFilm t(turned);
+  ASSERT_EQ(t.size(), ends.size());
+  const double hs = ends.shape_field_A_per_m();
+  for (int i = 0; i < t.size(); ++i) {
+    // Uniaxial terms add as H e^{2 i axis}; the solver adds hs along the strip to each.
+    const auto& g0 = ends.grains()[static_cast<size_t>(i)];
+    const auto& g1 = t.grains()[static_cast<size_t>(i)];
+    const std::complex<double> chip0 = std::polar(g0.hk_A_per_m, 2 * g0.easy_axis_rad) + hs;
+    const std::complex<double> chip1 =
+        (std::polar(g1.hk_A_per_m, 2 * g1.easy_axis_rad) + hs) * std::polar(1.0, 2 * a);
+    EXPECT_LT(std::abs(chip1 - chip0), 1e-9 * std::abs(chip0)) << i;
+  }
+  // The ends of a strip whose ends are ignored: refused, not an empty film.
+  o.ends = StripEnds::kIgnored;
+  EXPECT_THROW(SwFilm{o}, std::invalid_argument);
 }
 
 // film.hard_window: three-quarters of the hard grains are equal-probability strata of the
