@@ -7,10 +7,13 @@
 # (the second-harmonic error of Guo, Deng and Wang 2017), and the four strips share one set of
 # end cells. The position model (order 4) follows the ripple that leaves over the period, kept
 # only where it wins on held-out data, as are the near ties of L.
-# HME rises monotonically with the distance over the whole working range (0.050 deg at 0.2 mm
-# to 3.1 deg at 2.75 mm) and every point beyond is flagged. Not yet the default: a run costs
-# 0.6 s (amr_default's budget is 0.5 s), and the gain does not converge between quadratures at
-# every distance (docs/film.md).
+# The quadrature: 80 edge nodes x (2 H_K x 2 axis strata) on the sides, 80 x 16 tangents on
+# the shared ends (2,560 grains): doubling any of the four counts moves HME by under 2.3% at
+# every distance of 0.2-2.6 mm (docs/film.md), in 0.48 s a run.
+# HME rises monotonically with the distance over the whole working range (0.048 deg at 0.2 mm
+# to 3.0 deg at 2.75 mm) and every point beyond is flagged. Not yet the default: the gain does
+# not converge between quadratures at every distance (the held-out choice among near ties
+# flips), and 5 deg inside the working range is not reached (docs/film.md).
 name: amr_edge_strip
 sensor: amr
 scale:
@@ -26,6 +29,9 @@ film:
   thickness_nm: 30
   length_um: 100
   easy_axis_frame: chip
+  edge_nodes: 80
+  hk_nodes: 2
+  axis_nodes: 2
 compensator:
   domains: 4
   model: position

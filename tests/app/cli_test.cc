@@ -642,8 +642,8 @@ TEST_F(SimCli, TmrHysteresisRisesWithDistanceAndIsFlaggedBeyondTheWorkingRange) 
 }
 
 // AMR with realistic strips (amr_edge_strip: 20 um x 30 nm x 100 um, rounded ends, one chip
-// easy axis). Measured on this grid: 0.050 deg at 0.2 mm to 1.80 deg at 2.6 mm, flagged at
-// 3.0 mm (in range up to 2.75 mm, 3.1 deg). The AMR default's hard-fraction film does not rise
+// easy axis). Measured on this grid: 0.048 deg at 0.2 mm to 1.77 deg at 2.6 mm, flagged at
+// 3.0 mm (in range up to 2.75 mm, 3.0 deg). The AMR default's hard-fraction film does not rise
 // monotonically (docs/film.md), and 5 deg before the flag is not reached either.
 TEST_F(SimCli, AmrEdgeStripHysteresisRisesWithDistanceAndIsFlaggedBeyondTheWorkingRange) {
   auto r = Run("sweep " + std::string(XMR_SOURCE_DIR) +

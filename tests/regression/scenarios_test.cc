@@ -255,6 +255,39 @@ TEST(Physics, TmrDiscFilmConvergesWhenItsNodesAreDoubled) {
   }
 }
 
+// The realistic AMR strips (amr_edge_strip: chip-frame easy axis, rounded ends shared by the
+// four strips): doubling any of the quadrature's four counts moves HME by under 3% from the
+// noise floor (0.8 mm) to the amplitude's cliff (2.6 mm, where HME doubles every 0.2 mm).
+// Measured over 0.2-2.6 mm (14 distances): 2.2% (edge nodes), 2.3% (H_K strata), 1.9% (axis
+// strata), 2.1% (tangents). The gain is printed, not asserted: the held-out choice among L's
+// near ties flips between quadratures by up to 12 points (docs/compensator.md).
+TEST(Physics, EdgeStripHmeConvergesWhenItsQuadratureIsDoubled) {
+  const Scenario base =
+      LoadScenario(std::string(XMR_SOURCE_DIR) + "/scenarios/amr_edge_strip.yaml");
+  ASSERT_EQ(base.easy_axis_frame, EasyAxisFrame::kChip);
+  auto run = [&](double d, const char* key, int n) {
+    Scenario s = base;
+    SetScenarioValue(&s, "scale.distance_mm", d);
+    if (key != nullptr) SetScenarioValue(&s, key, n);
+    Simulation sim = Simulate(s);
+    return CalibrateAndCompensate(&sim);
+  };
+  const std::pair<const char*, int> doubled[] = {{"film.edge_nodes", 2 * base.film.edge_nodes},
+                                                 {"film.hk_nodes", 2 * base.film.hk_nodes},
+                                                 {"film.axis_nodes", 2 * base.film.axis_nodes},
+                                                 {"film.end_nodes", 2 * base.film.end_nodes}};
+  for (const double d : {0.8, 1.6, 2.6}) {
+    const RunReport r = run(d, nullptr, 0);
+    ASSERT_EQ(r.status, "ok") << d << " mm";
+    for (const auto& [key, n] : doubled) {
+      const RunReport f = run(d, key, n);
+      std::printf("[ measured ] %.1f mm, %s doubled: HME %.5f -> %.5f deg, gain %.1f -> %.1f %%\n",
+                  d, key, r.before.hme, f.before.hme, 100 * r.gain, 100 * f.gain);
+      EXPECT_NEAR(r.before.hme, f.before.hme, 0.03 * f.before.hme) << d << " mm, " << key;
+    }
+  }
+}
+
 // Issue 13's promise on the project's headline study: over amr_distance_sweep from 0.2 to 1.5 mm
 // (14 distances) the compensator never makes the error worse (a point it cannot help is
 // not_compensated, gain 0), the plain model gains 60% or more on average, and with the position
