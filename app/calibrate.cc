@@ -138,9 +138,11 @@ CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& swe
       lengths.push_back(l);
     }
     const Rated& chosen = rated[best];
-    if (best > 0) {
+    if (best > 0) {  // the near tie's summary, which still records the sweep's near ties
+      std::vector<double> ties = s.length_candidates;
       s = chosen.plain;
       s.length_detected = true;
+      s.length_candidates = std::move(ties);
       sp.length = s.length;
     }
     sp.params = keep ? chosen.position : chosen.plain.params;

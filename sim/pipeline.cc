@@ -476,9 +476,11 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
       if (c.hme_position < best_hme) best = i, position = true, best_hme = c.hme_position;
     }
     const LengthCandidate& chosen = r.length_candidates[best];
-    if (best > 0) {
+    if (best > 0) {  // the near tie's summary, which still records the sweep's near ties
+      std::vector<double> ties = r.calibration.length_candidates;
       r.calibration = chosen.plain;
       r.calibration.length_detected = true;
+      r.calibration.length_candidates = std::move(ties);
       r.length_chosen_held_out = true;
     }
     params = position ? chosen.position_params : chosen.plain.params;
