@@ -502,21 +502,10 @@ FilmMoments QuasiStaticSolver::BlockMoments(size_t b) const {
   return m;
 }
 
-namespace {
-void Accumulate(FilmMoments& to, const FilmMoments& b) {
-  to.mx += b.mx;
-  to.my += b.my;
-  to.mz += b.mz;
-  to.mxx += b.mxx;
-  to.mxy += b.mxy;
-  to.myy += b.myy;
-}
-}  // namespace
-
 FilmMoments QuasiStaticSolver::Moments() const {
   FilmMoments m;
   const size_t blocks = (g_.n + kMomentBlock - 1) / kMomentBlock;
-  for (size_t b = 0; b < blocks; ++b) Accumulate(m, BlockMoments(b));
+  for (size_t b = 0; b < blocks; ++b) m += BlockMoments(b);
   return m;
 }
 
@@ -621,7 +610,7 @@ int QuasiStaticSolver::Run(const Eigen::Vector2d* h, size_t n, FilmMoments* out,
   int total = 0;
   for (size_t k = 0; k < n; ++k) {
     out[k] = FilmMoments{};
-    for (size_t b = 0; b < blocks; ++b) Accumulate(out[k], partial[b * n + k]);
+    for (size_t b = 0; b < blocks; ++b) out[k] += partial[b * n + k];
   }
   for (int jb : jumps) total += jb;
   return total;

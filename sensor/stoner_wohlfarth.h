@@ -182,6 +182,16 @@ double FollowMinimum(const SwFilm& film, int i, double theta0, const Eigen::Vect
 // grains in index order and then over the blocks in order, whatever the threads.
 struct FilmMoments {
   double mx = 0, my = 0, mz = 0, mxx = 0, mxy = 0, myy = 0;
+  // Adds a block's or a part's moments (the same frame; weights are not renormalized).
+  FilmMoments& operator+=(const FilmMoments& b) {
+    mx += b.mx;
+    my += b.my;
+    mz += b.mz;
+    mxx += b.mxx;
+    mxy += b.mxy;
+    myy += b.myy;
+    return *this;
+  }
 };
 constexpr size_t kMomentBlock = 64;
 

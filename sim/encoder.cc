@@ -139,16 +139,6 @@ sensor::FilmMoments RefMoments(const sensor::ReferenceQuasiStaticSolver& r,
   return sensor::MomentsOf(f);
 }
 
-// A part's moments added to a film's (the same frame).
-void Accumulate(sensor::FilmMoments& to, const sensor::FilmMoments& part) {
-  to.mx += part.mx;
-  to.my += part.my;
-  to.mz += part.mz;
-  to.mxx += part.mxx;
-  to.mxy += part.mxy;
-  to.myy += part.myy;
-}
-
 // Samples per chunk of StepMany: bounds the scratch memory.
 constexpr size_t kChunk = 1024;
 
@@ -430,7 +420,7 @@ void EncoderState::Impl::Chunk(const double* x, const double* t, size_t n, Encod
       if (sa != 0.0)
         for (auto& mg : moments[g]) mg = OutOfFilm(mg, ca, sa);
       if (m.shared_ends)
-        for (size_t k = 0; k < n; ++k) Accumulate(moments[g][k], ends_moments[k]);
+        for (size_t k = 0; k < n; ++k) moments[g][k] += ends_moments[k];
       continue;
     }
     for (size_t k = 0; k < n; ++k) {
