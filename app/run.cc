@@ -86,7 +86,9 @@ json ReportJson(const Simulation& sim, const RunReport& r) {
         {"hme_plain", r.selection_hme_plain},
         {"hme_position", r.selection_hme_position},
         {"chose", r.model_chosen},
-        {"rated_on", "second half of the validation run (the first half chose the model)"}};
+        {"rated_on", "second half of the validation run (the first half chose the model)"},
+        {"chosen_by",
+         "the mean HME of the first half's two quarters (hme_plain, hme_position, lengths)"}};
     json lengths = json::array();
     for (const auto& c : r.length_candidates) {
       json l = {{"length", c.length}, {"hme_plain", c.hme_plain}};

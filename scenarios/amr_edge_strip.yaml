@@ -11,9 +11,9 @@
 # the shared ends (2,560 grains): doubling any of the four counts moves HME by under 2.3% at
 # every distance of 0.2-2.6 mm (docs/film.md), in 0.48 s a run.
 # HME rises monotonically with the distance over the whole working range (0.048 deg at 0.2 mm
-# to 3.0 deg at 2.75 mm) and every point beyond is flagged. Not yet the default: the gain does
-# not converge between quadratures at every distance (the held-out choice among near ties
-# flips), and 5 deg inside the working range is not reached (docs/film.md).
+# to 3.0 deg at 2.75 mm) and every point beyond is flagged. Not yet the default: the gain moves
+# by up to 4.3 points between quadratures (the held-out choice among models), and 5 deg inside
+# the working range is not reached (docs/film.md).
 name: amr_edge_strip
 sensor: amr
 scale:

@@ -438,6 +438,27 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
     const std::vector<double> ysel(yc.begin() + ncal, yc.begin() + ncal + half);
     return cmp::ComputeHme(xsel, ysel, cmp::HmeOptions{}).hme;
   };
+  // The statistic that chooses among models: the mean HME of the first half's two quarters.
+  // HME is a maximum over passes and grows with the motion rated (0.130 deg over a half against
+  // 0.077 over each of its quarters), so one extreme pair of passes decides a half's ranking;
+  // the quarters' mean halves its weight. Rated on the second half, it chose better than the
+  // whole half in 141 cases of three scenario families (docs/compensator.md). Where a quarter
+  // is not visited both ways, the whole half chooses.
+  const size_t quarter = half / 2;
+  auto quarter_hme = [&](const std::vector<double>& y, size_t a, size_t b) {
+    const std::vector<double> xq(sim->validation.x_deg.begin() + a,
+                                 sim->validation.x_deg.begin() + b);
+    const std::vector<double> yq(y.begin() + ncal + a, y.begin() + ncal + b);
+    return cmp::ComputeHme(xq, yq, cmp::HmeOptions{});
+  };
+  const bool by_quarters =
+      quarter > 0 && quarter_hme(yall, 0, quarter).valid && quarter_hme(yall, quarter, half).valid;
+  auto selection_hme = [&](const cmp::LaggingDomainParams& p) {
+    if (!by_quarters) return hme_first_half(p);
+    std::vector<double> yc(yall.size());
+    cmp::CompensateLog(p, r.mode, yall, yc, {});
+    return 0.5 * (quarter_hme(yc, 0, quarter).hme + quarter_hme(yc, quarter, half).hme);
+  };
   if (s.model == "position") {
     if (s.refine)
       throw std::invalid_argument("scenario '" + s.name +
@@ -453,8 +474,8 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
       if (given_length) pl.length = plain.length;
       const cmp::CalibrationSummary pos =
           cmp::Calibrate(sim->calibration.x_deg, sim->calibration.y_deg, pl);
-      LengthCandidate c{plain.length, plain, pos.params, hme_first_half(plain.params), HUGE_VAL};
-      if (pos.success && pos.compensable) c.hme_position = hme_first_half(pos.params);
+      LengthCandidate c{plain.length, plain, pos.params, selection_hme(plain.params), HUGE_VAL};
+      if (pos.success && pos.compensable) c.hme_position = selection_hme(pos.params);
       return c;
     };
     r.length_candidates.push_back(candidate(r.calibration, false));

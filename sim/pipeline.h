@@ -132,7 +132,7 @@ struct LengthCandidate {
   double length = 0;                                 // L [deg]
   compensator::CalibrationSummary plain;             // the plain model's calibration at L
   compensator::LaggingDomainParams position_params;  // the position model's at L
-  double hme_plain = 0, hme_position = 0;            // first half of the validation run [deg]
+  double hme_plain = 0, hme_position = 0;  // selection HME, first half of the validation [deg]
 };
 
 struct RunReport {
@@ -165,12 +165,13 @@ struct RunReport {
   std::string refinement;
   std::string refinement_choice;
   // With compensator.model: position: the model kept ("plain" or "position") and both
-  // candidates' HME on the first half of the validation run, which chose.
+  // candidates' selection HME on the first half of the validation run, which chose (the mean
+  // HME of its two quarters; the whole half's where a quarter is not visited both ways).
   std::string model_chosen = "plain";
   double selection_hme_plain = 0,
          selection_hme_position = 0;  // "refined" | "paper" | "none", picked on held-out data
   // Also with compensator.model: position: every L rated, the sweep's own first and then its
-  // near ties (CalibrationSummary::length_candidates), each with both models' first-half HME
+  // near ties (CalibrationSummary::length_candidates), each with both models' selection HME
   // (HUGE_VAL: the position model was not fitted). length_chosen_held_out: a near tie won, and
   // `calibration` is its summary.
   std::vector<LengthCandidate> length_candidates;

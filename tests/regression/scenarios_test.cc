@@ -259,8 +259,9 @@ TEST(Physics, TmrDiscFilmConvergesWhenItsNodesAreDoubled) {
 // four strips): doubling any of the quadrature's four counts moves HME by under 3% from the
 // noise floor (0.8 mm) to the amplitude's cliff (2.6 mm, where HME doubles every 0.2 mm).
 // Measured over 0.2-2.6 mm (14 distances): 2.2% (edge nodes), 2.3% (H_K strata), 1.9% (axis
-// strata), 2.1% (tangents). The gain is printed, not asserted: the held-out choice among L's
-// near ties flips between quadratures by up to 12 points (docs/compensator.md).
+// strata), 2.1% (tangents). The gain is printed, not asserted: the held-out choice among models
+// and L's near ties still moves it by up to 4.3 points between quadratures
+// (docs/compensator.md).
 TEST(Physics, EdgeStripHmeConvergesWhenItsQuadratureIsDoubled) {
   const Scenario base =
       LoadScenario(std::string(XMR_SOURCE_DIR) + "/scenarios/amr_edge_strip.yaml");
