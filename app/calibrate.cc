@@ -6,6 +6,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <span>
 #include <sstream>
 #include <stdexcept>
 
@@ -95,9 +96,20 @@ CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& swe
     cmp::HmeOptions ho;
     ho.period = period;
     CheckHoldout(holdout->name, hx, hy, ho);
+    // The choosing statistic, as `run`'s (sim/pipeline.cc): the mean HME of the held-out log's
+    // two halves, which weighs one extreme pair of passes half as much as the whole log's HME
+    // does; the whole log's where a half is not visited both ways.
+    const size_t mid = hx.size() / 2;
+    auto part_hme = [&](const std::vector<double>& y, size_t a, size_t b) {
+      return cmp::ComputeHme(std::span<const double>(hx).subspan(a, b - a),
+                             std::span<const double>(y).subspan(a, b - a), ho);
+    };
+    const bool by_halves =
+        mid > 0 && part_hme(hy, 0, mid).valid && part_hme(hy, mid, hx.size()).valid;
     auto hme_after = [&](const cmp::LaggingDomainParams& p) {
       std::vector<double> yc(hy.size());
       cmp::CompensateLog(p, sp.mode, hy, yc, {});
+      if (by_halves) return 0.5 * (part_hme(yc, 0, mid).hme + part_hme(yc, mid, hx.size()).hme);
       const auto r = cmp::ComputeHme(hx, yc, ho);
       if (!r.valid) throw std::invalid_argument(holdout->name + ": " + r.message);
       return r.hme;
@@ -155,7 +167,9 @@ CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& swe
                        {"length_from", best > 0 ? "a near tie of the sweep's residual, chosen on "
                                                   "the held-out log"
                                                 : "the sweep's least residual"},
-                       {"lengths", lengths}};
+                       {"lengths", lengths},
+                       {"chosen_by", by_halves ? "the mean HME of the held-out log's two halves"
+                                               : "the held-out log's HME"}};
     if (std::isfinite(h_pos)) model_selection["holdout_hme_position"] = h_pos;
     if (!chosen.position_failed.empty())
       model_selection["position_failed"] = chosen.position_failed;

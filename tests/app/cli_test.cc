@@ -154,6 +154,8 @@ TEST_F(Cli, PositionModelIsKeptOnlyOnHeldOutEvidence) {
   EXPECT_TRUE(listed);
   EXPECT_EQ(std::min(plain, position), least);
   EXPECT_EQ(j["model_selection"]["length"].get<double>(), j["length"].get<double>());
+  // The fixture's held-out log runs both ways in each half: its halves' mean HME chose.
+  EXPECT_EQ(j["model_selection"]["chosen_by"], "the mean HME of the held-out log's two halves");
   // The order is settable (1..16) and recorded.
   const auto r4 = Run("calibrate " + P("cal.csv") + " --model position --modulation-order 4 " +
                       "--holdout " + P("val.csv") + " -o " + P("pm4.json"));
