@@ -178,7 +178,7 @@ int main(int argc, char** argv) {
   h->add_option("log", hme.input, "log CSV")->required();
   h->add_option("--column", hme.column,
                 "output column to rate (default: y, and y_comp when present)");
-  h->add_option("--grid-step", hme.grid_step, "common grid step in --unit (default: median step)")
+  h->add_option("--grid-step", hme.grid_step, "compare on a regular grid of this step in --unit (default: at every sample position, exact)")
       ->check(Finite(0, 1e12));
   h->add_option("--period-length-mm", hme.format.period_length_mm,
                 "length of one period [mm], to report um")

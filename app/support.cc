@@ -115,7 +115,8 @@ json HmeJson(const cmp::HmeResult& r) {
          {"hme_position", r.hme_position},
          {"up_passes", r.up_passes},
          {"down_passes", r.down_passes},
-         {"compared_points", r.compared_points}};
+         {"compared_points", r.compared_points},
+         {"positions_thinned", r.thinned}};
   if (r.hme_um > 0) {
     j["hme_um"] = r.hme_um;
     j["mean_reversal_um"] = r.mean_reversal_um;

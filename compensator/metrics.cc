@@ -12,30 +12,110 @@
 namespace xmr::compensator {
 namespace {
 
+// One monotonic pass: samples [start, end] of the unwrapped reference, moving in direction dir.
+struct Pass {
+  size_t start = 0, end = 0;
+  int dir = 1;
+  double lo = 0, hi = 0;  // the positions it covers
+};
+
+// Splits the log into monotonic passes. Zero reference steps continue the current pass; a log
+// that starts at rest joins its first moving pass.
+std::vector<Pass> SplitPasses(std::span<const double> xu) {
+  std::vector<Pass> passes;
+  const size_t n = xu.size();
+  size_t start = 0;
+  while (start + 1 < n) {
+    size_t k = start + 1;
+    while (k < n && xu[k] == xu[start]) ++k;
+    if (k >= n) break;
+    const int dir = xu[k] > xu[start] ? 1 : -1;
+    size_t end = k;
+    while (end + 1 < n && (xu[end + 1] - xu[end]) * dir >= 0) ++end;
+    passes.push_back({start, end, dir, std::min(xu[start], xu[end]), std::max(xu[start], xu[end])});
+    start = end;
+  }
+  return passes;
+}
+
+// The positions at which the passes are compared, and each pass's interpolated error there.
 struct GridStats {
-  double origin = 0, step = 1;
+  std::vector<double> pos;  // ascending
   std::vector<double> up_max, up_min, up_sum, dn_max, dn_min, dn_sum;
   std::vector<unsigned> up_n, dn_n;
   size_t up_passes = 0, down_passes = 0;
+  bool thinned = false;
 };
 
-// Splits the log into monotonic passes and accumulates each pass's interpolated error per grid
-// point. Zero reference steps continue the current pass.
-std::string Accumulate(std::span<const double> xu, std::span<const double> e, double step,
-                       size_t max_points, GridStats* g) {
+// Interpolations the comparison makes: each pass at every position inside its range.
+double Work(const std::vector<Pass>& passes, const std::vector<double>& pos) {
+  double w = 0;
+  for (const auto& p : passes) {
+    const auto a = std::lower_bound(pos.begin(), pos.end(), p.lo);
+    const auto b = std::upper_bound(pos.begin(), pos.end(), p.hi);
+    w += static_cast<double>(b - a);
+  }
+  return w;
+}
+
+// Keeps positions at least delta apart, in ascending order from the first.
+std::vector<double> Thin(const std::vector<double>& pos, double delta) {
+  std::vector<double> out;
+  for (double v : pos)
+    if (out.empty() || v - out.back() >= delta) out.push_back(v);
+  return out;
+}
+
+// The comparison positions. With an explicit step: a regular grid over the span, from its
+// smallest position. Otherwise the union of every sample position: each pass is piecewise
+// linear between its samples, so the largest difference between an up and a down pass lies at
+// a sample of one of them, and the union finds it exactly wherever both passes were measured.
+// When the union would take more than max_points positions or max_work interpolations (a long
+// log with many passes), it is thinned to positions at least delta apart, delta doubled from
+// the smallest spacing that can fit until both bounds hold.
+std::string Positions(std::span<const double> xu, const std::vector<Pass>& passes, double step,
+                      const HmeOptions& opt, GridStats* g) {
   const auto [mn, mx] = std::minmax_element(xu.begin(), xu.end());
   const double span = *mx - *mn;
   if (!(span > 0.0)) return "the reference does not move";
-  const double points = std::floor(span / step) + 1;
-  if (points > static_cast<double>(max_points)) {
-    std::ostringstream m;
-    m << "the grid step " << step << " gives " << points << " points over the span " << span
-      << "; expected at most " << max_points << " (give a coarser grid step)";
-    return m.str();
+  if (step > 0) {
+    const double points = std::floor(span / step) + 1;
+    if (points > static_cast<double>(opt.max_grid_points)) {
+      std::ostringstream m;
+      m << "the grid step " << step << " gives " << points << " points over the span " << span
+        << "; expected at most " << opt.max_grid_points << " (give a coarser grid step)";
+      return m.str();
+    }
+    const size_t np = static_cast<size_t>(points);
+    g->pos.resize(np);
+    for (size_t i = 0; i < np; ++i) g->pos[i] = *mn + static_cast<double>(i) * step;
+    return "";
   }
-  const size_t np = static_cast<size_t>(points);
-  g->origin = *mn;
-  g->step = step;
+  std::vector<double> pos(xu.begin(), xu.end());
+  std::sort(pos.begin(), pos.end());
+  pos.erase(std::unique(pos.begin(), pos.end()), pos.end());
+  const double max_points = static_cast<double>(std::max<size_t>(opt.max_grid_points, 2));
+  const double max_work = std::max(opt.max_interpolations, 2.0 * max_points);
+  if (static_cast<double>(pos.size()) > max_points || Work(passes, pos) > max_work) {
+    double travel = 0;
+    for (const auto& p : passes) travel += p.hi - p.lo;
+    double delta = std::max(span / max_points, travel / max_work);
+    std::vector<double> thin = Thin(pos, delta);
+    while (static_cast<double>(thin.size()) > max_points || Work(passes, thin) > max_work) {
+      delta *= 2;
+      thin = Thin(pos, delta);
+    }
+    pos.swap(thin);
+    g->thinned = true;
+  }
+  g->pos.swap(pos);
+  return "";
+}
+
+// Interpolates each pass's error at the comparison positions inside it.
+void Accumulate(std::span<const double> xu, std::span<const double> e,
+                const std::vector<Pass>& passes, GridStats* g) {
+  const size_t np = g->pos.size();
   const double inf = std::numeric_limits<double>::infinity();
   g->up_max.assign(np, -inf);
   g->up_min.assign(np, inf);
@@ -45,56 +125,33 @@ std::string Accumulate(std::span<const double> xu, std::span<const double> e, do
   g->dn_sum.assign(np, 0);
   g->up_n.assign(np, 0);
   g->dn_n.assign(np, 0);
-  const size_t n = xu.size();
-  size_t start = 0;
-  while (start + 1 < n) {
-    // Find the pass [start, end]: direction of its first non-zero step, run until it reverses.
-    size_t k = start + 1;
-    while (k < n && xu[k] == xu[start]) ++k;
-    if (k >= n) break;
-    const int dir = xu[k] > xu[start] ? 1 : -1;
-    size_t end = k;
-    while (end + 1 < n && (xu[end + 1] - xu[end]) * dir >= 0) ++end;
-    // Interpolate onto the grid points inside the pass.
-    const double lo = std::min(xu[start], xu[end]), hi = std::max(xu[start], xu[end]);
-    size_t gi = static_cast<size_t>(std::ceil((lo - g->origin) / step - 1e-9));
-    auto& mxv = dir > 0 ? g->up_max : g->dn_max;
-    auto& mnv = dir > 0 ? g->up_min : g->dn_min;
-    auto& sum = dir > 0 ? g->up_sum : g->dn_sum;
-    auto& cnt = dir > 0 ? g->up_n : g->dn_n;
-    (dir > 0 ? g->up_passes : g->down_passes) += 1;
-    if (dir > 0) {
-      size_t j = start;
-      for (; gi < np; ++gi) {
-        const double xg = g->origin + gi * step;
-        if (xg > hi + 1e-12 * step) break;
-        while (j + 1 < end && xu[j + 1] < xg) ++j;
-        const double dx = xu[j + 1] - xu[j];
-        const double t = dx > 0 ? std::clamp((xg - xu[j]) / dx, 0.0, 1.0) : 0.0;
-        const double v = e[j] + t * (e[j + 1] - e[j]);
-        mxv[gi] = std::max(mxv[gi], v);
-        mnv[gi] = std::min(mnv[gi], v);
-        sum[gi] += v;
-        cnt[gi] += 1;
-      }
-    } else {
-      size_t j = end;  // walk the descending pass backwards, so x ascends
-      for (; gi < np; ++gi) {
-        const double xg = g->origin + gi * step;
-        if (xg > hi + 1e-12 * step) break;
-        while (j > start + 1 && xu[j - 1] < xg) --j;
-        const double dx = xu[j - 1] - xu[j];
-        const double t = dx > 0 ? std::clamp((xg - xu[j]) / dx, 0.0, 1.0) : 0.0;
-        const double v = e[j] + t * (e[j - 1] - e[j]);
-        mxv[gi] = std::max(mxv[gi], v);
-        mnv[gi] = std::min(mnv[gi], v);
-        sum[gi] += v;
-        cnt[gi] += 1;
-      }
+  for (const auto& p : passes) {
+    size_t gi = static_cast<size_t>(std::lower_bound(g->pos.begin(), g->pos.end(), p.lo) -
+                                    g->pos.begin());
+    const bool up = p.dir > 0;
+    auto& mxv = up ? g->up_max : g->dn_max;
+    auto& mnv = up ? g->up_min : g->dn_min;
+    auto& sum = up ? g->up_sum : g->dn_sum;
+    auto& cnt = up ? g->up_n : g->dn_n;
+    (up ? g->up_passes : g->down_passes) += 1;
+    // Walk the pass so that x ascends: forwards when it goes up, backwards when it goes down.
+    const long step = up ? 1 : -1;
+    const long first = static_cast<long>(up ? p.start : p.end);
+    const long last = static_cast<long>(up ? p.end : p.start);
+    long j = first;
+    for (; gi < np && g->pos[gi] <= p.hi; ++gi) {
+      const double xg = g->pos[gi];
+      while (j + step != last && xu[j + step] < xg) j += step;
+      const double x0 = xu[j], x1 = xu[j + step];
+      const double dx = x1 - x0;
+      const double t = dx > 0 ? std::clamp((xg - x0) / dx, 0.0, 1.0) : 0.0;
+      const double v = e[j] + t * (e[j + step] - e[j]);
+      mxv[gi] = std::max(mxv[gi], v);
+      mnv[gi] = std::min(mnv[gi], v);
+      sum[gi] += v;
+      cnt[gi] += 1;
     }
-    start = end;
   }
-  return "";
 }
 
 std::string Prepare(std::span<const double> x, std::span<const double> y, double period,
@@ -111,18 +168,6 @@ std::string Prepare(std::span<const double> x, std::span<const double> y, double
   return "";
 }
 
-double MedianStep(std::span<const double> xu) {
-  std::vector<double> st;
-  st.reserve(xu.size());
-  for (size_t k = 1; k < xu.size(); ++k) {
-    const double d = std::abs(xu[k] - xu[k - 1]);
-    if (d > 0) st.push_back(d);
-  }
-  if (st.empty()) return 0.0;
-  std::nth_element(st.begin(), st.begin() + st.size() / 2, st.end());
-  return st[st.size() / 2];
-}
-
 }  // namespace
 
 bool HmeOptions::IsValid(std::string* why) const {
@@ -137,32 +182,57 @@ bool HmeOptions::IsValid(std::string* why) const {
   return m.empty();
 }
 
+namespace {
+
+// Builds the comparison positions of a log and each pass's error at them.
+std::string Compare(std::span<const double> xu, std::span<const double> e, double grid_step,
+                    const HmeOptions& opt, GridStats* g) {
+  const std::vector<Pass> passes = SplitPasses(xu);
+  if (passes.empty()) return "the reference does not move";
+  const std::string m = Positions(xu, passes, grid_step, opt, g);
+  if (!m.empty()) return m;
+  Accumulate(xu, e, passes, g);
+  return "";
+}
+
+// The weight of compared position i in B: half the distance to each neighbour that is compared
+// too (the trapezoid rule over the stretches both directions cover).
+double TrapezoidWeight(const GridStats& g, size_t i) {
+  auto both = [&](size_t k) { return g.up_n[k] > 0 && g.dn_n[k] > 0; };
+  double w = 0;
+  if (i > 0 && both(i - 1)) w += 0.5 * (g.pos[i] - g.pos[i - 1]);
+  if (i + 1 < g.pos.size() && both(i + 1)) w += 0.5 * (g.pos[i + 1] - g.pos[i]);
+  return w;
+}
+
+}  // namespace
+
 HmeResult ComputeHme(std::span<const double> x, std::span<const double> y, const HmeOptions& opt) {
   HmeResult r;
   if (!opt.IsValid(&r.message)) return r;
   std::vector<double> xu, e;
   r.message = Prepare(x, y, opt.period, &xu, &e);
   if (!r.message.empty()) return r;
-  const double step = opt.grid_step > 0 ? opt.grid_step : MedianStep(xu);
-  if (!(step > 0)) {
-    r.message = "the reference does not move";
-    return r;
-  }
   GridStats g;
-  r.message = Accumulate(xu, e, step, opt.max_grid_points, &g);
+  r.message = Compare(xu, e, opt.grid_step, opt, &g);
   if (!r.message.empty()) return r;
   r.up_passes = g.up_passes;
   r.down_passes = g.down_passes;
-  r.grid_points = g.up_n.size();
-  double best = -1, bsum = 0;
-  for (size_t i = 0; i < g.up_n.size(); ++i) {
+  r.grid_points = g.pos.size();
+  r.thinned = g.thinned;
+  double best = -1, bsum = 0, wsum = 0, usum = 0;
+  for (size_t i = 0; i < g.pos.size(); ++i) {
     if (g.up_n[i] == 0 || g.dn_n[i] == 0) continue;
     const double d = std::max(g.up_max[i] - g.dn_min[i], g.dn_max[i] - g.up_min[i]);
     if (d > best) {
       best = d;
-      r.hme_position = g.origin + i * step;
+      r.hme_position = g.pos[i];
     }
-    bsum += g.up_sum[i] / g.up_n[i] - g.dn_sum[i] / g.dn_n[i];
+    const double b = g.up_sum[i] / g.up_n[i] - g.dn_sum[i] / g.dn_n[i];
+    const double w = TrapezoidWeight(g, i);
+    bsum += w * b;
+    wsum += w;
+    usum += b;
     r.compared_points += 1;
   }
   if (r.compared_points == 0) {
@@ -170,7 +240,8 @@ HmeResult ComputeHme(std::span<const double> x, std::span<const double> y, const
     return r;
   }
   r.hme = best;
-  r.mean_reversal = bsum / static_cast<double>(r.compared_points);
+  // Isolated compared positions (no stretch covered both ways) fall back to the plain mean.
+  r.mean_reversal = wsum > 0 ? bsum / wsum : usum / static_cast<double>(r.compared_points);
   if (opt.period_length_m > 0 && opt.period > 0) {
     const double um = opt.period_length_m * 1e6 / opt.period;
     r.hme_um = r.hme * um;
@@ -199,19 +270,19 @@ constexpr double kLongestSettleOfRange = 0.5;
 constexpr size_t kMinPositionsToDetectSettling = 8;
 constexpr size_t kMinPositionsToJudge = 3;
 
-// e_up - e_down at each grid position visited both ways, ordered by distance from the turn.
+// e_up - e_down at each position visited both ways, ordered by distance from the turn.
 std::vector<std::pair<double, double>> DifferenceByDistanceFromTurn(const std::vector<double>& xu,
-                                                                    const GridStats& g, double step,
+                                                                    const GridStats& g,
                                                                     double* turn) {
   const auto [mn, mx] = std::minmax_element(xu.begin(), xu.end());
   size_t k1 = 1;
   while (k1 + 1 < xu.size() && xu[k1] == xu[0]) ++k1;
   *turn = xu[k1] > xu[0] ? *mx : *mn;  // first pass up: the turn is at the top
   std::vector<std::pair<double, double>> by_dist;
-  for (size_t i = 0; i < g.up_n.size(); ++i) {
+  for (size_t i = 0; i < g.pos.size(); ++i) {
     if (g.up_n[i] == 0 || g.dn_n[i] == 0) continue;
-    const double xg = g.origin + i * step;
-    by_dist.emplace_back(std::abs(xg - *turn), g.up_sum[i] / g.up_n[i] - g.dn_sum[i] / g.dn_n[i]);
+    by_dist.emplace_back(std::abs(g.pos[i] - *turn),
+                         g.up_sum[i] / g.up_n[i] - g.dn_sum[i] / g.dn_n[i]);
   }
   std::sort(by_dist.begin(), by_dist.end());
   return by_dist;
@@ -273,13 +344,10 @@ SuitabilityResult Suitability(std::span<const double> x, std::span<const double>
   std::vector<double> xu, e;
   r.message = Prepare(x, y, opt.period, &xu, &e);
   if (!r.message.empty()) return r;
-  const double step = MedianStep(xu);
-  if (!(step > 0)) {
-    r.message = "the reference does not move";
-    return r;
-  }
   GridStats g;
-  r.message = Accumulate(xu, e, step, kMaxSuitabilityCells, &g);
+  HmeOptions grid;
+  grid.max_grid_points = kMaxSuitabilityCells;
+  r.message = Compare(xu, e, 0.0, grid, &g);
   if (!r.message.empty()) return r;
   if (g.up_passes != 1 || g.down_passes != 1) {
     r.message = "expected one straight movement up and one down; found " +
@@ -288,7 +356,7 @@ SuitabilityResult Suitability(std::span<const double> x, std::span<const double>
     return r;
   }
   double turn_x = 0;
-  const auto by_dist = DifferenceByDistanceFromTurn(xu, g, step, &turn_x);
+  const auto by_dist = DifferenceByDistanceFromTurn(xu, g, &turn_x);
   double settle = opt.settle_length;
   if (!(settle > 0) && by_dist.size() >= kMinPositionsToDetectSettling)
     settle = DetectSettling(by_dist);

@@ -3,10 +3,21 @@
 //
 // HME (Domajnko & Krizaj 2018): the largest difference between the error e = y - x measured at
 // one position while moving up and the error measured at the same position while moving down,
-// over all positions visited in both directions. Each monotonic pass is interpolated onto a
-// common grid of reference positions; HME = max over the grid of
+// over all positions visited in both directions.
+//
+// Where the passes are compared: the log is split into monotonic passes, each linear between its
+// samples. The comparison positions are the union of every sample position of the log; each
+// pass is interpolated at those inside its own range, and HME is the largest over them of
 //   max(max_up e - min_down e, max_down e - min_up e).
-// Mean reversal value B (ISO 230-2 style): the grid average of mean_up e - mean_down e.
+// The difference of two piecewise-linear passes peaks at a sample of one of them, so this is the
+// exact supremum over every position both directions cover, however sparse or unevenly spaced
+// the samples (a log of a few set points whose passes start and end at other x included).
+// Bounded work: when the union needs more than max_grid_points positions or max_interpolations
+// pass-position interpolations (a long log with many overlapping passes), it is thinned to
+// positions at least delta apart, delta the smallest (doubling) that fits both; `thinned` says
+// so. grid_step > 0 instead compares on a regular grid from the smallest position.
+// Mean reversal value B (ISO 230-2 style): the mean of mean_up e - mean_down e over the positions
+// both directions cover, weighted by the trapezoid rule.
 // Gain = 1 - HME_after / HME_before.
 
 #include <cstddef>
@@ -17,9 +28,10 @@ namespace xmr::compensator {
 
 struct HmeOptions {
   double period = 360.0;         // [unit]; 0 = positions do not wrap
-  double grid_step = 0.0;        // common grid step [unit]; 0 = the median reference step
+  double grid_step = 0.0;        // regular grid step [unit]; 0 = every sample position (exact)
   double period_length_m = 0.0;  // length of one period [m], for results in micrometres; 0 = none
-  size_t max_grid_points = 2'000'000;
+  size_t max_grid_points = 2'000'000;    // comparison positions at most
+  double max_interpolations = 6.4e7;     // pass-position interpolations at most
   bool IsValid(std::string* why) const;
 };
 
@@ -32,6 +44,7 @@ struct HmeResult {
   double hme_um = 0.0;         // [um], when period_length_m > 0
   double mean_reversal_um = 0.0;
   size_t up_passes = 0, down_passes = 0, grid_points = 0, compared_points = 0;
+  bool thinned = false;  // the sample positions were thinned to keep the work bounded
 };
 
 HmeResult ComputeHme(std::span<const double> x, std::span<const double> y,

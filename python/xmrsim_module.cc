@@ -330,7 +330,8 @@ PYBIND11_MODULE(xmrsim, m) {
         "(y_comp, e_hat) as `xmrsim compensate` (the batch path for long arrays, no copy)");
   m.def("hme", &Hme, py::arg("x"), py::arg("y"), py::kw_only(), py::arg("period") = 360.0,
         py::arg("period_length_mm") = py::none(), py::arg("grid_step") = 0.0,
-        "the hysteresis impact of a log, as `xmrsim hme --json`");
+        "the hysteresis impact of a log, as `xmrsim hme --json`: the passes compared at every "
+        "sample position both directions cover (grid_step > 0: on a regular grid instead)");
   m.def("suitability", &Suitability, py::arg("x"), py::arg("y"), py::kw_only(),
         py::arg("period") = 360.0, py::arg("settle_length") = 0.0,
         py::arg("max_relative_spread") = 0.25, py::arg("unit") = "deg",

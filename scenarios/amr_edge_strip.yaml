@@ -30,7 +30,7 @@ film:
   thickness_nm: 30
   length_um: 100
   easy_axis_frame: chip
-  edge_nodes: 80
+  edge_nodes: 96
   hk_nodes: 2
   axis_nodes: 2
 compensator:

@@ -3,7 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 
 #include "compensator/angle.h"
@@ -117,6 +119,152 @@ TEST(Hme, NeedsBothDirections) {
   const auto r = ComputeHme(x, y, {.period = 0});
   EXPECT_FALSE(r.valid);
   EXPECT_NE(r.message.find("both directions"), std::string::npos);
+}
+
+// An independent reference for HME: every up pass against every down pass, each linear between
+// its samples, compared at every sample position of either that both cover.
+double BruteForceHme(const std::vector<double>& x, const std::vector<double>& y) {
+  struct P {
+    std::vector<double> x, e;
+  };
+  std::vector<P> up, dn;
+  size_t s = 0;
+  while (s + 1 < x.size()) {
+    const int dir = x[s + 1] > x[s] ? 1 : -1;
+    size_t t = s + 1;
+    while (t + 1 < x.size() && (x[t + 1] - x[t]) * dir > 0) ++t;
+    P p;
+    for (size_t k = s; k <= t; ++k) {
+      p.x.push_back(x[k]);
+      p.e.push_back(y[k] - x[k]);
+    }
+    if (dir < 0) {
+      std::reverse(p.x.begin(), p.x.end());
+      std::reverse(p.e.begin(), p.e.end());
+    }
+    (dir > 0 ? up : dn).push_back(p);
+    s = t;
+  }
+  auto at = [](const P& p, double v) -> double {
+    for (size_t k = 0; k + 1 < p.x.size(); ++k)
+      if (v >= p.x[k] && v <= p.x[k + 1])
+        return p.e[k] + (v - p.x[k]) / (p.x[k + 1] - p.x[k]) * (p.e[k + 1] - p.e[k]);
+    return NAN;
+  };
+  double best = 0;
+  for (const P& u : up)
+    for (const P& d : dn) {
+      const double lo = std::max(u.x.front(), d.x.front()), hi = std::min(u.x.back(), d.x.back());
+      std::vector<double> pos(u.x);
+      pos.insert(pos.end(), d.x.begin(), d.x.end());
+      for (double v : pos)
+        if (v >= lo && v <= hi) best = std::max(best, std::abs(at(u, v) - at(d, v)));
+    }
+  return best;
+}
+
+// A magnet's current-to-field loop measured at 21 set points (0 -> 165 -> 0 in 10% steps): the
+// up pass starts at 0.0002, the down pass ends at 0.0015, and the set points are hit with a
+// small scatter. The largest up-down difference lies near the end, between 0.0015 and the
+// first set point, which a grid from the smallest x with the median step never compared.
+TEST(Hme, SparseSetPointLoopMatchesTheBruteForceComparison) {
+  std::vector<double> x, y;
+  const double offsets[] = {0.0002, 0.0011, -0.0007, 0.0004, 0.0013, -0.0012,
+                            0.0009, -0.0003, 0.0006, -0.0010, 0.0000};
+  for (int i = 0; i <= 10; ++i) {  // up: y lags below
+    const double v = 16.5 * i + (i == 0 ? 0.0002 : offsets[i]);
+    x.push_back(v);
+    y.push_back(v - 0.25 * std::sin(std::numbers::pi * v / 165) - 0.02 * (i == 0));
+  }
+  for (int i = 9; i >= 0; --i) {  // down: remanence near zero
+    const double v = 16.5 * i + (i == 0 ? 0.0015 : -offsets[i]);
+    x.push_back(v);
+    y.push_back(v + 0.24 * std::sin(std::numbers::pi * v / 165) + 0.47 * (i == 0));
+  }
+  const auto r = ComputeHme(x, y, {.period = 0});
+  ASSERT_TRUE(r.valid) << r.message;
+  const double truth = BruteForceHme(x, y);
+  EXPECT_NEAR(r.hme, truth, 1e-9);
+  EXPECT_GT(truth, 0.48);  // the pass ends differ by about 0.49
+  EXPECT_NEAR(r.hme_position, 0.0015, 1e-12);
+  EXPECT_FALSE(r.thinned);
+}
+
+// The largest difference sits just inside a pass end, between two points of a median-step grid
+// anchored at the log's smallest position, and the up and down passes are sampled on grids
+// offset from each other.
+TEST(Hme, FindsAPeakBetweenMedianStepGridPointsNearAPassEnd) {
+  std::vector<double> x, y;
+  for (double v = 0.3; v <= 50.0; v += 1.0) {
+    x.push_back(v);
+    y.push_back(v - 0.1);
+  }
+  for (int k = 0; k <= 48; ++k) {  // down from 48.7 to 0.7, between the up pass's samples
+    const double v = 48.7 - k;
+    x.push_back(v);
+    // A spike of 1.0 at the down pass's last sample, 0.4 inside the up pass's start: a grid from
+    // 0.3 with the median step 1.0 passes it at 0.3 and 1.3 and sees 0.6 of it at most.
+    y.push_back(v + 0.1 + (k == 48 ? 1.0 : 0.0));
+  }
+  const auto r = ComputeHme(x, y, {.period = 0});
+  ASSERT_TRUE(r.valid) << r.message;
+  EXPECT_NEAR(r.hme, BruteForceHme(x, y), 1e-9);
+  EXPECT_NEAR(r.hme, 1.2, 1e-9);
+  EXPECT_NEAR(r.hme_position, 0.7, 1e-9);
+}
+
+// Random moves of random lengths, sampled unevenly: the comparison equals the brute force.
+TEST(Hme, UnevenRandomMovesMatchTheBruteForceComparison) {
+  std::vector<double> x{0.0}, y{0.0};
+  uint64_t state = 12345;
+  auto uniform = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state >> 11) * 0x1.0p-53;
+  };
+  int dir = 1;
+  for (int move = 0; move < 12; ++move) {
+    const int steps = 3 + static_cast<int>(uniform() * 9);
+    for (int k = 0; k < steps; ++k) {
+      const double v = std::clamp(x.back() + dir * (0.2 + 3.0 * uniform()), 0.0, 40.0);
+      if (v == x.back()) break;
+      x.push_back(v);
+      y.push_back(v + (dir > 0 ? -0.3 : 0.3) * (0.5 + uniform()));
+    }
+    dir = -dir;
+  }
+  const auto r = ComputeHme(x, y, {.period = 0});
+  ASSERT_TRUE(r.valid) << r.message;
+  EXPECT_GE(r.up_passes, 5u);
+  EXPECT_NEAR(r.hme, BruteForceHme(x, y), 1e-9);
+}
+
+// A long log of many overlapping passes needs more interpolations than the bound allows: the
+// positions are thinned, the work stays bounded, and the result stays close to the exact one.
+TEST(Hme, ThinsTheComparisonPositionsToBoundTheWork) {
+  std::vector<double> x, y;
+  for (int pass = 0; pass < 40; ++pass) {
+    const double shift = 0.0137 * pass;  // every pass sampled at other positions
+    for (int k = 0; k <= 500; ++k) {
+      const double v = pass % 2 == 0 ? shift + k * 0.2 : shift + (500 - k) * 0.2;
+      x.push_back(v);
+      y.push_back(v + (pass % 2 == 0 ? -0.2 : 0.2) + 0.05 * std::sin(v));
+    }
+  }
+  const auto exact = ComputeHme(x, y, {.period = 0});
+  ASSERT_TRUE(exact.valid) << exact.message;
+  EXPECT_FALSE(exact.thinned);
+  HmeOptions bounded{.period = 0};
+  bounded.max_interpolations = 1e5;
+  bounded.max_grid_points = 1000;
+  const auto thin = ComputeHme(x, y, bounded);
+  // The default bounds, as docs/compensator.md states them.
+  EXPECT_EQ(HmeOptions{}.max_grid_points, 2'000'000u);
+  EXPECT_EQ(HmeOptions{}.max_interpolations, 6.4e7);
+  ASSERT_TRUE(thin.valid) << thin.message;
+  EXPECT_TRUE(thin.thinned);
+  EXPECT_LE(thin.grid_points, 1000u);
+  EXPECT_NEAR(thin.hme, exact.hme, 1e-3);
+  EXPECT_NEAR(thin.mean_reversal, exact.mean_reversal, 1e-3);
 }
 
 TEST(Hme, Gain) {

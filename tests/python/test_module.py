@@ -156,3 +156,27 @@ def test_errors_carry_the_clis_messages(work):
         xmrsim.load_scenario("", {"scale.distance_mm": -1})
     with pytest.raises(ValueError, match="calibration failed"):
         xmrsim.calibrate(np.linspace(0, 100, 50), np.linspace(0, 100, 50))
+
+
+def test_hme_of_a_sparse_set_point_log_compares_every_covered_position(work):
+    """A 21-set-point loop whose passes end at other x: the module, the command line and a
+    brute-force comparison of the two passes at every sample position agree."""
+    up_x = 16.5 * np.arange(11) + np.r_[0.0002, 0.0011, -0.0007, 0.0004, 0.0013, -0.0012,
+                                        0.0009, -0.0003, 0.0006, -0.0010, 0.0]
+    dn_x = (16.5 * np.arange(10) + np.r_[0.0015, -0.0011, 0.0007, -0.0004, -0.0013, 0.0012,
+                                         -0.0009, 0.0003, -0.0006, 0.0010])[::-1]
+    up_y = up_x - 0.25 * np.sin(np.pi * up_x / 165)
+    dn_y = dn_x + 0.24 * np.sin(np.pi * dn_x / 165) + 0.47 * (dn_x < 1)
+    x, y = np.r_[up_x, dn_x], np.r_[up_y, dn_y]
+    pos = np.union1d(up_x, dn_x)
+    pos = pos[(pos >= max(up_x.min(), dn_x.min())) & (pos <= min(up_x.max(), dn_x.max()))]
+    e_up = np.interp(pos, up_x, up_y - up_x)
+    e_dn = np.interp(pos, dn_x[::-1], (dn_y - dn_x)[::-1])
+    brute = np.max(np.abs(e_up - e_dn))
+    r = xmrsim.hme(x, y, period=0)
+    assert abs(r["hme"] - brute) < 1e-9
+    assert brute > 0.48
+    (work / "sparse.csv").write_text("x,y\n" + "".join(f"{a!r},{b!r}\n" for a, b in zip(x, y)))
+    c = cli("hme", "sparse.csv", "--json", "--unit", "mm", "--period", "0", cwd=work)
+    assert c.returncode == 0, c.stderr
+    assert json.loads(c.stdout)["y"]["hme"] == r["hme"]
