@@ -12,8 +12,10 @@
 
 #include "app/commands.h"
 #include "app/support.h"
+#include "common/errors.h"
 #include "common/format.h"
 #include "compensator/calibration.h"
+#include "compensator/held_out.h"
 #include "fitting/refine.h"
 #include "io/files.h"
 #include "io/params_json.h"
@@ -80,9 +82,8 @@ CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& swe
     throw std::invalid_argument("--model position needs --holdout LOG");
   cmp::CalibrationSummary s = cmp::Calibrate(x, y, o);
   if (s.success) o.common_mode_periods = s.common_mode_periods;  // what auto chose, for the rest
-  if (!s.success)
-    throw std::invalid_argument(sweep.where(s.failure_index) +
-                                ": calibration failed: " + s.message);
+  if (!s.success)  // the log was read; its content admits no model: status 3
+    throw NotCalibratable(sweep.where(s.failure_index) + ": calibration failed: " + s.message);
   sp.params = s.params;
   sp.length = s.length;
   json refinement, model_selection;
@@ -96,34 +97,16 @@ CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& swe
     cmp::HmeOptions ho;
     ho.period = period;
     CheckHoldout(holdout->name, hx, hy, ho);
-    // The choosing statistic, as `run`'s (sim/pipeline.cc): the mean HME of the held-out log's
-    // two halves, which weighs one extreme pair of passes half as much as the whole log's HME
-    // does; the whole log's where a half is not visited both ways.
-    const size_t mid = hx.size() / 2;
-    auto part_hme = [&](const std::vector<double>& y, size_t a, size_t b) {
-      return cmp::ComputeHme(std::span<const double>(hx).subspan(a, b - a),
-                             std::span<const double>(y).subspan(a, b - a), ho);
-    };
-    const bool by_halves =
-        mid > 0 && part_hme(hy, 0, mid).valid && part_hme(hy, mid, hx.size()).valid;
-    auto hme_after = [&](const cmp::LaggingDomainParams& p) {
-      std::vector<double> yc(hy.size());
-      cmp::CompensateLog(p, sp.mode, hy, yc, {});
-      if (by_halves) return 0.5 * (part_hme(yc, 0, mid).hme + part_hme(yc, mid, hx.size()).hme);
-      const auto r = cmp::ComputeHme(hx, yc, ho);
-      if (!r.valid) throw std::invalid_argument(holdout->name + ": " + r.message);
-      return r.hme;
-    };
     // Both models at the sweep's L and at each near tie of its residual
     // (CalibrationSummary::length_candidates): the held-out log chooses among them all.
     struct Rated {
       cmp::CalibrationSummary plain;
       cmp::LaggingDomainParams position;
-      double h_plain, h_pos;
+      bool has_position;
       std::string position_failed;
+      double h_plain = HUGE_VAL, h_pos = HUGE_VAL;
     };
-    std::vector<Rated> rated{{s, ps.params, hme_after(s.params),
-                              ps.success && ps.compensable ? hme_after(ps.params) : HUGE_VAL,
+    std::vector<Rated> rated{{s, ps.params, ps.success && ps.compensable,
                               ps.success ? "" : ps.message}};
     if (s.compensable)
       for (double l : s.length_candidates) {
@@ -134,10 +117,40 @@ CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& swe
         at = op;
         at.length = l;
         const cmp::CalibrationSummary pp = cmp::Calibrate(x, y, at);
-        rated.push_back({pl, pp.params, hme_after(pl.params),
-                         pp.success && pp.compensable ? hme_after(pp.params) : HUGE_VAL,
+        rated.push_back({pl, pp.params, pp.success && pp.compensable,
                          pp.success ? "" : pp.message});
       }
+    // Every candidate rated on the same warm part of the held-out log (compensator/held_out.h).
+    std::vector<cmp::LaggingDomainParams> models;
+    for (const Rated& r : rated) {
+      models.push_back(r.plain.params);
+      if (r.has_position) models.push_back(r.position);
+    }
+    const cmp::WarmStart warm =
+        cmp::FindWarmStart(hy, period, cmp::ForgettingTravel(models, sp.mode));
+    // The choosing statistic, as `run`'s (sim/pipeline.cc): the mean HME of the rated part's
+    // two halves, which weighs one extreme pair of passes half as much as the whole part's HME
+    // does; the whole part's where a half is not visited both ways.
+    const size_t from = warm.first_rated, mid = from + (hx.size() - from) / 2;
+    auto part_hme = [&](const std::vector<double>& y, size_t a, size_t b) {
+      return cmp::ComputeHme(std::span<const double>(hx).subspan(a, b - a),
+                             std::span<const double>(y).subspan(a, b - a), ho);
+    };
+    const bool by_halves =
+        mid > from && part_hme(hy, from, mid).valid && part_hme(hy, mid, hx.size()).valid;
+    auto hme_after = [&](const cmp::LaggingDomainParams& p) {
+      std::vector<double> yc(hy.size());
+      cmp::CompensateLog(p, sp.mode, hy, yc, {});
+      if (by_halves)
+        return 0.5 * (part_hme(yc, from, mid).hme + part_hme(yc, mid, hx.size()).hme);
+      const auto r = cmp::HmeFrom(hx, yc, from, ho);
+      if (!r.valid) throw std::invalid_argument(holdout->name + ": " + r.message);
+      return r.hme;
+    };
+    for (Rated& r : rated) {
+      r.h_plain = hme_after(r.plain.params);
+      if (r.has_position) r.h_pos = hme_after(r.position);
+    }
     size_t best = 0;
     bool keep = false;
     double best_hme = HUGE_VAL;
@@ -169,7 +182,9 @@ CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& swe
                                                 : "the sweep's least residual"},
                        {"lengths", lengths},
                        {"chosen_by", by_halves ? "the mean HME of the held-out log's two halves"
-                                               : "the held-out log's HME"}};
+                                               : "the held-out log's HME"},
+                       {"holdout_start", warm.Describe()},
+                       {"holdout_first_rated", warm.first_rated}};
     if (std::isfinite(h_pos)) model_selection["holdout_hme_position"] = h_pos;
     if (!chosen.position_failed.empty())
       model_selection["position_failed"] = chosen.position_failed;
@@ -186,19 +201,25 @@ CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& swe
     cmp::HmeOptions ho;
     ho.period = period;
     CheckHoldout(holdout->name, holdout->x, holdout->y, ho);
-    std::vector<double> yc(holdout->y.size());
-    cmp::CompensateLog(sp.params, sp.mode, holdout->y, yc, {});
-    const cmp::HmeResult before = cmp::ComputeHme(holdout->x, holdout->y, ho);
-    const cmp::HmeResult after = cmp::ComputeHme(holdout->x, yc, ho);
-    if (!after.valid) throw std::invalid_argument(holdout->name + ": " + after.message);
+    // From a warm state: rated once the model has forgotten how it started.
+    const cmp::WarmStart warm = cmp::FindWarmStart(
+        holdout->y, period, cmp::ForgettingTravel(sp.params, sp.mode));
+    const cmp::HeldOutRating rating =
+        cmp::RateHeldOut(holdout->x, holdout->y, sp.params, sp.mode, ho, warm);
+    if (!rating.valid) throw std::invalid_argument(holdout->name + ": " + rating.message);
+    const cmp::HmeResult& before = rating.before;
+    const cmp::HmeResult& after = rating.after;
     const bool veto = after.hme > before.hme;
     verification = {{"holdout", holdout->name},
                     {"hme_before", before.hme},
                     {"hme_after", after.hme},
                     {"gain", cmp::Gain(before.hme, after.hme)},
+                    {"start", warm.Describe()},
+                    {"first_rated", warm.first_rated},
                     {"vetoed", veto}};
     out << "held-out verification on " << holdout->name << ": HME " << before.hme << " -> "
-        << after.hme << " (" << 100.0 * cmp::Gain(before.hme, after.hme) << "%)\n";
+        << after.hme << " (" << 100.0 * cmp::Gain(before.hme, after.hme) << "%; "
+        << warm.Describe() << ")\n";
     if (cmp::VetoOnHeldOut(&s, sp.params.w, !sp.params.modulation.empty(),
                            "the held-out log " + holdout->name, before.hme, after.hme)) {
       sp.params = s.params;  // the plain fit's lags, w = 0: the identity

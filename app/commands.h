@@ -70,6 +70,7 @@ struct CompensateCommand {
   LogFormat format;
   int threads = 0;                             // 0 = every core
   size_t batch_min_samples = size_t{1} << 16;  // the blocked path from here on (same bits)
+  std::string initial_state = "auto";          // auto | neutral | up | down
 };
 
 struct HmeCommand {

@@ -45,11 +45,22 @@ size_t FinishCorrection(double period, std::span<const double> y, bool wrap, std
 
 size_t CompensateArrays(const cmp::LaggingDomainParams& params, cmp::CompensationMode mode,
                         std::span<const double> y, int threads, size_t batch_min_samples, bool wrap,
-                        std::span<double> yc, std::span<double> eh) {
+                        std::span<double> yc, std::span<double> eh, cmp::InitialState start) {
   if (yc.size() != y.size() || eh.size() != y.size())
     throw std::invalid_argument("compensate: the outputs must hold as many values as y");
-  cmp::CompensateLogAuto(params, mode, y, yc, threads, batch_min_samples);
+  cmp::CompensateLogAuto(params, mode, y, yc, threads, batch_min_samples, start);
   return FinishCorrection(params.period, y, wrap, yc, eh);
+}
+
+cmp::InitialStateChoice ResolveInitialState(const std::string& choice,
+                                            const cmp::LaggingDomainParams& params,
+                                            cmp::CompensationMode mode, std::span<const double> x,
+                                            std::span<const double> y) {
+  if (choice == "auto") return cmp::InferInitialState(params, mode, x, y);
+  if (choice != "neutral" && choice != "up" && choice != "down")
+    throw std::invalid_argument("--initial-state '" + Echo(choice) +
+                                "'; expected auto, neutral, up or down");
+  return {cmp::ParseInitialState(choice), "as asked"};
 }
 
 size_t CompensateScheduledArrays(const cmp::ScheduledParams& params, std::span<const double> y,
@@ -98,6 +109,10 @@ int RunCompensate(const CompensateCommand& c, std::ostream& out) {
   std::vector<double> yc(y.size()), eh(y.size());
   size_t bad = y.size();
   std::string schedule_note;
+  cmp::InitialStateChoice start{cmp::InitialState::kNeutral, "neutral (a scheduled model)"};
+  if (sp.schedule && c.initial_state != "auto" && c.initial_state != "neutral")
+    throw std::invalid_argument("--initial-state " + Echo(c.initial_state) +
+                                ": a scheduled model starts neutral; expected auto or neutral");
   if (sp.schedule) {
     const cmp::ScheduledParams& sc = *sp.schedule;
     std::vector<double> s;
@@ -126,7 +141,11 @@ int RunCompensate(const CompensateCommand& c, std::ostream& out) {
                 << FormatDouble(sc.values.front()) << ", " << FormatDouble(sc.values.back()) << "] "
                 << sc.variable_unit << ": the nearest end set compensated them\n";
   } else {
-    bad = CompensateArrays(sp.params, sp.mode, y, threads, c.batch_min_samples, c.wrap, yc, eh);
+    const bool has_x = t.HasColumn(c.format.x_column);
+    const std::vector<double> x = has_x ? t.Numeric(c.format.x_column) : std::vector<double>{};
+    start = ResolveInitialState(c.initial_state, sp.params, sp.mode, x, y);
+    bad = CompensateArrays(sp.params, sp.mode, y, threads, c.batch_min_samples, c.wrap, yc, eh,
+                           start.state);
   }
   if (bad < y.size())  // never a non-finite value in an output
     throw std::invalid_argument(
@@ -172,6 +191,7 @@ int RunCompensate(const CompensateCommand& c, std::ostream& out) {
   out << "compensated " << y.size() << " samples (" << cmp::ToString(sp.mode)
       << ", N = " << sp.params.num_domains() << (schedule_note.empty() ? "" : ", " + schedule_note)
       << "); wrote " << c.output << "\n";
+  out << "initial state: " << cmp::ToString(start.state) << " (" << start.reason << ")\n";
   return 0;
 }
 

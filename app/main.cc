@@ -13,6 +13,7 @@
 
 #include "app/commands.h"
 #include "app/git_revision.h"
+#include "common/errors.h"
 #include "common/format.h"
 #include "common/version.h"
 #include "io/files.h"
@@ -46,7 +47,7 @@ void AddWorkLimits(CLI::App* app, double* max_samples, double* max_grain_steps) 
 }
 
 void AddFormat(CLI::App* app, xmr::app::LogFormat* f, bool with_x = true) {
-  app->add_option("--unit", f->unit, "unit of the x and y columns: deg, rad, mm, um, m")
+  app->add_option("--unit", f->unit, "unit of the x and y columns: deg, rad, mm, um, m, or none (any linear quantity: A, V, T, ...; no wrapping)")
       ->capture_default_str();
   app->add_option("--period", f->period,
                   "period of x and y in --unit (0 = no wrapping; default from --unit)")
@@ -167,6 +168,10 @@ int main(int argc, char** argv) {
   p->add_option("--schedule-column", comp.schedule_column,
                 "a scheduled model driven per sample by this column of the log, e.g. "
                 "field_channel");
+  p->add_option("--initial-state", comp.initial_state,
+                "the model's state at the log's start: auto (from the first motion, with the "
+                "log's x; else neutral), neutral, up or down (arrived moving up / down)")
+      ->capture_default_str();
   p->add_option("-j,--threads", comp.threads,
                 "threads of the batch path for long logs (0 = every core; same result for any)")
       ->check(CLI::Range(0, 4096))
@@ -333,6 +338,9 @@ int main(int argc, char** argv) {
       sw.progress = !quiet && !quiet_all;
       return RunSweep(sw, text);
     }
+  } catch (const xmr::NotCalibratable& e) {  // a readable log that no model can be fitted to
+    std::cerr << "xmrsim: error: " << e.what() << "\n";
+    return kExitNotCompensable;
   } catch (const std::invalid_argument& e) {  // bad input: a file's content, a key, an option
     std::cerr << "xmrsim: error: " << e.what() << "\n";
     return kExitBadInput;

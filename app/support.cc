@@ -26,10 +26,11 @@ double LogFormat::Period() const {
     def = 360.0;
   else if (unit == "rad")
     def = 2.0 * std::numbers::pi;
-  else if (unit == "mm" || unit == "um" || unit == "m")
+  else if (unit == "mm" || unit == "um" || unit == "m" || unit == "none")
     def = 0.0;
   else
-    throw std::invalid_argument("--unit '" + unit + "'; expected deg, rad, mm, um or m");
+    throw std::invalid_argument("--unit '" + Echo(unit) +
+                                "'; expected deg, rad, mm, um, m or none (any linear quantity)");
   if (period < 0) return def;
   if (!std::isfinite(period)) throw std::invalid_argument("--period must be finite and >= 0");
   return period;
@@ -57,7 +58,7 @@ CsvTable LoadTable(const std::string& path, const char* segment, const LogFormat
     const CsvTable t = ReadCsv(path, static_cast<size_t>(f.max_samples), f.Delimiter());
     // A unit in the header ("x [rad]") must be the one the command reads in.
     for (const std::string& col : {f.x_column, f.y_column})
-      if (t.HasColumn(col) && !t.Unit(col).empty() && t.Unit(col) != f.unit)
+      if (f.unit != "none" && t.HasColumn(col) && !t.Unit(col).empty() && t.Unit(col) != f.unit)
         throw std::invalid_argument(path + ": column '" + col + "' is in " + Echo(t.Unit(col)) +
                                     " (its header) but --unit is " + f.unit +
                                     "; expected the same unit");

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "compensator/held_out.h"
 #include "compensator/lagging_domain.h"
 #include "compensator/metrics.h"
 #include "compensator/schedule.h"
@@ -64,7 +65,17 @@ void Plot(const std::string& script, const std::vector<std::string>& args,
 size_t CompensateArrays(const compensator::LaggingDomainParams& params,
                         compensator::CompensationMode mode, std::span<const double> y, int threads,
                         size_t batch_min_samples, bool wrap, std::span<double> yc,
-                        std::span<double> eh);
+                        std::span<double> eh,
+                        compensator::InitialState start = compensator::InitialState::kNeutral);
+
+// `--initial-state` (CLI) and initial_state= (Python): "neutral", "up", "down", or "auto", which
+// infers the state from the log's first motion when it has a reference x (may be empty)
+// (compensator/held_out.h, InferInitialState). Throws std::invalid_argument naming the values.
+compensator::InitialStateChoice ResolveInitialState(const std::string& choice,
+                                                    const compensator::LaggingDomainParams& params,
+                                                    compensator::CompensationMode mode,
+                                                    std::span<const double> x,
+                                                    std::span<const double> y);
 
 // The same for a scheduled model: s holds one scheduling value per sample, or one for the log.
 size_t CompensateScheduledArrays(const compensator::ScheduledParams& params,

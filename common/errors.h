@@ -4,6 +4,9 @@
 //     names the file and line, key or option, and the expected value.
 //  2. I/O failures (a file that cannot be opened, read, written or renamed): xmr::IoError, which
 //     carries the path.
+//     A well-formed log whose content cannot be calibrated (no turn, a plateau that never
+//     settles): xmr::NotCalibratable, an std::invalid_argument that the command line ends with
+//     status 3 (not compensable) instead of 2.
 //  3. Broken invariants (programmer errors): XMR_ASSERT, which aborts with the condition, file
 //     and line; never a user message. Hot loops use plain assert().
 
@@ -23,6 +26,11 @@ class IoError : public std::runtime_error {
 
  private:
   std::string path_;
+};
+
+class NotCalibratable : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
 };
 
 [[noreturn]] inline void AssertionFailed(const char* cond, const char* file, int line) {

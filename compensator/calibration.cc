@@ -215,9 +215,16 @@ std::string CalibrationSummary::BriefReport() const {
     o << "  domain " << i + 1 << ": phi = " << params.phi[i] << ", w = " << params.w[i]
       << ", slope k = " << slopes[i] << " (" << segment_samples[i] << " samples)\n";
   }
-  if (self_check.valid)
+  if (self_check.valid) {
     o << "  self-check on the sweep: HME " << self_check.hme_before << " -> "
-      << self_check.hme_after << " (" << 100.0 * self_check.gain << "%)\n";
+      << self_check.hme_after << " (" << 100.0 * self_check.gain
+      << "%), rated where the pre-turn branch has settled";
+    if (self_check.whole_valid)
+      o << "; the whole sweep from its first sample, as compensate + hme measure it: "
+        << self_check.whole_hme_before << " -> " << self_check.whole_hme_after << " ("
+        << 100.0 * self_check.whole_gain << "%, with the start transients)";
+    o << "\n";
+  }
   if (!compensable) o << "  " << verdict << "\n";
   for (const auto& w : warnings) o << "  warning: " << w << "\n";
   return o.str();
@@ -925,6 +932,13 @@ SelfCheck RateOnSweep(std::span<const double> x, std::span<const double> y,
   c.hme_before = before.hme;
   c.hme_after = after.hme;
   c.gain = Gain(before.hme, after.hme);
+  const HmeResult wb = ComputeHme(x, y, ho), wa = ComputeHme(x, yc, ho);
+  if (wb.valid && wa.valid) {
+    c.whole_valid = true;
+    c.whole_hme_before = wb.hme;
+    c.whole_hme_after = wa.hme;
+    c.whole_gain = Gain(wb.hme, wa.hme);
+  }
   return c;
 }
 

@@ -85,6 +85,11 @@ struct SelfCheck {
   double hme_before = 0.0, hme_after = 0.0;  // [unit]
   double gain = 0.0;                         // 1 - after / before
   size_t samples = 0;                        // samples rated
+  // The whole sweep, compensated from a neutral start and rated from its first sample: what
+  // `compensate` + `hme` measure on the same file. It includes the start transients of the film
+  // and of the model, which the self-check leaves out; it decides nothing.
+  double whole_hme_before = 0.0, whole_hme_after = 0.0, whole_gain = 0.0;
+  bool whole_valid = false;
 };
 
 struct CalibrationSummary {

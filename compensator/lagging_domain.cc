@@ -228,6 +228,14 @@ template <typename T>
 Compensator<T>::Compensator(const LaggingDomainParams& p, CompensationMode mode)
     : model_(ModelParams(p, mode)), period_(static_cast<T>(p.period)) {}
 
+template <typename T>
+void Compensator<T>::Reset(T y0, InitialState start) {
+  if (start == InitialState::kNeutral) return model_.ResetNeutral(y0);
+  const auto& phi = model_.coefficients().phi;
+  const std::vector<double> p(phi.begin(), phi.end());
+  model_.ResetState(InitialLags(p, start), y0);
+}
+
 template class Compensator<float>;
 template class Compensator<double>;
 
@@ -241,14 +249,57 @@ std::vector<double> ApplyForward(LaggingDomainModel<double>& model, std::span<co
   return y;
 }
 
+LaggingDomainParams MergeEqualLags(const LaggingDomainParams& p, double relative) {
+  LaggingDomainParams out = p;
+  out.phi.clear();
+  out.w.clear();
+  for (size_t i = 0; i < p.phi.size() && i < p.w.size(); ++i) {
+    if (!out.phi.empty() &&
+        std::abs(p.phi[i] - out.phi.back()) <= relative * std::max(std::abs(p.phi[i]), 1e-300)) {
+      out.w.back() += p.w[i];
+      continue;
+    }
+    out.phi.push_back(p.phi[i]);
+    out.w.push_back(p.w[i]);
+  }
+  return out;
+}
+
+const char* ToString(InitialState s) {
+  switch (s) {
+    case InitialState::kNeutral:
+      return "neutral";
+    case InitialState::kUp:
+      return "up";
+    case InitialState::kDown:
+      return "down";
+  }
+  return "?";
+}
+
+InitialState ParseInitialState(const std::string& s) {
+  if (s == "neutral") return InitialState::kNeutral;
+  if (s == "up") return InitialState::kUp;
+  if (s == "down") return InitialState::kDown;
+  throw std::invalid_argument("initial state '" + s + "'; expected neutral, up or down");
+}
+
+std::vector<double> InitialLags(std::span<const double> phi, InitialState start) {
+  std::vector<double> d(phi.size(), 0.0);
+  const double sign = start == InitialState::kUp ? -1.0 : (start == InitialState::kDown ? 1.0 : 0);
+  for (size_t i = 0; i < phi.size(); ++i) d[i] = sign * phi[i];
+  return d;
+}
+
 void CompensateLog(const LaggingDomainParams& params, CompensationMode mode,
-                   std::span<const double> y, std::span<double> y_comp, std::span<double> e_hat) {
+                   std::span<const double> y, std::span<double> y_comp, std::span<double> e_hat,
+                   InitialState start) {
   // The caller sizes the outputs: a mismatch is a programmer error, not a user's.
   XMR_ASSERT(y_comp.empty() || y_comp.size() == y.size());
   XMR_ASSERT(e_hat.empty() || e_hat.size() == y.size());
   if (y.empty()) return;
   Compensator<double> comp(params, mode);
-  comp.ResetNeutral(y[0]);
+  comp.Reset(y[0], start);
   for (size_t k = 0; k < y.size(); ++k) {
     double e;
     const double out = comp.Compensate(y[k], &e);

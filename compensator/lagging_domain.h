@@ -42,6 +42,18 @@ CompensationMode DefaultMode(ModelInput input);
 // "auto" (DefaultMode(input)) | "feed_output" | "inverse"; throws on anything else.
 CompensationMode ParseMode(const std::string& s, ModelInput input);
 
+// The state of the model when a log starts. The film's state at that moment is unknown: it
+// depends on how the sensor moved before the log began.
+//   kNeutral: every lag 0 (D_i = u0). The estimate starts at 0 and grows towards the true one as
+//             the input moves, so the first motion is compensated no worse than uncompensated.
+//   kUp:      the sensor arrived moving up: every lag saturated at -phi_i (a long rise).
+//   kDown:    the sensor arrived moving down: every lag at +phi_i.
+// The lags forget the start once the input has spanned 2 phi_i (compensator/held_out.h).
+enum class InitialState { kNeutral, kUp, kDown };
+const char* ToString(InitialState s);
+// "neutral" | "up" | "down"; throws std::invalid_argument naming the expected values.
+InitialState ParseInitialState(const std::string& s);
+
 // Parameters of one Lagging-domain model. Host side, double precision.
 struct LaggingDomainParams {
   std::vector<double> phi;  // lags [input unit], strictly ascending, > 0; size N
@@ -65,6 +77,11 @@ struct LaggingDomainParams {
   static constexpr double kMaxLag = 1e12;
   static constexpr int kMaxDomains = 4096;
 };
+
+// The same model with lags that coincide within `relative` (of the larger) merged into one
+// domain whose weight is their sum: play operators of equal width are one operator, so the
+// estimate is unchanged. Keeps the modulation table.
+LaggingDomainParams MergeEqualLags(const LaggingDomainParams& p, double relative = 1e-12);
 
 // Parameters of the exact inverse of the forward model y = x + sum w_i (P_phi_i[x] - x), in the
 // same Lagging-domain form x = y - sum w'_i (P_phi'_i[y] - y). With S_i = 1 - sum_{j>i} w_j:
@@ -180,6 +197,9 @@ class Compensator {
  public:
   Compensator(const LaggingDomainParams& params, CompensationMode mode);
   void ResetNeutral(T y0) { model_.ResetNeutral(y0); }
+  // A start of the given kind at output y0 (the lags of the model that runs: the inverse's in
+  // inverse mode).
+  void Reset(T y0, InitialState start);
   void ResetDemagnetized(T y0, uint64_t seed) { model_.ResetDemagnetized(y0, seed); }
   // Returns y_comp; *e_hat, if given, receives the subtracted estimate.
   T Compensate(T y, T* e_hat = nullptr) {
@@ -204,9 +224,13 @@ extern template class Compensator<double>;
 // The model starts from *model's current state; its first sample sets no step.
 std::vector<double> ApplyForward(LaggingDomainModel<double>& model, std::span<const double> x);
 
+// The relative lags of a start of the given kind for a model of lags phi (the model that runs).
+std::vector<double> InitialLags(std::span<const double> phi, InitialState start);
+
 // Compensates a whole log; y_comp and e_hat (either may be empty) receive one value per sample.
-// The compensator starts neutral at y[0].
+// The compensator starts at y[0] in the given state (neutral by default).
 void CompensateLog(const LaggingDomainParams& params, CompensationMode mode,
-                   std::span<const double> y, std::span<double> y_comp, std::span<double> e_hat);
+                   std::span<const double> y, std::span<double> y_comp, std::span<double> e_hat,
+                   InitialState start = InitialState::kNeutral);
 
 }  // namespace xmr::compensator

@@ -72,6 +72,15 @@ static inline void xmr_ld_f32_reset(xmr_ld_f32* m, float y0) {
   m->prev = y0;
 }
 
+/* A start at output y0 whose previous motion is known: dir > 0, the sensor arrived moving up
+ * (every lag saturated at -phi_i); dir < 0, moving down (+phi_i); 0, neutral. The host's
+ * InitialState (compensator/lagging_domain.h). */
+static inline void xmr_ld_f32_reset_moving(xmr_ld_f32* m, float y0, int32_t dir) {
+  int32_t i;
+  for (i = 0; i < m->n; ++i) m->d[i] = dir > 0 ? -m->phi[i] : (dir < 0 ? m->phi[i] : 0.0f);
+  m->prev = y0;
+}
+
 /* Advances to input u and returns e(u). */
 static inline float xmr_ld_f32_update(xmr_ld_f32* m, float u) {
   float delta = u - m->prev, e = 0.0f;
@@ -155,6 +164,13 @@ static inline int xmr_ld_q32_set_modulation(xmr_ld_q32* m, const int32_t* table_
 static inline void xmr_ld_q32_reset(xmr_ld_q32* m, uint32_t y0) {
   int32_t i;
   for (i = 0; i < m->n; ++i) m->d[i] = 0;
+  m->prev = y0;
+}
+
+/* As xmr_ld_f32_reset_moving. */
+static inline void xmr_ld_q32_reset_moving(xmr_ld_q32* m, uint32_t y0, int32_t dir) {
+  int32_t i;
+  for (i = 0; i < m->n; ++i) m->d[i] = dir > 0 ? -m->phi[i] : (dir < 0 ? m->phi[i] : 0);
   m->prev = y0;
 }
 
@@ -347,6 +363,13 @@ static inline int xmr_ld_q16_init(xmr_ld_q16* m, int32_t n, const int32_t* phi,
 static inline void xmr_ld_q16_reset(xmr_ld_q16* m, uint16_t y0) {
   int32_t i;
   for (i = 0; i < m->n; ++i) m->d[i] = 0;
+  m->prev = y0;
+}
+
+/* As xmr_ld_f32_reset_moving. */
+static inline void xmr_ld_q16_reset_moving(xmr_ld_q16* m, uint16_t y0, int32_t dir) {
+  int32_t i;
+  for (i = 0; i < m->n; ++i) m->d[i] = dir > 0 ? -m->phi[i] : (dir < 0 ? m->phi[i] : 0);
   m->prev = y0;
 }
 

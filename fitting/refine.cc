@@ -175,6 +175,9 @@ RefineSummary Refine(const cmp::LaggingDomainParams& initial, std::span<const Tr
     refined.phi.push_back(acc);
   }
   refined.w = w;
+  // Two lags that converged onto each other (a step exp(u_i) below the sum's rounding) are one
+  // play operator: merged, with their weights added, the model is the same and valid again.
+  refined = cmp::MergeEqualLags(refined);
   std::string why;
   const bool usable = sum.IsSolutionUsable() && refined.IsValid(&why);
   const double final_cost = usable ? Objective(refined, traces, o) : HUGE_VAL;
@@ -214,19 +217,19 @@ SelectionSummary SelectAndRefine(const Trace& cal, const Trace& hold,
   }
   cmp::HmeOptions ho;
   ho.period = po.period;
-  auto hme_after = [&](const cmp::LaggingDomainParams& p) {
-    std::vector<double> yc(hold.y.size());
-    cmp::CompensateLog(p, o.mode, hold.y, yc, {});
-    return cmp::ComputeHme(hold.x, yc, ho).hme;
-  };
-  const auto before = cmp::ComputeHme(hold.x, hold.y, ho);
-  if (!before.valid) {
-    s.message = "held-out data: " + before.message;
+  const auto whole = cmp::ComputeHme(hold.x, hold.y, ho);
+  if (!whole.valid) {
+    s.message = "held-out data: " + whole.message;
     return s;
   }
-  s.holdout_hme_before = before.hme;
-  s.holdout_hme_paper = hme_after(s.paper.params);
-  double best = HUGE_VAL;
+  // Every candidate first, then all rated on the same warm part of the held-out log
+  // (compensator/held_out.h): a log that starts magnetized is not judged by its start.
+  struct Candidate {
+    int n;
+    double length;
+    RefineSummary r;
+  };
+  std::vector<Candidate> candidates;
   const Trace traces[] = {cal};
   for (int n = 1; n <= o.max_domains; ++n) {
     for (double f : o.length_factors) {
@@ -242,14 +245,35 @@ SelectionSummary SelectAndRefine(const Trace& cal, const Trace& hold,
       ro.period = po.period;
       const RefineSummary r = Refine(c.params, traces, ro);
       if (!r.success) continue;
-      ++s.candidates;
-      const double h = hme_after(r.params);
-      if (h < best) {
-        best = h;
-        s.refined = r;
-        s.domains = n;
-        s.length = co.length;
-      }
+      candidates.push_back({n, co.length, r});
+    }
+  }
+  std::vector<cmp::LaggingDomainParams> models{s.paper.params};
+  for (const Candidate& c : candidates) models.push_back(c.r.params);
+  s.holdout_start = cmp::FindWarmStart(hold.y, po.period, cmp::ForgettingTravel(models, o.mode));
+  const size_t from = s.holdout_start.first_rated;
+  auto hme_after = [&](const cmp::LaggingDomainParams& p) {
+    std::vector<double> yc(hold.y.size());
+    cmp::CompensateLog(p, o.mode, hold.y, yc, {});
+    return cmp::HmeFrom(hold.x, yc, from, ho).hme;
+  };
+  const auto before = cmp::HmeFrom(hold.x, hold.y, from, ho);
+  if (!before.valid) {
+    s.message = "held-out data from sample " + std::to_string(from) + ": " + before.message;
+    return s;
+  }
+  s.holdout_hme_before = before.hme;
+  s.holdout_hme_paper = hme_after(s.paper.params);
+  double best = HUGE_VAL;
+  for (const Candidate& c : candidates) {
+    ++s.candidates;
+    const double h = hme_after(c.r.params);
+    // A near-equal candidate (within 1e-9 relative) does not displace a simpler one.
+    if (h < best * (1 - 1e-9)) {
+      best = h;
+      s.refined = c.r;
+      s.domains = c.n;
+      s.length = c.length;
     }
   }
   if (s.candidates == 0) {
@@ -294,13 +318,16 @@ std::string SelectionSummary::BriefReport() const {
   std::ostringstream r;
   r.precision(5);
   if (!success) return "refinement failed: " + message + "\n";
-  r << "refinement: " << candidates << " candidates, chose N = " << domains << ", L = " << length
-    << "; objective " << refined.initial_cost << " -> " << refined.final_cost << "\n";
+  r << "refinement: " << candidates << " candidates; the best refined one has N = " << domains
+    << ", L = " << length << " (objective " << refined.initial_cost << " -> "
+    << refined.final_cost << ")\n";
+  r << "  held-out log " << holdout_start.Describe() << "\n";
   r << "  held-out HME: before " << holdout_hme_before << ", paper calibration "
     << holdout_hme_paper << " (gain " << 100 * cmp::Gain(holdout_hme_before, holdout_hme_paper)
     << " %), refined " << holdout_hme_refined << " (gain "
     << 100 * cmp::Gain(holdout_hme_before, holdout_hme_refined) << " %); chose " << ToString(choice)
-    << (choice == Choice::kNone ? " (no compensation)" : "") << "\n";
+    << (choice == Choice::kNone ? " (no compensation)" : "")
+    << " (N = " << chosen.num_domains() << ")\n";
   return r.str();
 }
 

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "compensator/calibration.h"
+#include "compensator/held_out.h"
 #include "compensator/lagging_domain.h"
 
 namespace xmr::fitting {
@@ -77,6 +78,7 @@ struct SelectionSummary {
   compensator::CalibrationSummary paper;  // the paper's calibration (N and L as given)
   double holdout_hme_before = 0, holdout_hme_paper = 0, holdout_hme_refined = 0;
   double holdout_hme_chosen = 0;
+  compensator::WarmStart holdout_start;  // the held-out log's rated part (compensator/held_out.h)
   int candidates = 0;
   std::string BriefReport() const;
 };

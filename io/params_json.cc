@@ -41,7 +41,13 @@ json SummaryJson(const cmp::CalibrationSummary& summary) {
     c["self_check"] = {{"hme_before", s->self_check.hme_before},
                        {"hme_after", s->self_check.hme_after},
                        {"gain", s->self_check.gain},
-                       {"samples", s->self_check.samples}};
+                       {"samples", s->self_check.samples},
+                       {"rated", "where the pre-turn branch has settled"}};
+  if (s->self_check.valid && s->self_check.whole_valid)
+    c["self_check"]["whole_sweep"] = {{"hme_before", s->self_check.whole_hme_before},
+                                      {"hme_after", s->self_check.whole_hme_after},
+                                      {"gain", s->self_check.whole_gain},
+                                      {"rated", "from the first sample, as compensate + hme"}};
   return c;
 }
 }  // namespace
@@ -242,9 +248,10 @@ StoredParams ParseParamsJson(const std::string& text, const std::string& path) {
     p.params.period = number_of("period", need("period"));
     if (!scheduled) p.length = j.contains("length") ? number_of("length", j["length"]) : 0.0;
     p.unit = text_of("unit", need("unit"));
-    if (p.unit != "deg" && p.unit != "rad" && p.unit != "mm" && p.unit != "um" && p.unit != "m")
+    if (p.unit != "deg" && p.unit != "rad" && p.unit != "mm" && p.unit != "um" && p.unit != "m" &&
+        p.unit != "none")
       throw std::invalid_argument("key 'unit' is '" + Echo(p.unit) +
-                                  "'; expected deg, rad, mm, um or m");
+                                  "'; expected deg, rad, mm, um, m or none");
     p.model_input = cmp::ParseModelInput(text_of("model_input", need("model_input")));
     p.mode = cmp::ParseMode(text_of("mode", need("mode")), p.model_input);
     p.source = j.contains("source") ? text_of("source", j["source"]) : "";

@@ -47,8 +47,8 @@ std::string ScheduleToJson(const StoredParams& p,
                            const std::vector<compensator::CalibrationSummary>& summaries);
 // Throws std::invalid_argument naming the file and the key that is missing or wrong (JSON
 // syntax errors name the line), or whose value the model cannot use (LaggingDomainParams::
-// IsValid: finite, ascending lags, bounded weights), and for a unit other than deg, rad, mm, um
-// or m.
+// IsValid: finite, ascending lags, bounded weights), and for a unit other than deg, rad, mm, um,
+// m or none.
 StoredParams ReadParamsJson(const std::string& path);
 // The same from text; `name` stands for the file in messages.
 StoredParams ParseParamsJson(const std::string& text, const std::string& name);

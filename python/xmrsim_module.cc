@@ -137,10 +137,22 @@ Params Calibrate(const py::handle& x, const py::handle& y, int domains,
 }
 
 py::tuple Compensate(const Params& p, const py::handle& y, std::optional<std::string> mode,
-                     bool wrap, int threads) {
+                     bool wrap, int threads, const std::string& initial_state,
+                     const py::handle& x) {
   const auto ys = View(y, "y");
   const cmp::CompensationMode m =
       mode ? cmp::ParseMode(*mode, p.stored.model_input) : p.stored.mode;
+  if (p.stored.schedule && initial_state != "auto" && initial_state != "neutral")
+    throw std::invalid_argument("initial_state '" + initial_state +
+                                "': a scheduled model starts neutral; expected auto or neutral");
+  cmp::InitialState start = cmp::InitialState::kNeutral;
+  if (x.is_none()) {
+    start = xmr::app::ResolveInitialState(initial_state, p.stored.params, m, {}, ys.span).state;
+  } else {
+    const auto xs = View(x, "x");
+    SameLength(xs, ys);
+    start = xmr::app::ResolveInitialState(initial_state, p.stored.params, m, xs.span, ys.span).state;
+  }
   Array yc(static_cast<py::ssize_t>(ys.size())), eh(static_cast<py::ssize_t>(ys.size()));
   const int t =
       threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -149,7 +161,8 @@ py::tuple Compensate(const Params& p, const py::handle& y, std::optional<std::st
     py::gil_scoped_release release;  // the batch path on the numpy buffers, no copy
     bad =
         xmr::app::CompensateArrays(p.stored.params, m, ys.span, t, size_t{1} << 16, wrap,
-                                   {yc.mutable_data(), ys.size()}, {eh.mutable_data(), ys.size()});
+                                   {yc.mutable_data(), ys.size()}, {eh.mutable_data(), ys.size()},
+                                   start);
   }
   if (bad < ys.size())
     throw std::invalid_argument(
@@ -327,7 +340,10 @@ PYBIND11_MODULE(xmrsim, m) {
         "False)");
   m.def("compensate", &Compensate, py::arg("params"), py::arg("y"), py::kw_only(),
         py::arg("mode") = py::none(), py::arg("wrap") = false, py::arg("threads") = 0,
-        "(y_comp, e_hat) as `xmrsim compensate` (the batch path for long arrays, no copy)");
+        py::arg("initial_state") = "auto", py::arg("x") = py::none(),
+        "(y_comp, e_hat) as `xmrsim compensate` (the batch path for long arrays, no copy); "
+        "initial_state: 'auto' (inferred from the first motion when the reference x is given, "
+        "else neutral), 'neutral', 'up' or 'down'");
   m.def("hme", &Hme, py::arg("x"), py::arg("y"), py::kw_only(), py::arg("period") = 360.0,
         py::arg("period_length_mm") = py::none(), py::arg("grid_step") = 0.0,
         "the hysteresis impact of a log, as `xmrsim hme --json`: the passes compared at every "

@@ -121,9 +121,13 @@ void RunScalar(const Model& m, const StridedLog& log, size_t k0, size_t k1, doub
 // sequential pass: the same operations as the per-sample path, so every start state, and with
 // it every output, is bit for bit that of CompensateLog.
 std::vector<double> StartStates(const Model& m, const std::vector<StridedLog>& logs,
-                                const std::vector<size_t>& starts, int threads) {
+                                const std::vector<size_t>& starts, int threads,
+                                std::span<const double> first = {}) {
   const size_t nb = starts.size() - 1, nd = m.nd, jobs = logs.size() * nb;
   std::vector<double> d0(jobs * nd, 0.0);
+  // The first block of each log starts from the log's initial lags (empty: neutral).
+  if (!first.empty())
+    for (size_t l = 0; l < logs.size(); ++l) std::copy(first.begin(), first.end(), &d0[l * nb * nd]);
   // Blocks whose window did not collapse; their state follows from the previous block's.
   std::vector<char> open(jobs, 0);
   ParallelFor(jobs, threads, [&](size_t j0, size_t j1) {
@@ -494,11 +498,11 @@ LaneKernels SupportedLaneKernels(LaneKernels want) { return Supported(want); }
 
 void CompensateLogBlocked(const LaggingDomainParams& params, CompensationMode mode,
                           std::span<const double> y, std::span<double> y_comp, int threads,
-                          size_t block, LaneKernels kernels) {
+                          size_t block, LaneKernels kernels, InitialState start) {
   XMR_ASSERT(y_comp.size() == y.size());  // the caller sizes the output
   if (y.empty()) return;
   if (!params.modulation.empty()) {  // the lane kernels have no position model: per sample
-    CompensateLog(params, mode, y, y_comp, {});
+    CompensateLog(params, mode, y, y_comp, {}, start);
     return;
   }
   const LaggingDomainParams p = Checked(params, mode);
@@ -506,7 +510,10 @@ void CompensateLogBlocked(const LaggingDomainParams& params, CompensationMode mo
   const Kernels kernel = Pick(kernels);
   const size_t n = y.size(), nd = m.nd, t = static_cast<size_t>(std::max(1, threads));
   const bool lanes = nd <= kMaxLaneDomains;
-  y_comp[0] = m.Out(y[0], 0.0);  // the neutral state: every lag 0
+  const std::vector<double> first = InitialLags(m.c.phi, start);
+  double e0 = 0;  // the first sample takes no step: its estimate is the initial lags'
+  for (size_t i = 0; i < nd; ++i) e0 += m.w[i] * first[i];
+  y_comp[0] = m.Out(y[0], e0);
   if (n == 1) return;
   // Blocks over samples [1, n). By default their count is a multiple of 8 lanes x threads, so
   // every thread runs whole groups of 8.
@@ -521,7 +528,7 @@ void CompensateLogBlocked(const LaggingDomainParams& params, CompensationMode mo
   std::vector<size_t> starts(nb + 1);
   for (size_t b = 0; b <= nb; ++b) starts[b] = 1 + (n - 1) * b / nb;
   const StridedLog log{y.data(), y_comp.data(), 1};
-  std::vector<double> d0 = StartStates(m, {log}, starts, threads);
+  std::vector<double> d0 = StartStates(m, {log}, starts, threads, first);
 
   ParallelFor(nb, threads, [&](size_t b0, size_t b1) {
     std::vector<double> lanes_d(nd * 8), dl(nd);
@@ -550,11 +557,11 @@ void CompensateLogBlocked(const LaggingDomainParams& params, CompensationMode mo
 
 void CompensateLogAuto(const LaggingDomainParams& params, CompensationMode mode,
                        std::span<const double> y, std::span<double> y_comp, int threads,
-                       size_t min_batch_samples) {
+                       size_t min_batch_samples, InitialState start) {
   if (y.size() < min_batch_samples)
-    CompensateLog(params, mode, y, y_comp, {});
+    CompensateLog(params, mode, y, y_comp, {}, start);
   else
-    CompensateLogBlocked(params, mode, y, y_comp, threads);
+    CompensateLogBlocked(params, mode, y, y_comp, threads, 0, LaneKernels::kAvx512, start);
 }
 
 void CompensateChannels(const LaggingDomainParams& params, CompensationMode mode,

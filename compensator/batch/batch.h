@@ -27,17 +27,19 @@ LaneKernels SupportedLaneKernels(LaneKernels want);
 
 // One long log, time-parallel over `threads` (>= 1) with blocks of `block` samples (0: about
 // 32768, their count a multiple of 8 lanes x threads). Blocks run 8 at a time in SIMD lanes. The
-// compensator starts neutral at y[0], as CompensateLog does.
+// compensator starts at y[0] in `start`, as CompensateLog does.
 void CompensateLogBlocked(const LaggingDomainParams& params, CompensationMode mode,
                           std::span<const double> y, std::span<double> y_comp, int threads = 1,
-                          size_t block = 0, LaneKernels kernels = LaneKernels::kAvx512);
+                          size_t block = 0, LaneKernels kernels = LaneKernels::kAvx512,
+                          InitialState start = InitialState::kNeutral);
 
 // The product's entry point for one log: the per-sample path (CompensateLog) below
 // `min_batch_samples`, the blocked path from there on. Both give the same bits; e_hat is not
 // produced (see CompensateLog for the model's estimate).
 void CompensateLogAuto(const LaggingDomainParams& params, CompensationMode mode,
                        std::span<const double> y, std::span<double> y_comp, int threads = 1,
-                       size_t min_batch_samples = size_t{1} << 16);
+                       size_t min_batch_samples = size_t{1} << 16,
+                       InitialState start = InitialState::kNeutral);
 
 // `channels` independent logs interleaved sample by sample (y[k * channels + c]), each starting
 // neutral at its first sample. Adjacent channels run in SIMD lanes, 8 or 4 at a time (a rest of

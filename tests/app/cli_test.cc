@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -58,6 +59,118 @@ TEST_F(Cli, CalibrateCompensateHmeEndToEnd) {
   EXPECT_EQ(nlohmann::json::parse(Slurp(dir_ / "ref.json"))["mode"], "inverse");
   r = Run("compensate " + P("val.csv") + " --params " + P("ref.json") + " -o " + P("out2.csv"));
   ASSERT_EQ(r.code, 0) << r.err;
+}
+
+// compensate --initial-state: the start is explicit and printed; up and down start saturated,
+// auto infers it from the log's x; a scheduled model refuses a saturated start; bad values name
+// the option and the choices.
+TEST_F(Cli, CompensateStartsInTheStateAsked) {
+  ASSERT_EQ(Run("calibrate " + P("cal.csv") + " -o " + P("p.json")).code, 0);
+  std::map<std::string, std::vector<double>> out;
+  for (const char* s : {"auto", "neutral", "up", "down"}) {
+    const std::string f = P(std::string(s) + ".csv");
+    const auto r = Run("compensate " + P("val.csv") + " --params " + P("p.json") +
+                       " --initial-state " + s + " -o " + f);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("initial state: "), std::string::npos) << r.out;
+    out[s] = ReadCsv(f).Numeric("y_comp");
+  }
+  // The example log's validation run starts where its calibration sweep left the film.
+  const double loop = compensator::WrapSymmetric(out["up"][0] - out["down"][0], 360.0);
+  EXPECT_GT(std::abs(loop), 0.1);
+  EXPECT_NEAR(compensator::WrapSymmetric(out["neutral"][0] - out["down"][0], 360.0), 0.5 * loop, 1e-9);
+  EXPECT_TRUE(out["auto"] == out["up"] || out["auto"] == out["down"] ||
+              out["auto"] == out["neutral"]);
+  // Without an x column, auto is neutral.
+  {
+    const auto t = ReadCsv(P("val.csv"));
+    std::ofstream f(dir_ / "y_only.csv");
+    f << "y\n";
+    for (double v : t.Numeric("y")) f << FormatDouble(v) << "\n";
+  }
+  const auto r = Run("compensate " + P("y_only.csv") + " --params " + P("p.json") + " -o " +
+                     P("yo.csv"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("initial state: neutral (neutral: no reference"), std::string::npos)
+      << r.out;
+  EXPECT_TRUE(ReadCsv(P("yo.csv")).Numeric("y_comp") == out["neutral"]);
+  ExpectError("compensate " + P("val.csv") + " --params " + P("p.json") +
+                  " --initial-state sideways -o " + P("bad.csv"),
+              "--initial-state 'sideways'; expected auto, neutral, up or down", P("bad.csv"));
+}
+
+// A log in any linear unit (amperes here): --unit none, no wrapping, any unit in its header.
+TEST_F(Cli, LogsInAnyLinearUnitNeedOnlyUnitNone) {
+  {
+    const auto cal = ReadCsv(P("cal.csv")), val = ReadCsv(P("val.csv"));
+    std::ofstream c(dir_ / "amps.csv"), v(dir_ / "amps_val.csv"), m(dir_ / "mm.csv");
+    c << "x [A],y [A]\n";
+    m << "x,y\n";
+    v << "x [A],y [A]\n";
+    // The example log wraps at 360 deg; a current does not.
+    const auto cx = compensator::Unwrap(cal.Numeric("x"), 360.0),
+               cy = compensator::Unwrap(cal.Numeric("y"), 360.0);
+    for (size_t k = 0; k < cx.size(); ++k) {
+      c << FormatDouble(cx[k] / 10) << "," << FormatDouble(cy[k] / 10) << "\n";
+      m << FormatDouble(cx[k] / 10) << "," << FormatDouble(cy[k] / 10) << "\n";
+    }
+    const auto vx = compensator::Unwrap(val.Numeric("x"), 360.0),
+               vy = compensator::Unwrap(val.Numeric("y"), 360.0);
+    for (size_t k = 0; k < vx.size(); ++k) v << FormatDouble(vx[k] / 10) << "," << FormatDouble(vy[k] / 10) << "\n";
+  }
+  auto r = Run("calibrate " + P("amps.csv") + " --unit none -o " + P("a.json"));
+  ASSERT_EQ(r.code, 0) << r.err << r.out;
+  const auto j = nlohmann::json::parse(Slurp(dir_ / "a.json"));
+  EXPECT_EQ(j["unit"], "none");
+  EXPECT_EQ(j["period"], 0.0);
+  r = Run("compensate " + P("amps_val.csv") + " --unit none --params " + P("a.json") + " -o " +
+          P("ac.csv"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = Run("hme " + P("ac.csv") + " --unit none --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_GT(nlohmann::json::parse(r.out)["gain"].get<double>(), 0.0) << r.out;
+  // The same numbers in another linear unit give the same model, bit for bit.
+  r = Run("calibrate " + P("mm.csv") + " --unit mm -o " + P("m.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto jm = nlohmann::json::parse(Slurp(dir_ / "m.json"));
+  EXPECT_EQ(j["phi"], jm["phi"]);
+  EXPECT_EQ(j["w"], jm["w"]);
+  ExpectError("calibrate " + P("amps.csv") + " --unit parsec -o " + P("b.json"),
+              "--unit 'parsec'; expected deg, rad, mm, um, m or none", P("b.json"));
+}
+
+// A readable log whose content admits no model ends with status 3 (not compensable), not 2;
+// a malformed one still with 2.
+TEST_F(Cli, ALogThatCannotBeCalibratedExitsThree) {
+  {
+    std::ofstream f(dir_ / "mono.csv");
+    f << "x,y\n";
+    for (int i = 0; i < 500; ++i) f << i * 0.1 << "," << i * 0.1 << "\n";
+  }
+  auto r = Run("calibrate " + P("mono.csv") + " -o " + P("m.json"));
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_NE(r.err.find("no turning point"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(P("m.json")));
+  std::ofstream(dir_ / "nan.csv") << "x,y\n1,2\n2,NaN\n";
+  EXPECT_EQ(Run("calibrate " + P("nan.csv") + " -o " + P("n.json")).code, 2);
+}
+
+// The self-check's number, and beside it the one compensate + hme measure on the same sweep.
+TEST_F(Cli, SelfCheckNamesWhatCompensateAndHmeMeasureOnTheSweep) {
+  auto r = Run("calibrate " + P("cal.csv") + " -o " + P("p.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("as compensate + hme measure it"), std::string::npos) << r.out;
+  const auto j = nlohmann::json::parse(Slurp(dir_ / "p.json"));
+  const auto& whole = j["calibration"]["self_check"]["whole_sweep"];
+  r = Run("compensate " + P("cal.csv") + " --params " + P("p.json") +
+          " --initial-state neutral -o " + P("cc.csv"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = Run("hme " + P("cc.csv") + " --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto h = nlohmann::json::parse(r.out);
+  EXPECT_NEAR(whole["hme_before"].get<double>(), h["y"]["hme"].get<double>(), 1e-9);
+  EXPECT_NEAR(whole["hme_after"].get<double>(), h["y_comp"]["hme"].get<double>(), 1e-6);
+  EXPECT_NEAR(whole["gain"].get<double>(), h["gain"].get<double>(), 1e-6);
 }
 
 TEST_F(Cli, NotCompensableWritesTheIdentityAndExitsThree) {
@@ -448,8 +561,10 @@ TEST_F(SimCli, ScheduledModelCalibratesCompensatesAndExports) {
           " -o " + P("a.csv"));
   ASSERT_EQ(r.code, 0) << r.err;
   ASSERT_EQ(
-      Run("compensate " + P("0.9.h5") + " --params " + P("one.json") + " -o " + P("b.csv")).code,
-      0);
+      Run("compensate " + P("0.9.h5") + " --params " + P("one.json") +
+          " --initial-state neutral -o " + P("b.csv"))
+          .code,
+      0);  // a scheduled model starts neutral: the same start for the one model
   const auto a = ReadCsv(P("a.csv")).Numeric("y_comp"), b = ReadCsv(P("b.csv")).Numeric("y_comp");
   ASSERT_EQ(a.size(), b.size());
   for (size_t k = 0; k < a.size(); ++k) ASSERT_NEAR(a[k], b[k], 1e-9) << k;

@@ -4,12 +4,18 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
+#include <nlohmann/json.hpp>
+#include <random>
 #include <fstream>
 #include <sstream>
 
 #include "common/format.h"
 #include "compensator/calibration.h"
+#include "compensator/held_out.h"
+#include "compensator/metrics.h"
+#include "sim/motion.h"
 #include "io/params_json.h"
 #include "tests/support/example_log.h"
 #include "tests/support/fixtures.h"
@@ -18,6 +24,7 @@ namespace xmr::app {
 namespace {
 
 namespace fs = std::filesystem;
+namespace cmp = xmr::compensator;
 
 std::string Slurp(const fs::path& p) {
   std::ifstream in(p);
@@ -73,6 +80,127 @@ TEST(Commands, CompensateWritesTheSameFileOnTheBatchPath) {
     }
   }
   fs::remove_all(dir);
+}
+
+// A held-out log that starts magnetized is rated from a warm state (compensator/held_out.h): the
+// same selection of N and L, and within 1 point the same verification gain, whether the film
+// arrived saturated up, saturated down or demagnetized; and that gain is within 1 point of the
+// gain rated after the first period, where no start transient is left.
+namespace held_out {
+
+// A smooth 12-domain truth (a film-like density of lags) with noise.
+cmp::LaggingDomainParams Truth() {
+  cmp::LaggingDomainParams p;
+  p.period = 360.0;
+  for (int i = 1; i <= 12; ++i) {
+    p.phi.push_back(3.3 * i);
+    p.w.push_back(0.012 * std::exp(-i / 6.0));
+  }
+  return p;
+}
+
+std::vector<double> Noisy(std::vector<double> y, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> n(0.0, 0.002);
+  for (auto& v : y) v = cmp::WrapPositive(v + n(rng), 360.0);
+  return y;
+}
+
+// The truth run over prefix + log from neutral; the prefix's output is dropped.
+LogArrays HeldOut(const std::vector<double>& prefix, const std::vector<double>& log,
+                  const std::string& name) {
+  std::vector<double> all(prefix);
+  all.insert(all.end(), log.begin(), log.end());
+  const std::vector<double> y = Noisy(testing::Forward(Truth(), all), 99);
+  LogArrays a;
+  a.name = name;
+  for (size_t k = prefix.size(); k < all.size(); ++k) {
+    a.x.push_back(cmp::WrapPositive(all[k], 360.0));
+    a.y.push_back(y[k]);
+  }
+  a.where = [name](size_t k) { return name + ": sample " + std::to_string(k); };
+  return a;
+}
+
+}  // namespace held_out
+
+TEST(Commands, HeldOutLogsThatStartMagnetizedAreRatedFromAWarmState) {
+  using namespace held_out;
+  const std::vector<double> xs = sim::CalibrationSweep(400, 700, 400, 0.2);
+  LogArrays sweep;
+  sweep.name = "sweep";
+  const std::vector<double> ys = Noisy(testing::Forward(Truth(), xs), 7);
+  for (size_t k = 0; k < xs.size(); ++k) {
+    sweep.x.push_back(cmp::WrapPositive(xs[k], 360.0));
+    sweep.y.push_back(ys[k]);
+  }
+  sweep.where = [](size_t k) { return "sweep: sample " + std::to_string(k); };
+  const std::vector<double> log = sim::ValidationRun(1000, 2440, 0.2, 20, 40, 3);
+  const double x0 = log.front();
+  std::vector<double> up, down, demag;
+  for (double v = x0 - 200; v < x0; v += 0.2) up.push_back(v);
+  for (double v = x0 + 200; v > x0; v -= 0.2) down.push_back(v);
+  for (int c = 0; c < 40; ++c) {  // a decaying oscillation about x0: the demagnetizing sweep
+    const double a = 200.0 * (1.0 - c / 40.0);
+    for (double v = x0; v < x0 + a; v += 0.2) demag.push_back(v);
+    for (double v = x0 + a; v > x0 - a; v -= 0.2) demag.push_back(v);
+    for (double v = x0 - a; v < x0; v += 0.2) demag.push_back(v);
+  }
+  struct Out {
+    double gain, gain_after_first_period, gain_cold;
+    int n;
+    double length;
+  };
+  auto run = [&](const LogArrays& hold, bool refine) {
+    CalibrateCommand c;
+    c.input = "sweep";
+    c.holdout = hold.name;
+    c.domains = 5;
+    c.refine = refine;
+    c.max_domains = refine ? 4 : 0;
+    const CalibrationOutcome r = CalibrateLogs(c, sweep, &hold);
+    const auto j = nlohmann::json::parse(r.params_json);
+    const io::StoredParams sp = io::ParseParamsJson(r.params_json, "p.json");
+    Out o{};
+    if (refine) {
+      o.n = j["refinement"]["domains"].get<int>();
+      o.length = j["refinement"]["length"].get<double>();
+    } else {
+      o.gain = j["verification"]["gain"].get<double>();
+      EXPECT_NE(j["verification"]["start"].get<std::string>().find("warm"), std::string::npos);
+    }
+    // The gain after the first period of travel: no trace of the start left.
+    std::vector<double> yc(hold.y.size());
+    cmp::CompensateLog(sp.params, sp.mode, hold.y, yc, {});
+    const cmp::WarmStart one = cmp::FindWarmStart(hold.x, 360.0, 360.0);
+    cmp::HmeOptions ho;
+    o.gain_after_first_period = cmp::Gain(cmp::HmeFrom(hold.x, hold.y, one.first_rated, ho).hme,
+                                          cmp::HmeFrom(hold.x, yc, one.first_rated, ho).hme);
+    // Rated cold, the whole log from a neutral model state: what the start transient costs.
+    o.gain_cold = cmp::Gain(cmp::ComputeHme(hold.x, hold.y, ho).hme, cmp::ComputeHme(hold.x, yc, ho).hme);
+    return o;
+  };
+  const LogArrays logs[] = {HeldOut(up, log, "up.csv"), HeldOut(down, log, "down.csv"),
+                            HeldOut(demag, log, "demag.csv")};
+  std::vector<Out> plain, refined;
+  for (const LogArrays& h : logs) {
+    plain.push_back(run(h, false));
+    refined.push_back(run(h, true));
+    std::printf("[ measured ] %s: verification gain %.2f %% (after the first period %.2f %%, "
+                "rated cold %.2f %%); refine chose N = %d, L = %.4g\n",
+                h.name.c_str(), 100 * plain.back().gain,
+                100 * plain.back().gain_after_first_period, 100 * plain.back().gain_cold,
+                refined.back().n, refined.back().length);
+  }
+  // The premise: rated cold, the magnetized starts read far lower than they are.
+  EXPECT_LT(plain[0].gain_cold, plain[0].gain - 0.05);
+  EXPECT_LT(plain[1].gain_cold, plain[1].gain - 0.05);
+  for (size_t i = 0; i < 3; ++i) {
+    EXPECT_NEAR(plain[i].gain, plain[2].gain, 0.01) << logs[i].name;
+    EXPECT_NEAR(plain[i].gain, plain[i].gain_after_first_period, 0.01) << logs[i].name;
+    EXPECT_EQ(refined[i].n, refined[2].n) << logs[i].name;
+    EXPECT_DOUBLE_EQ(refined[i].length, refined[2].length) << logs[i].name;
+  }
 }
 
 }  // namespace

@@ -132,6 +132,28 @@ TEST(Batch, BlockedLongLogsAgreeWithThePerSamplePath) {
   }
 }
 
+// A start moving up or down (InitialState): the blocked path gives the per-sample path's bits,
+// including the blocks whose state chains from the first one (travel 0: never forgotten).
+TEST(Batch, BlockedLogStartsInTheGivenStateAsThePerSamplePath) {
+  const auto p = Domains(5, 360.0);
+  for (const double travel : {60.0, 0.0}) {
+    const auto y = RandomWalk(200'003, 360.0, travel, 31);
+    for (auto start : {InitialState::kUp, InitialState::kDown, InitialState::kNeutral}) {
+      for (auto mode : {CompensationMode::kFeedOutput, CompensationMode::kInverse}) {
+        std::vector<double> ref(y.size()), out(y.size()), neutral(y.size());
+        CompensateLog(p, mode, y, ref, {}, start);
+        CompensateLog(p, mode, y, neutral, {});
+        CompensateLogBlocked(p, mode, y, out, 2, 0, LaneKernels::kAvx512, start);
+        EXPECT_EQ(WorstDiff(out, ref), 0.0) << ToString(start) << " travel " << travel;
+        if (start != InitialState::kNeutral) {
+          // The start matters: the first output differs from a neutral start's by the loop.
+          EXPECT_GT(std::abs(WrapSymmetric(ref[0] - neutral[0], 360.0)), 0.1);
+        }
+      }
+    }
+  }
+}
+
 TEST(Batch, MoreDomainsThanTheKernelsHoldRunPerSample) {
   const auto p = Domains(70, 360.0);
   const auto y = RandomWalk(20'011, 360.0, 300.0, 5);

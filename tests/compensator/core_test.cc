@@ -79,5 +79,60 @@ TEST(FirmwareCore, FixedPointAgreesWithDoubleWithinATenThousandthOfThePeriod) {
   }
 }
 
+// A start whose previous motion is known (--initial-state up / down): the core's lags start
+// saturated as the host's do, bit for bit in float and within 1e-4 of the period in q32 and q16.
+TEST(FirmwareCore, StartsMovingUpOrDownAsTheHostDoes) {
+  const auto p = testing::TypicalTruth();
+  std::vector<float> phi(p.phi.begin(), p.phi.end()), w(p.w.begin(), p.w.end());
+  std::vector<int32_t> phi32, w31, phi16, w15;
+  for (int i = 0; i < p.num_domains(); ++i) {
+    phi32.push_back(static_cast<int32_t>(std::llround(p.phi[i] / 360.0 * 4294967296.0)));
+    w31.push_back(static_cast<int32_t>(std::llround(p.w[i] * 2147483648.0)));
+    phi16.push_back(static_cast<int32_t>(std::llround(p.phi[i] / 360.0 * 65536.0)));
+    w15.push_back(static_cast<int32_t>(std::llround(p.w[i] * 32768.0)));
+  }
+  const auto y = Trajectory(5);
+  for (const auto [dir, start] : {std::pair{1, InitialState::kUp},
+                                  std::pair{-1, InitialState::kDown},
+                                  std::pair{0, InitialState::kNeutral}}) {
+    xmr_ld_f32 core{};
+    ASSERT_EQ(xmr_ld_f32_init(&core, p.num_domains(), phi.data(), w.data(), 360.0f), 0);
+    Compensator<float> host(p, CompensationMode::kFeedOutput);
+    xmr_ld_f32_reset_moving(&core, static_cast<float>(y[0]), dir);
+    host.Reset(static_cast<float>(y[0]), start);
+    for (size_t k = 0; k < y.size(); ++k) {
+      const float v = static_cast<float>(y[k]);
+      ASSERT_EQ(xmr_ld_f32_compensate(&core, v), host.Compensate(v)) << k << " dir " << dir;
+    }
+    xmr_ld_q32 q32{};
+    xmr_ld_q16 q16{};
+    ASSERT_EQ(xmr_ld_q32_init(&q32, p.num_domains(), phi32.data(), w31.data()), 0);
+    ASSERT_EQ(xmr_ld_q16_init(&q16, p.num_domains(), phi16.data(), w15.data()), 0);
+    auto b32 = [](double deg) {
+      return static_cast<uint32_t>(std::llround(deg / 360.0 * 4294967296.0) & 0xffffffffLL);
+    };
+    auto b16 = [](double deg) {
+      return static_cast<uint16_t>(std::llround(deg / 360.0 * 65536.0) & 0xffff);
+    };
+    Compensator<double> ref(p, CompensationMode::kFeedOutput);
+    ref.Reset(y[0], start);
+    xmr_ld_q32_reset_moving(&q32, b32(y[0]), dir);
+    xmr_ld_q16_reset_moving(&q16, b16(y[0]), dir);
+    double worst32 = 0, worst16 = 0, first = 0;
+    for (size_t k = 0; k < y.size(); ++k) {
+      const double r = ref.Compensate(y[k]) / 360.0;
+      if (k == 0) first = r;
+      worst32 = std::max(worst32, std::abs(WrapSymmetric(
+                                      xmr_ld_q32_compensate(&q32, b32(y[k])) / 4294967296.0 - r, 1.0)));
+      worst16 = std::max(worst16, std::abs(WrapSymmetric(
+                                      xmr_ld_q16_compensate(&q16, b16(y[k])) / 65536.0 - r, 1.0)));
+    }
+    EXPECT_LT(worst32, 1e-4) << dir;
+    EXPECT_LT(worst16, 1e-4) << dir;
+    // The first output already carries the saturated estimate: y0 - sum w_i (-dir phi_i).
+    EXPECT_NEAR(first * 360.0, WrapPositive(y[0] + dir * 0.5 * p.loop_width(), 360.0), 1e-9);
+  }
+}
+
 }  // namespace
 }  // namespace xmr::compensator

@@ -193,5 +193,36 @@ TEST(ErrorTiersDeathTest, MissizedOutputAborts) {
                "internal error: y_comp.empty\\(\\) \\|\\| y_comp.size\\(\\) == y.size\\(\\)");
 }
 
+// Two play operators of equal width are one: merging equal lags (what refine does when two lags
+// converge onto each other) adds their weights and leaves every estimate as it was, and the
+// merged model is valid where the unmerged one is not (lags must ascend strictly).
+TEST(PlayOperator, EqualLagsMergeIntoOneDomainWithTheSameEstimate) {
+  const LaggingDomainParams twin{{1.0, 2.5, 2.5, 7.0}, {0.05, 0.02, 0.03, 0.02}, 360.0, {}};
+  std::string why;
+  EXPECT_FALSE(twin.IsValid(&why));
+  const LaggingDomainParams merged = MergeEqualLags(twin);
+  ASSERT_TRUE(merged.IsValid(&why)) << why;
+  EXPECT_EQ(merged.phi, (std::vector<double>{1.0, 2.5, 7.0}));
+  EXPECT_DOUBLE_EQ(merged.w[1], 0.05);
+  // The estimate of the twin, domain by domain (no validity needed), against the merged model.
+  LaggingDomainModel<double> m(merged);
+  m.ResetNeutral(0.0);
+  std::vector<double> d(twin.phi.size(), 0.0);
+  double prev = 0.0;
+  for (int k = 1; k < 4000; ++k) {
+    const double u = 20.0 * std::sin(k * 0.01) + 3.0 * std::sin(k * 0.37);
+    double e = 0;
+    for (size_t i = 0; i < d.size(); ++i) {
+      d[i] = std::clamp(d[i] - (u - prev), -twin.phi[i], twin.phi[i]);
+      e += twin.w[i] * d[i];
+    }
+    prev = u;
+    ASSERT_NEAR(m.Update(u), e, 1e-15) << k;
+  }
+  // Distinct lags are kept as they are.
+  const LaggingDomainParams plain{{1.0, 2.0}, {0.1, 0.2}, 360.0, {}};
+  EXPECT_EQ(MergeEqualLags(plain).phi, plain.phi);
+}
+
 }  // namespace
 }  // namespace xmr::compensator

@@ -80,7 +80,8 @@ def test_compensate_and_hme_match_the_cli(work, sim):
     assert r.returncode == 0, r.stderr
     p = xmrsim.Params.from_json((work / "c.json").read_text())
     val = sim["validation"]
-    y_comp, e_hat = xmrsim.compensate(p, val["y"])
+    # The command line infers the start from the log's x (--initial-state auto): so does x=.
+    y_comp, e_hat = xmrsim.compensate(p, val["y"], x=val["x"])
     with h5py.File(work / "out.h5") as f:
         assert np.array_equal(y_comp, f["validation/y_comp"][...])
         assert np.array_equal(e_hat, f["validation/e_hat"][...])

@@ -8,6 +8,8 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
+#include "compensator/angle.h"
+#include "compensator/held_out.h"
 #include "io/hdf5_dataset.h"
 #include "io/params_json.h"
 #include "io/scenario_yaml.h"
@@ -403,6 +405,59 @@ TEST(Physics, PerSampleSchedulingFollowsRunoutAlongTheTravel) {
   const Result& r = RunScenario("amr_runout_schedule");
   EXPECT_GE(r.gain_scheduled, r.gain_nominal + 0.10);
   EXPECT_GE(r.gain_scheduled, r.gain + 0.10);
+}
+
+// A log that starts mid-motion (compensate --initial-state auto): the validation run compensated
+// on its own, after the calibration sweep left the film magnetized, with the start inferred from
+// its first motion. Over the first period of travel, the compensated error never deviates more
+// from the settled error than the uncompensated one (rms about each one's median over the rest).
+TEST(Physics, AValidationRunCompensatedFromItsOwnStartIsNeverWorseInItsFirstPeriod) {
+  namespace cmp = compensator;
+  for (const char* name : {"amr_default", "tmr_default", "amr_edge_strip"}) {
+    Simulation sim =
+        Simulate(LoadScenario(std::string(XMR_SOURCE_DIR) + "/scenarios/" + name + ".yaml"));
+    const RunReport r = CalibrateAndCompensate(&sim);
+    const auto& x = sim.validation.x_deg;
+    const auto& y = sim.validation.y_deg;
+    const cmp::WarmStart one = cmp::FindWarmStart(x, 360.0, 360.0);
+    ASSERT_TRUE(one.warm) << name;
+    // rms over the first period of e less the common mode at the same position: the mean of
+    // the up- and the down-moving uncompensated errors after the first period, in 1-deg cells
+    // (the common mode is what compensation leaves, so it is taken out of both).
+    std::vector<double> su(360, 0), sd(360, 0), nu(360, 0), nd(360, 0);
+    for (size_t k = one.first_rated + 1; k < x.size(); ++k) {
+      const double step = cmp::WrapSymmetric(x[k] - x[k - 1], 360.0);
+      if (step == 0) continue;
+      const size_t i = static_cast<size_t>(cmp::WrapPositive(x[k], 360.0)) % 360;
+      (step > 0 ? su : sd)[i] += cmp::WrapSymmetric(y[k] - x[k], 360.0);
+      (step > 0 ? nu : nd)[i] += 1;
+    }
+    auto first_period_rms = [&](const std::vector<double>& out) {
+      double ss = 0, n = 0;
+      for (size_t k = 0; k < one.first_rated; ++k) {
+        const size_t i = static_cast<size_t>(cmp::WrapPositive(x[k], 360.0)) % 360;
+        if (nu[i] == 0 || nd[i] == 0) continue;
+        const double h = 0.5 * (su[i] / nu[i] + sd[i] / nd[i]);
+        const double d = cmp::WrapSymmetric(out[k] - x[k], 360.0) - h;
+        ss += d * d;
+        n += 1;
+      }
+      return std::sqrt(ss / n);
+    };
+    const double before = first_period_rms(y);
+    const cmp::InitialStateChoice start = cmp::InferInitialState(r.final_params, r.mode, x, y);
+    for (auto s : {start.state, cmp::InitialState::kNeutral, cmp::InitialState::kUp,
+                   cmp::InitialState::kDown}) {
+      std::vector<double> yc(y.size());
+      cmp::CompensateLog(r.final_params, r.mode, y, yc, {}, s);
+      const double after = first_period_rms(yc);
+      std::printf("[ measured ] %s: first period rms %.5f deg uncompensated, %.5f from %s (%s)\n",
+                  name, before, after, cmp::ToString(s),
+                  s == start.state ? "inferred" : "for comparison");
+      if (s == start.state || s == cmp::InitialState::kNeutral)
+        EXPECT_LE(after, before) << name << ", " << cmp::ToString(s);
+    }
+  }
 }
 
 }  // namespace
