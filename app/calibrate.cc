@@ -41,8 +41,9 @@ namespace {
 
 // The options of a calibrate command, checked (std::invalid_argument naming the option).
 cmp::CalibrationOptions OptionsOf(const CalibrateCommand& c) {
-  if (c.domains < 1)
-    throw std::invalid_argument("--domains " + std::to_string(c.domains) + "; expected N >= 1");
+  if (c.domains < 0)
+    throw std::invalid_argument("--domains " + std::to_string(c.domains) +
+                                "; expected N >= 1, or auto");
   if (!(c.length >= 0)) throw std::invalid_argument("--length must be > 0, or omitted to detect L");
   cmp::CalibrationOptions o;
   o.num_domains = c.domains;
@@ -236,7 +237,10 @@ CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& swe
       ho.period = period;
       CheckHoldout(holdout->name, hold.x, hold.y, ho);
       fitting::SelectionOptions so;
-      so.max_domains = c.max_domains > 0 ? c.max_domains : c.domains;
+      // The search over N: up to --max-domains, else --domains, else (auto) the first N an
+      // automatic calibration starts from.
+      so.max_domains = c.max_domains > 0 ? c.max_domains
+                                         : (c.domains > 0 ? c.domains : cmp::kAutoFirstDomains);
       so.mode = sp.mode;
       so.refine = ro;
       const fitting::SelectionSummary sel = fitting::SelectAndRefine(cal, hold, o, so);
@@ -375,8 +379,20 @@ int RunCalibrateSchedule(const CalibrateCommand& c, std::ostream& json_out) {
   StoredParams sp;
   std::ostringstream report;
   size_t refused = 0;
+  // Every set has the same N (the schedule interpolates domain by domain): with --domains auto,
+  // the middle set's sweep chooses it for all.
+  int domains = c.domains;
+  if (domains == 0) {
+    const Set& mid = sets[k / 2];
+    CalibrateCommand one = c;
+    one.input = mid.in.path;
+    domains = ParseParamsJson(CalibrateLogs(one, mid.sweep, nullptr).params_json, mid.in.path)
+                  .params.num_domains();
+    report << "N = " << domains << " for every set, chosen by the data on " << mid.in.path << "\n";
+  }
   for (Set& s : sets) {
     CalibrateCommand one = c;
+    one.domains = domains;
     one.input = s.in.path;
     const CalibrationOutcome r = CalibrateLogs(one, s.sweep, nullptr);
     s.params = ParseParamsJson(r.params_json, s.in.path);

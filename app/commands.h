@@ -41,7 +41,7 @@ struct CalibrateCommand {
   std::vector<std::string> inputs;
   std::string schedule;  // the scheduling variable ("" = one model)
   std::string schedule_interpolation = "geometric";
-  int domains = 5;
+  int domains = 0;      // 0 = auto (compensator/calibration.h, kMaxAutoDomains)
   double length = 0.0;  // [unit]; 0 = detect
   std::string model_input = "output";
   std::string mode = "auto";  // auto | feed_output | inverse
@@ -51,7 +51,7 @@ struct CalibrateCommand {
   std::string holdout;  // held-out log scoring the N/L search (CSV or HDF5 /validation)
   std::string method = "whole_sweep";  // whole_sweep | paper
   std::string model = "plain";         // plain | position (needs a holdout)
-  int modulation_order = 2;            // position model: Fourier order of g(u)
+  int modulation_order = 2;            // position model: Fourier order of g(u); 0 = auto
   int common_mode_periods = 0;         // whole sweep: span of the common mode [periods]; 0 = auto
   double min_self_check_gain = 0.15;   // below it on the sweep: "not compensable", identity model
   bool json = false;                   // print the written parameters (JSON) instead of text

@@ -46,6 +46,24 @@ void AddWorkLimits(CLI::App* app, double* max_samples, double* max_grain_steps) 
       ->capture_default_str();
 }
 
+// A model order: "auto" (stored as 0) or a whole number in [lo, hi].
+CLI::Validator AutoOrRange(int lo, int hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& v) -> std::string {
+        if (v == "auto") {
+          v = "0";
+          return "";
+        }
+        char* end = nullptr;
+        const long n = std::strtol(v.c_str(), &end, 10);
+        if (end == v.c_str() || *end != '\0' || n < lo || n > hi)
+          return "Value " + v + " not in range " + std::to_string(lo) + " to " +
+                 std::to_string(hi) + ", nor auto";
+        return "";
+      },
+      "auto|" + std::to_string(lo) + ".." + std::to_string(hi));
+}
+
 void AddFormat(CLI::App* app, xmr::app::LogFormat* f, bool with_x = true) {
   app->add_option("--unit", f->unit, "unit of the x and y columns: deg, rad, mm, um, m, or none (any linear quantity: A, V, T, ...; no wrapping)")
       ->capture_default_str();
@@ -98,9 +116,11 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"geometric", "linear"}))
       ->capture_default_str();
   c->add_option("-o,--output", cal.output, "PARAMS.json to write")->required();
-  c->add_option("-N,--domains", cal.domains, "number of domains N")
-      ->check(CLI::Range(1, 4096))
-      ->capture_default_str();
+  c->add_option("-N,--domains", cal.domains,
+                "number of domains N, or auto: chosen by the sweep's fit residual, 1 to 16 "
+                "(docs/compensator.md)")
+      ->transform(AutoOrRange(1, 4096))
+      ->default_str("auto");
   c->add_option("-L,--length", cal.length, "saturation length L in --unit (default: detected)")
       ->check(Finite(0, 1e12));
   c->add_option("--input", cal.model_input, "signal fed to the model: output or reference")
@@ -130,9 +150,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"plain", "position"}))
       ->capture_default_str();
   c->add_option("--modulation-order", cal.modulation_order,
-                "with --model position: harmonics of the period in the weights' Fourier series")
-      ->check(CLI::Range(1, 16))
-      ->capture_default_str();
+                "with --model position: harmonics of the period in the weights' Fourier series, "
+                "or auto (1 to 8, by the fit residual)")
+      ->transform(AutoOrRange(1, 16))
+      ->default_str("2");
   c->add_option("--common-mode-period", cal.common_mode_periods,
                 "span of the common-mode error in periods (0 = auto: 1; 2 when it cuts the fit "
                 "residual by over 10%, as an AMR log's pole-pair error does; the sweep's whole "

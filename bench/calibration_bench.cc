@@ -1,6 +1,7 @@
 // Calibration time: the whole-sweep fit (the default) against the paper's segment method in the
 // same run, for sweeps of 10^4 and 10^5 samples and N = 4 and 8, L detected. The sweep is a
 // known Lagging-domain model with common-mode harmonics of one and two periods and noise.
+// BM_AutoDomains: the automatic choice of N against the fixed N it starts from.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -60,6 +61,24 @@ void Calibrate(benchmark::State& state, cmp::CalibrationMethod method) {
   state.counters["ok"] = ok;
 }
 
+// N chosen by the data (num_domains = 0) against the fixed N = 5 it starts from, on the same
+// sweep in the same run: the ratio of the two is the cost of the automatic order.
+void BM_AutoDomains(benchmark::State& state) {
+  const Sweep s = MakeSweep(static_cast<size_t>(state.range(0)));
+  cmp::CalibrationOptions o;
+  o.num_domains = static_cast<int>(state.range(1));
+  o.input = cmp::ModelInput::kReference;
+  o.common_mode_periods = 2;
+  o.min_self_check_gain = -1e9;
+  int chosen = 0;
+  for (auto _ : state) {
+    const auto c = cmp::Calibrate(s.x, s.y, o);
+    chosen = c.params.num_domains();
+    benchmark::DoNotOptimize(c.params.w.data());
+  }
+  state.counters["N"] = chosen;
+}
+
 void BM_WholeSweep(benchmark::State& state) {
   Calibrate(state, cmp::CalibrationMethod::kWholeSweep);
 }
@@ -67,6 +86,8 @@ void BM_Paper(benchmark::State& state) { Calibrate(state, cmp::CalibrationMethod
 
 BENCHMARK(BM_WholeSweep)->ArgsProduct({{10000, 100000}, {4, 8}})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Paper)->ArgsProduct({{10000, 100000}, {4, 8}})->Unit(benchmark::kMillisecond);
+// {samples, N}: N = 0 is auto, 5 the fixed N it starts from.
+BENCHMARK(BM_AutoDomains)->ArgsProduct({{100000}, {5, 0}})->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -138,8 +138,8 @@ std::string Num(double v) {
 
 bool CalibrationOptions::IsValid(std::string* why) const {
   std::string m;
-  if (num_domains < 1)
-    m = "domains N = " + std::to_string(num_domains) + "; expected N >= 1";
+  if (num_domains < 0)
+    m = "domains N = " + std::to_string(num_domains) + "; expected N >= 1, or 0 (auto)";
   else if (num_domains > 4096)
     m = "domains N = " + std::to_string(num_domains) + "; expected N <= 4096";
   else if (!std::isfinite(length) || length < 0)
@@ -150,8 +150,8 @@ bool CalibrationOptions::IsValid(std::string* why) const {
     m = "filter window = " + std::to_string(filter_window) + "; expected 0 to 100000 samples";
   else if (min_samples_per_segment < 3)
     m = "min samples per segment = " + std::to_string(min_samples_per_segment) + "; expected >= 3";
-  else if (position_model && (modulation_order < 1 || modulation_order > 16))
-    m = "modulation order = " + std::to_string(modulation_order) + "; expected 1 to 16";
+  else if (position_model && (modulation_order < 0 || modulation_order > 16))
+    m = "modulation order = " + std::to_string(modulation_order) + "; expected 1 to 16, or 0 (auto)";
   else if (position_model && (modulation_cells < 2 || modulation_cells > 4096 ||
                               (modulation_cells & (modulation_cells - 1)) != 0))
     m = "modulation cells = " + std::to_string(modulation_cells) +
@@ -225,6 +225,15 @@ std::string CalibrationSummary::BriefReport() const {
         << 100.0 * self_check.whole_gain << "%, with the start transients)";
     o << "\n";
   }
+  auto scan_text = [&](const char* what, const std::vector<OrderCandidate>& scan, int chosen) {
+    o << "  " << what << " " << chosen << " chosen by the data (the smallest whose fit residual "
+      << "lies within its scatter of the least; rms by order:";
+    for (const auto& c : scan)
+      if (c.fitted) o << " " << c.order << ": " << std::sqrt(c.mean_square);
+    o << ")\n";
+  };
+  if (domains_auto) scan_text("N =", domains_scan, params.num_domains());
+  if (!modulation_scan.empty()) scan_text("position-model order", modulation_scan, modulation_order);
   if (!compensable) o << "  " << verdict << "\n";
   for (const auto& w : warnings) o << "  warning: " << w << "\n";
   return o.str();
@@ -626,6 +635,7 @@ bool FitWholeSweepModel(const std::vector<double>& xu, const std::vector<double>
                          " samples (expected >= " + std::to_string(kMinSegmentSamples) +
                          "); use fewer domains or a denser sweep");
   s.fit_rms = std::sqrt(fit.sse / static_cast<double>(std::max<size_t>(1, fit.used)));
+  s.fit_samples = fit.used;
   if (s.pre_turn_travel < 2.0 * length)
     s.warnings.push_back("the sweep travels " + Num(s.pre_turn_travel) +
                          " before the turn, less than 2L = " + Num(2.0 * length) +
@@ -668,6 +678,8 @@ bool FitPositionModel(const std::vector<double>& xu, const std::vector<double>& 
     s.params.modulation[j] = std::clamp(g, 0.0, 16.0);
   }
   s.fit_rms = std::sqrt(mf.sse / static_cast<double>(std::max<size_t>(1, mf.used)));
+  s.fit_samples = mf.used;
+  s.modulation_order = opt.modulation_order;
   return true;
 }
 
@@ -709,6 +721,7 @@ bool FitWeights(const PostTurnBranch& b, const PiecewiseFit& fit, int n_dom, dou
     s.params.w[i] = i + 1 < n_dom ? s.slopes[i + 1] - s.slopes[i] : -s.slopes[i];
   }
   s.fit_rms = std::sqrt(fit.sse / static_cast<double>(std::max<size_t>(1, fit.used)));
+  s.fit_samples = fit.used;
   s.saturation_index = b.index.back();
   for (size_t k = 0; k < b.s.size(); ++k)
     if (b.s[k] >= length) {
@@ -755,6 +768,7 @@ namespace {
 // Step 8: do no harm. The model compensates its own sweep; below the threshold it is refused.
 void GuardAgainstHarm(std::span<const double> x, std::span<const double> y,
                       const CalibrationOptions& opt, CalibrationSummary& s) {
+  if (!opt.rate_model) return;  // a raw fit, compared by its residual alone
   const CompensationMode mode = opt.mode.value_or(DefaultMode(opt.input));
   const double settle = opt.period > 0 ? opt.period : 2.0 * s.length;
   try {
@@ -802,8 +816,88 @@ bool VetoOnHeldOut(CalibrationSummary* s, const std::vector<double>& chosen_w, b
   return true;
 }
 
+namespace {
+
+// The order chosen by the data: among the orders whose fit succeeded, the smallest whose mean
+// squared residual lies within its own statistical scatter, sqrt(2 / n), of the least (n: the
+// samples fitted). More order than that fits the sweep's noise, not its hysteresis.
+int SmallestWithinScatter(const std::vector<OrderCandidate>& scan) {
+  double best = HUGE_VAL;
+  size_t n = 1;
+  for (const auto& c : scan)
+    if (c.fitted && c.mean_square < best) best = c.mean_square, n = std::max<size_t>(1, c.samples);
+  const double limit = best * (1.0 + std::sqrt(2.0 / static_cast<double>(n)));
+  for (const auto& c : scan)
+    if (c.fitted && c.mean_square <= limit) return c.order;
+  return 0;
+}
+
+// N = 0 (auto): L and the common mode from a first calibration at kAutoFirstDomains; then every
+// N from 1 to kMaxAutoDomains fitted at that L (each fit is linear there: cheap); the order by
+// SmallestWithinScatter; last, the calibration at that N as asked (L detected again unless given).
+CalibrationSummary CalibrateAutoDomains(std::span<const double> x, std::span<const double> y,
+                                        const CalibrationOptions& opt) {
+  CalibrationOptions o = opt;
+  o.num_domains = kAutoFirstDomains;
+  CalibrationSummary first = Calibrate(x, y, o);
+  if (!first.success) return first;
+  CalibrationOptions f = o;
+  f.length = first.length;
+  f.common_mode_periods = first.common_mode_periods;
+  f.min_self_check_gain = -HUGE_VAL;  // a raw fit: only its residual is compared
+  f.rate_model = false;
+  std::vector<OrderCandidate> scan;
+  for (int n = 1; n <= kMaxAutoDomains; ++n) {
+    f.num_domains = n;
+    const CalibrationSummary c = n == kAutoFirstDomains && opt.length <= 0 ? first : Calibrate(x, y, f);
+    scan.push_back({n, c.success, c.fit_rms * c.fit_rms, c.fit_samples});
+  }
+  const int chosen = SmallestWithinScatter(scan);
+  CalibrationSummary s = first;
+  if (chosen != kAutoFirstDomains && chosen > 0) {
+    o.num_domains = chosen;
+    CalibrationSummary c = Calibrate(x, y, o);
+    if (c.success) s = std::move(c);
+  }
+  s.domains_scan = std::move(scan);
+  s.domains_auto = true;
+  return s;
+}
+
+// modulation_order = 0 (auto) for the position model: every order from 1 to
+// kMaxAutoModulationOrder at the plain fit's L, the smallest within the scatter of the best.
+CalibrationSummary CalibrateAutoModulation(std::span<const double> x, std::span<const double> y,
+                                           const CalibrationOptions& opt) {
+  CalibrationOptions o = opt;
+  o.modulation_order = 1;
+  CalibrationSummary first = Calibrate(x, y, o);
+  if (!first.success) return first;
+  o.length = first.length;
+  o.common_mode_periods = first.common_mode_periods;
+  std::vector<OrderCandidate> scan;
+  std::vector<CalibrationSummary> fits;
+  for (int k = 1; k <= kMaxAutoModulationOrder; ++k) {
+    o.modulation_order = k;
+    fits.push_back(k == 1 ? first : Calibrate(x, y, o));
+    scan.push_back({k, fits.back().success, fits.back().fit_rms * fits.back().fit_rms,
+                    fits.back().fit_samples});
+  }
+  const int chosen = SmallestWithinScatter(scan);
+  CalibrationSummary s = chosen > 0 ? fits[static_cast<size_t>(chosen - 1)] : first;
+  s.length_detected = first.length_detected;
+  s.length_candidates = first.length_candidates;
+  s.modulation_scan = std::move(scan);
+  s.modulation_order = chosen > 0 ? chosen : 1;
+  return s;
+}
+
+}  // namespace
+
 CalibrationSummary Calibrate(std::span<const double> x, std::span<const double> y,
                              const CalibrationOptions& opt) {
+  if (opt.num_domains == 0 && opt.IsValid(nullptr)) return CalibrateAutoDomains(x, y, opt);
+  if (opt.position_model && opt.modulation_order == 0 && opt.IsValid(nullptr))
+    return CalibrateAutoModulation(x, y, opt);
   if (opt.common_mode_periods == 0 && opt.IsValid(nullptr)) {
     // Auto: one period; two when they cut the fit residual by over a tenth (an AMR bridge's
     // error repeats every pole pair); the whole sweep's span when that cuts it by over a tenth

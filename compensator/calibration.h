@@ -32,6 +32,21 @@ CalibrationMethod ParseCalibrationMethod(const std::string& s);  // "whole_sweep
 inline constexpr int kMaxCommonModePeriods = 16;
 inline constexpr double kCommonModeGain = 0.1;
 
+// Automatic model order (num_domains = 0, modulation_order = 0): the orders tried, and the first
+// calibration's N, whose L the scan shares. 16 is the firmware core's XMR_LD_MAX_DOMAINS, so
+// every automatic model runs on the core as built by default.
+inline constexpr int kMaxAutoDomains = 16;
+inline constexpr int kAutoFirstDomains = 5;
+inline constexpr int kMaxAutoModulationOrder = 8;
+
+// One order tried by the automatic search: its fit's mean squared residual over `samples`.
+struct OrderCandidate {
+  int order = 0;
+  bool fitted = false;
+  double mean_square = 0.0;
+  size_t samples = 0;
+};
+
 struct CalibrationOptions {
   CalibrationMethod method = CalibrationMethod::kWholeSweep;
   // Whole sweep: the common mode's span in periods (an AMR bridge's repeats every pole pair: 2),
@@ -46,9 +61,10 @@ struct CalibrationOptions {
   // (LaggingDomainParams::modulation). Feed-output mode only. Fragile from one sweep: callers
   // keep it only when it beats the plain model on held-out data.
   bool position_model = false;
-  int modulation_order = 2;
+  int modulation_order = 2;  // 0 = auto, up to kMaxAutoModulationOrder
   int modulation_cells = 64;
-  // Number of domains N (>= 1).
+  // Number of domains N (>= 1); 0 = auto: chosen by the sweep's fit residual up to
+  // kMaxAutoDomains (CalibrationSummary::domains_scan).
   int num_domains = 5;
   // Saturation length L [input unit]; 0 = detect it from the sweep.
   double length = 0.0;
@@ -69,6 +85,9 @@ struct CalibrationOptions {
   // this, the calibration hands out the identity model (w = 0) with the verdict "not
   // compensable". Negative: never refuse (the rating is still reported).
   double min_self_check_gain = 0.15;
+  // false: no self-check at all (a raw fit that only its residual will judge: the automatic
+  // order's scan). The model is then handed out unrated.
+  bool rate_model = true;
   // How the model will compensate (the self-check compensates the same way); default: the mode
   // that matches `input` (DefaultMode).
   std::optional<CompensationMode> mode;
@@ -117,6 +136,13 @@ struct CalibrationSummary {
   std::vector<double> slopes;     // k_j, j = 1..N [1]
   std::vector<size_t> segment_samples;
   double fit_rms = 0.0;        // RMS residual of the piecewise fit incl. the plateau [unit]
+  size_t fit_samples = 0;      // the samples that residual is over
+  // Automatic order: every N (or position-model order) tried, at the first calibration's L. The
+  // chosen one is the smallest whose mean square lies within sqrt(2 / n) of the least.
+  bool domains_auto = false;
+  std::vector<OrderCandidate> domains_scan;
+  std::vector<OrderCandidate> modulation_scan;
+  int modulation_order = 0;  // the position model's order (0: no position model)
   LaggingDomainParams params;  // phi, w, period
   ModelInput input = ModelInput::kOutput;
   // Do no harm. compensable = false: params carry the fitted lags with w = 0 (the identity),

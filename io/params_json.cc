@@ -37,6 +37,20 @@ json SummaryJson(const cmp::CalibrationSummary& summary) {
     c["verdict"] = s->verdict;
     c["refused_w"] = s->fitted_w;
   }
+  auto scan_json = [](const std::vector<compensator::OrderCandidate>& scan) {
+    nlohmann::json a = nlohmann::json::array();
+    for (const auto& o : scan)
+      if (o.fitted) a.push_back({{"order", o.order}, {"fit_rms", std::sqrt(o.mean_square)}});
+    return a;
+  };
+  if (s->domains_auto)
+    c["domains_auto"] = {{"chosen", s->params.num_domains()},
+                         {"scan", scan_json(s->domains_scan)},
+                         {"rule", "the smallest N whose mean squared fit residual lies within "
+                                  "sqrt(2/n) of the least, at the first calibration's L"}};
+  if (!s->modulation_scan.empty())
+    c["modulation_order_auto"] = {{"chosen", s->modulation_order},
+                                  {"scan", scan_json(s->modulation_scan)}};
   if (s->self_check.valid)
     c["self_check"] = {{"hme_before", s->self_check.hme_before},
                        {"hme_after", s->self_check.hme_after},

@@ -87,15 +87,27 @@ struct Params {
   }
 };
 
-Params Calibrate(const py::handle& x, const py::handle& y, int domains,
+// domains= and modulation_order=: a whole number from 1, or "auto" (0 for the library).
+int OrderArg(const py::handle& v, const char* name) {
+  if (py::isinstance<py::str>(v)) {
+    if (v.cast<std::string>() == "auto") return 0;
+  } else if (py::isinstance<py::int_>(v) && !py::isinstance<py::bool_>(v)) {
+    const long n = v.cast<long>();
+    if (n >= 1 && n <= 4096) return static_cast<int>(n);
+  }
+  throw std::invalid_argument(std::string(name) + " = " + py::repr(v).cast<std::string>() +
+                              "; expected a whole number from 1, or 'auto'");
+}
+
+Params Calibrate(const py::handle& x, const py::handle& y, const py::handle& domains,
                  std::optional<double> length, const std::string& method, const std::string& model,
                  const std::string& model_input, const std::string& mode, double period,
                  const std::string& unit, int common_mode_period, double min_self_check_gain,
-                 int modulation_order, std::optional<py::tuple> holdout, bool refine,
+                 const py::handle& modulation_order, std::optional<py::tuple> holdout, bool refine,
                  int max_domains, int filter, const std::string& source) {
   xmr::app::CalibrateCommand c;
   c.input = source;
-  c.domains = domains;
+  c.domains = OrderArg(domains, "domains");
   c.length = length.value_or(0.0);
   c.method = method;
   c.model = model;
@@ -105,7 +117,7 @@ Params Calibrate(const py::handle& x, const py::handle& y, int domains,
   c.format.unit = unit;
   c.common_mode_periods = common_mode_period;
   c.min_self_check_gain = min_self_check_gain;
-  c.modulation_order = modulation_order;
+  c.modulation_order = OrderArg(modulation_order, "modulation_order");
   c.refine = refine;
   c.max_domains = max_domains;
   c.filter_window = filter;
@@ -327,7 +339,7 @@ PYBIND11_MODULE(xmrsim, m) {
                " L=" + std::to_string(p.stored.length) + " " + p.stored.unit + ">";
       });
 
-  m.def("calibrate", &Calibrate, py::arg("x"), py::arg("y"), py::kw_only(), py::arg("domains") = 5,
+  m.def("calibrate", &Calibrate, py::arg("x"), py::arg("y"), py::kw_only(), py::arg("domains") = "auto",
         py::arg("length") = py::none(), py::arg("method") = "whole_sweep",
         py::arg("model") = "plain", py::arg("input") = "output", py::arg("mode") = "auto",
         py::arg("period") = 360.0, py::arg("unit") = "deg", py::arg("common_mode_period") = 0,

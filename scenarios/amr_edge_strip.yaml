@@ -34,6 +34,6 @@ film:
   hk_nodes: 2
   axis_nodes: 2
 compensator:
-  domains: 4
+  domains: auto  # N chosen by the calibration sweep's fit residual, 1 to 16
   model: position
   modulation_order: 4

@@ -22,4 +22,4 @@ film:
     ku_J_per_m3: 400
     easy_axis_deg: 0
 compensator:
-  domains: 4
+  domains: auto  # N chosen by the calibration sweep's fit residual, 1 to 16

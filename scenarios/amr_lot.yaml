@@ -35,4 +35,4 @@ film:
   hard_hk_median_mT: 20
   hard_hk_sigma: 0.7
 compensator:
-  domains: 4
+  domains: auto  # N chosen by the calibration sweep's fit residual, 1 to 16

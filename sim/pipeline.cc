@@ -297,12 +297,18 @@ ScheduleReport RunSchedule(const Simulation& sim, const cmp::CalibrationOptions&
   r.params.variable_unit = r.variable_unit;
   r.params.interpolation = o.interpolation;
   r.nominal_distance_m = o.Nominal();
+  // Every set has the same N (the schedule interpolates domain by domain): with N auto, the
+  // nominal distance's sweep chooses it for all.
+  cmp::CalibrationOptions co_sets = co;
+  if (co_sets.num_domains == 0)
+    co_sets.num_domains =
+        CalibrateAtDistance(s, r.nominal_distance_m, co, field).summary.params.num_domains();
   cmp::LaggingDomainParams nominal;
   bool nominal_found = false;
   std::vector<std::pair<double, TypeSet>> sets;  // (distance, set), ordered by value below
   for (int k = 0; k < o.sets; ++k) {
     const double d = o.Distance(k);
-    sets.emplace_back(d, CalibrateAtDistance(s, d, co, field));
+    sets.emplace_back(d, CalibrateAtDistance(s, d, co_sets, field));
     if (std::abs(d - r.nominal_distance_m) <= 1e-12) {
       nominal = sets.back().second.summary.params;
       nominal_found = true;
@@ -324,7 +330,7 @@ ScheduleReport RunSchedule(const Simulation& sim, const cmp::CalibrationOptions&
   if (!r.params.IsValid(&why))
     throw std::runtime_error("scenario '" + s.name + "': compensator.schedule: " + why);
   if (!nominal_found)
-    nominal = CalibrateAtDistance(s, r.nominal_distance_m, co, field).summary.params;
+    nominal = CalibrateAtDistance(s, r.nominal_distance_m, co_sets, field).summary.params;
   // The scheduling signal of every sample, as the encoder reads it.
   std::vector<double> sv;
   for (const SegmentData* d : {&sim.calibration, &sim.validation})

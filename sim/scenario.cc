@@ -71,6 +71,30 @@ Key Int(std::string path, std::function<int&(Scenario&)> ref, int lo, int hi) {
   return k;
 }
 
+// A whole number from lo, or "auto" (stored as 0): a model order the data may choose.
+Key IntOrAuto(std::string path, std::function<int&(Scenario&)> ref, int lo, int hi) {
+  Key k = Int(path, ref, lo, hi);
+  const auto parse = k.parse;
+  k.parse = [=](Scenario& s, const std::string& text, const std::string& where) {
+    if (text == "auto") {
+      ref(s) = 0;
+      return;
+    }
+    try {
+      parse(s, text, where);
+    } catch (const std::invalid_argument&) {
+      throw std::invalid_argument(where + ": key '" + path + "' = " + text +
+                                  "; expected auto or a whole number from " + std::to_string(lo) +
+                                  " to " + std::to_string(hi));
+    }
+  };
+  k.print = [=](const Scenario& s) {
+    const int v = ref(const_cast<Scenario&>(s));
+    return v == 0 ? std::string("auto") : std::to_string(v);
+  };
+  return k;
+}
+
 Key Bool(std::string path, std::function<bool&(Scenario&)> ref) {
   Key k;
   k.path = path;
@@ -417,7 +441,7 @@ const std::vector<Key>& Keys() {
     k.push_back(
         Text("motion.validation.csv", [](S& s) -> std::string& { return s.validation.csv; }));
     // Compensator.
-    k.push_back(Int(
+    k.push_back(IntOrAuto(
         "compensator.domains", [](S& s) -> int& { return s.domains; }, 1, 4096));
     k.push_back(Num(
         "compensator.length_deg", [](S& s) -> double& { return s.length_deg; }, 1, 0, 359));
@@ -438,7 +462,7 @@ const std::vector<Key>& Keys() {
     k.push_back(Int(
         "compensator.common_mode_periods", [](S& s) -> int& { return s.common_mode_periods; }, 0,
         16));
-    k.push_back(Int(
+    k.push_back(IntOrAuto(
         "compensator.modulation_order", [](S& s) -> int& { return s.modulation_order; }, 1, 16));
     k.push_back(Int(
         "compensator.filter", [](S& s) -> int& { return s.filter_window; }, 0, 100001));
@@ -619,7 +643,7 @@ Scenario DefaultScenario() {
   s.electronics.noise_density_V_per_sqrtHz = 20e-9;
   s.calibration = {6.0, 2.0, 0, 0, MotionProfile::kRandom, 3, "", {}};
   s.validation = {6.0, 2.0, 24, 200.0, MotionProfile::kRandom, 3, "", {}};
-  s.domains = 4;
+  s.domains = 0;  // auto: N from the sweep's fit residual
   return s;
 }
 

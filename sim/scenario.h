@@ -123,7 +123,7 @@ struct Scenario {
   MotionSegment calibration{3.0, 1.0, 0, 0, MotionProfile::kRandom, 3, "", {}};
   MotionSegment validation{4.0, 1.0, 20, 30.0, MotionProfile::kRandom, 3, "", {}};
   // Compensator.
-  int domains = 5;
+  int domains = 0;  // compensator.domains; 0 = auto (chosen by the calibration sweep, 1 to 16)
   double length_deg = 0.0;
   compensator::ModelInput model_input = compensator::ModelInput::kOutput;
   std::string mode = "auto";

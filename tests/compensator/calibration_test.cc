@@ -232,11 +232,37 @@ TEST(CalibrationFailure, SweepTooShortToSaturateAlsoUnderNoise) {
   }
 }
 
+// N = 0: the order chosen by the data. A truth of 2 equidistant domains is fitted exactly by
+// N = 2 and by every N whose lags contain its own (4, 6, 8, ...): the smallest, 2, is chosen. A
+// truth of 8 needs 8: fewer leave a residual far above the noise. With noise of the loop's size,
+// more order than 1-2 fits nothing but noise.
+TEST(Calibration, AutomaticOrderIsTheSmallestTheDataSupport) {
+  for (const auto& [truth_n, expect] : {std::pair{2, 2}, std::pair{8, 8}}) {
+    const auto truth = testing::EquidistantTruth(truth_n, 30.0);
+    auto s = KnownSweep(truth, true, 0.02);
+    GaussianSource g(5);
+    for (double& y : s.y) y += 1e-4 * g.Next();
+    const auto c = CalibrateRef(s.x, s.y, 0, 30);
+    ASSERT_TRUE(c.success) << c.message;
+    EXPECT_TRUE(c.domains_auto);
+    EXPECT_EQ(c.params.num_domains(), expect) << "truth N = " << truth_n;
+    EXPECT_EQ(c.domains_scan.size(), static_cast<size_t>(kMaxAutoDomains));
+    EXPECT_NEAR(c.length, 30.0, 1e-9);
+  }
+  const auto truth = testing::EquidistantTruth(8, 30.0);
+  auto s = KnownSweep(truth, true, 0.02);
+  GaussianSource g(6);
+  for (double& y : s.y) y += 0.5 * truth.loop_width() * g.Next();
+  const auto c = CalibrateRef(s.x, s.y, 0, 30);
+  ASSERT_TRUE(c.success) << c.message;
+  EXPECT_LE(c.params.num_domains(), 3);
+}
+
 TEST(CalibrationFailure, DomainCountOutOfRange) {
   const auto s = KnownSweep(testing::EquidistantTruth(5, 30.0), true, 1.0);
-  auto c = CalibrateRef(s.x, s.y, 0, 30);
+  auto c = CalibrateRef(s.x, s.y, -1, 30);
   EXPECT_FALSE(c.success);
-  EXPECT_NE(c.message.find("N = 0"), std::string::npos) << c.message;
+  EXPECT_NE(c.message.find("N = -1"), std::string::npos) << c.message;
   c = CalibrateRef(s.x, s.y, 40, 30);  // L/N = 0.75 with 1.0 steps
   EXPECT_FALSE(c.success);
   EXPECT_NE(c.message.find("too large for this sweep"), std::string::npos) << c.message;

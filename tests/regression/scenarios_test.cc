@@ -107,7 +107,8 @@ TEST(Physics, ALotUnitWhoseShortestLengthUnderfillsASegmentStillCalibrates) {
       {"electronics.offset_a_mV", 0.8755463966014474},
       {"electronics.offset_b_mV", -0.6321245010294555},
       {"electronics.gain_mismatch", 0.006422789266415199},
-      {"electronics.phase_error_deg", -0.35514603731791483}};
+      {"electronics.phase_error_deg", -0.35514603731791483},
+      {"compensator.domains", 4}};  // the N whose segments this unit underfilled
   for (const auto& [key, value] : unit) SetScenarioValue(&s, key, value);
   Simulation sim = Simulate(s);
   const RunReport r = CalibrateAndCompensate(&sim);
