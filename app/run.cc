@@ -46,6 +46,15 @@ json ReportJson(const Simulation& sim, const RunReport& r) {
           {{"relative_spread", r.suitability.relative_spread},
            {"suitable", r.suitability.suitable},
            {"verdict", r.suitability.verdict}}}};
+  if (r.family_limit.valid)
+    j["model_family_limit"] = {
+        {"gain", r.family_limit.gain},
+        {"hme_after", r.family_limit.after.hme},
+        {"length", r.family_limit.length},
+        {"domains", r.family_limit.domains},
+        {"family", "plain Lagging-domain model, the chosen N, fitted on the rated samples"}};
+  else
+    j["model_family_limit"] = nullptr;
   if (r.before.hme_um > 0) {
     j["hme_before_um"] = r.before.hme_um;
     j["hme_after_um"] = r.after.hme_um;
@@ -187,7 +196,12 @@ int RunScenario(const RunCommand& c, std::ostream& json_out) {
   if (r.status != "ok")
     out << "status: " << r.status << " ("
         << (r.in_range ? r.calibration.verdict : "the field is too weak for the film") << ")\n";
-  out << "gain = " << std::setprecision(4) << 100.0 * r.gain << " %\n"
+  out << "gain = " << std::setprecision(4) << 100.0 * r.gain << " %\n";
+  if (r.family_limit.valid)
+    out << "model-family limit: " << 100.0 * r.family_limit.gain
+        << " % (the same family fitted on the rated samples themselves; what the gain falls "
+           "short of it is the calibration's, what it falls short of 100 % the model's)\n";
+  out
       << "suitability: " << r.suitability.verdict << "\n";
   out << "working range: lowest vector length " << std::setprecision(3) << r.min_amplitude_ratio
       << " of a saturated film's (limit " << sc.min_amplitude_ratio << ")";

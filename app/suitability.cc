@@ -1,3 +1,4 @@
+#include <cmath>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -6,6 +7,7 @@
 
 #include "app/commands.h"
 #include "app/support.h"
+#include "compensator/calibration.h"
 
 namespace xmr::app {
 namespace cmp = xmr::compensator;
@@ -24,18 +26,44 @@ json SuitabilityJson(const cmp::SuitabilityResult& r, const std::string& unit) {
               {"unit", unit}};
 }
 
+json FamilyLimitOnSweepJson(std::span<const double> x, std::span<const double> y, double period) {
+  cmp::CalibrationOptions o;
+  o.num_domains = 0;  // the order the data support
+  o.period = period;
+  o.min_self_check_gain = -HUGE_VAL;  // rated, never refused: this is a measurement
+  const cmp::CalibrationSummary s = cmp::Calibrate(x, y, o);
+  if (!s.success || !s.self_check.valid)
+    return {{"gain", nullptr},
+            {"why", s.success ? s.self_check.message : "the sweep cannot be calibrated: " + s.message}};
+  return {{"gain", s.self_check.gain},
+          {"domains", s.params.num_domains()},
+          {"length", s.length},
+          {"family", "plain Lagging-domain model, N chosen by the data"},
+          {"rated", "fitted on this sweep and rated on it where the pre-turn branch has settled"}};
+}
+
 int RunSuitability(const SuitabilityCommand& c, std::ostream& out) {
   cmp::SuitabilityOptions o;
   o.period = c.format.Period();
   o.settle_length = c.settle_length;
   o.max_relative_spread = c.max_relative_spread;
   const CsvTable t = LoadTable(c.input, "calibration", c.format);
-  const auto r = cmp::Suitability(t.Numeric(c.format.x_column), t.Numeric(c.format.y_column), o);
+  const auto x = t.Numeric(c.format.x_column), y = t.Numeric(c.format.y_column);
+  const auto r = cmp::Suitability(x, y, o);
   if (!r.valid) throw std::invalid_argument(c.input + ": " + r.message);
+  json j = SuitabilityJson(r, c.format.unit);
+  j["model_family_limit"] = FamilyLimitOnSweepJson(x, y, o.period);
   if (c.json) {
-    out << SuitabilityJson(r, c.format.unit).dump(2) << "\n";
+    out << j.dump(2) << "\n";
   } else {
     out << r.verdict << "\n";
+    const json& l = j["model_family_limit"];
+    if (l["gain"].is_number())
+      out << "model-family limit: " << std::setprecision(4) << 100.0 * l["gain"].get<double>()
+          << " % (the plain model, N = " << l["domains"].get<int>()
+          << ", fitted on this sweep and rated on its settled part)\n";
+    else
+      out << "model-family limit: none (" << l["why"].get<std::string>() << ")\n";
   }
   return r.suitable ? 0 : kExitNotSuitable;
 }

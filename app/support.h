@@ -85,5 +85,9 @@ size_t CompensateScheduledArrays(const compensator::ScheduledParams& params,
 // run's report.json of a simulation and its report; suitability's --json object.
 nlohmann::json ReportJson(const sim::Simulation& sim, const sim::RunReport& r);
 nlohmann::json SuitabilityJson(const compensator::SuitabilityResult& r, const std::string& unit);
+// The model-family limit on a sweep (suitability): the plain model with N chosen by the data,
+// fitted on the sweep and rated on its settled part (the self-check, never refusing).
+nlohmann::json FamilyLimitOnSweepJson(std::span<const double> x, std::span<const double> y,
+                                      double period);
 
 }  // namespace xmr::app

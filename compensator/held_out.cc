@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "compensator/angle.h"
+#include "compensator/whole_sweep_fit.h"
 
 namespace xmr::compensator {
 
@@ -180,6 +181,58 @@ InitialStateChoice InferInitialState(const LaggingDomainParams& params, Compensa
     << "settled common-mode error at the same positions (rms " << std::sqrt(best) << ")";
   c.reason = r.str();
   return c;
+}
+
+FamilyFit FitFamilyOnLog(std::span<const double> x, std::span<const double> y, int num_domains,
+                         double length, ModelInput input, double period, int common_mode_periods) {
+  FamilyFit f;
+  if (x.size() != y.size() || x.size() < 8 || num_domains < 1 || !(length > 0)) {
+    f.message = "no model to take the family from";
+    return f;
+  }
+  const std::vector<double> xu = Unwrap(x, period);
+  std::vector<double> e(x.size()), u(x.size());
+  for (size_t k = 0; k < x.size(); ++k) {
+    e[k] = WrapSymmetric(y[k] - x[k], period);
+    u[k] = input == ModelInput::kReference ? xu[k] : xu[k] + e[k];
+  }
+  WholeSweepFitOptions o;
+  o.num_domains = num_domains;
+  o.period = period;
+  o.common_mode_periods = std::max(1, common_mode_periods);
+  if (!(period > 0)) {
+    const auto [lo, hi] = std::minmax_element(xu.begin(), xu.end());
+    o.common_mode_span = *hi - *lo;
+  }
+  double best = HUGE_VAL;
+  for (double factor : {0.6, 0.8, 1.0, 1.25, 1.6}) {
+    const double l = length * factor;
+    if (period > 0 && l >= period) continue;
+    const WholeSweepFit w = FitWholeSweepAtLength(xu, e, u, l, o);
+    if (!w.ok || w.used == 0) continue;
+    const double ms = w.sse / static_cast<double>(w.used);
+    if (ms < best) {
+      best = ms;
+      f.length = l;
+      f.params.phi.clear();
+      for (int i = 1; i <= num_domains; ++i) f.params.phi.push_back(i * l / (2.0 * num_domains));
+      f.params.w = w.w;
+      f.params.period = period;
+    }
+  }
+  if (!std::isfinite(best)) {
+    f.message = "the family could not be fitted on the log";
+    return f;
+  }
+  std::string why;
+  if (!f.params.IsValid(&why)) {
+    f.message = "the family's fit is unusable: " + why;
+    return f;
+  }
+  f.ok = true;
+  f.message = "ok";
+  f.rms = std::sqrt(best);
+  return f;
 }
 
 }  // namespace xmr::compensator

@@ -82,4 +82,21 @@ struct InitialStateChoice {
 InitialStateChoice InferInitialState(const LaggingDomainParams& params, CompensationMode mode,
                                      std::span<const double> x, std::span<const double> y);
 
+// The model-family limit: how well the family of a calibrated model (N play operators with
+// equidistant lags phi_i = i L / (2N), the same model input, w >= 0, with the same span of
+// common-mode error) can do when it is fitted on the rated log itself, not on a calibration
+// sweep: the whole-sweep fit (compensator/whole_sweep_fit.h) over the log, at L among
+// `length` x {0.6, 0.8, 1, 1.25, 1.6} by least residual (below the period's half). What the
+// rated gain falls short of the limit's is the calibration's; what the limit falls short of
+// 100% is the model's. The plain family: a position model's modulation is not refitted.
+struct FamilyFit {
+  bool ok = false;
+  std::string message;
+  LaggingDomainParams params;  // the family's best fit on the log
+  double length = 0.0;
+  double rms = 0.0;  // fit residual [unit]
+};
+FamilyFit FitFamilyOnLog(std::span<const double> x, std::span<const double> y, int num_domains,
+                         double length, ModelInput input, double period, int common_mode_periods);
+
 }  // namespace xmr::compensator

@@ -206,7 +206,9 @@ py::object Suitability(const py::handle& x, const py::handle& y, double period,
   o.max_relative_spread = max_relative_spread;
   const auto r = cmp::Suitability(xs.span, ys.span, o);
   if (!r.valid) throw std::invalid_argument(r.message);
-  return FromJson(xmr::app::SuitabilityJson(r, unit));
+  nlohmann::json j = xmr::app::SuitabilityJson(r, unit);
+  j["model_family_limit"] = xmr::app::FamilyLimitOnSweepJson(xs.span, ys.span, period);
+  return FromJson(j);
 }
 
 xmr::sim::Scenario LoadScenario(const std::string& path_or_text, const py::dict& set) {

@@ -9,6 +9,7 @@
 #include "common/constants.h"
 #include "common/format.h"
 #include "compensator/angle.h"
+#include "compensator/held_out.h"
 #include "fitting/refine.h"
 #include "sensor/decoder.h"
 #include "sim/motion.h"
@@ -592,6 +593,26 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
   if (!r.before.valid || !r.after.valid)
     throw std::runtime_error("HME: " + r.before.message + " / " + r.after.message);
   r.gain = cmp::Gain(r.before.hme, r.after.hme);
+  // The model-family limit: the chosen family fitted on the rated samples themselves.
+  if (r.calibration.success && r.calibration.length > 0) {
+    const int n = std::max(1, r.final_params.num_domains());
+    const cmp::FamilyFit fit = cmp::FitFamilyOnLog(
+        xr, tail(sim->validation.y_deg), n, r.calibration.length, r.calibration.input, 360.0,
+        r.calibration.common_mode_periods);
+    r.family_limit.message = fit.message;
+    if (fit.ok) {
+      std::vector<double> yl(y.size());
+      cmp::CompensateLog(fit.params, r.mode, y, yl, {});
+      const std::vector<double> ylv(
+          yl.begin() + static_cast<std::ptrdiff_t>(sim->calibration.y_deg.size() + report_from),
+          yl.end());
+      r.family_limit.after = cmp::ComputeHme(xr, ylv, ho);
+      r.family_limit.valid = r.family_limit.after.valid;
+      r.family_limit.gain = cmp::Gain(r.before.hme, r.family_limit.after.hme);
+      r.family_limit.length = fit.length;
+      r.family_limit.domains = n;
+    }
+  }
   if (!r.in_range) r.status = "field_too_weak";
   if (s.schedule.sets > 0) {
     r.schedule = RunSchedule(*sim, type_options, y, report_from);

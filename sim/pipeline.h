@@ -135,8 +135,21 @@ struct LengthCandidate {
   double hme_plain = 0, hme_position = 0;  // selection HME, first half of the validation [deg]
 };
 
+// The model-family limit on the rated samples (compensator/held_out.h, FitFamilyOnLog): the
+// chosen model's family fitted on the reported validation samples themselves, then run over the
+// whole log as the chosen model is and rated on the same samples.
+struct FamilyLimit {
+  bool valid = false;
+  std::string message;
+  compensator::HmeResult after;
+  double gain = 0.0;
+  double length = 0.0;
+  int domains = 0;
+};
+
 struct RunReport {
   compensator::CalibrationSummary calibration;
+  FamilyLimit family_limit;
   compensator::CompensationMode mode = compensator::CompensationMode::kFeedOutput;
   compensator::HmeResult before, after;
   double gain = 0.0;

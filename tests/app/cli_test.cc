@@ -308,11 +308,25 @@ TEST_F(Cli, SuitabilityAndRun) {
   auto r = Run("suitability " + P("cal.csv"));
   EXPECT_EQ(r.code, 0) << r.err << r.out;
   EXPECT_NE(r.out.find("suitable"), std::string::npos);
+  EXPECT_NE(r.out.find("model-family limit: "), std::string::npos) << r.out;
+  // The limit on the sweep is the calibration's own self-check, never refused.
+  r = Run("suitability " + P("cal.csv") + " --json");
+  const auto sj = nlohmann::json::parse(r.out);
+  r = Run("calibrate " + P("cal.csv") + " -o " + P("p.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto pj = nlohmann::json::parse(Slurp(dir_ / "p.json"));
+  EXPECT_DOUBLE_EQ(sj["model_family_limit"]["gain"].get<double>(),
+                   pj["calibration"]["self_check"]["gain"].get<double>());
+  EXPECT_EQ(sj["model_family_limit"]["domains"], pj["domains"]);
   r = Run("run -o " + P("job"));
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("gain = "), std::string::npos);
+  EXPECT_NE(r.out.find("model-family limit: "), std::string::npos) << r.out;
   const auto j = nlohmann::json::parse(Slurp(dir_ / "job" / "report.json"));
   EXPECT_GT(j["gain"].get<double>(), 0.8);
+  // The family fitted on the rated samples: a least-squares fit, so near the gain, not above it
+  // by construction; on the built-in default the calibration comes within a point of it.
+  EXPECT_NEAR(j["model_family_limit"]["gain"].get<double>(), j["gain"].get<double>(), 0.01);
   r = Run("run -o " + P("job"));  // the report exists: not overwritten silently
   EXPECT_NE(r.code, 0);
 }

@@ -1,6 +1,7 @@
 // Calibration from one sweep (paper section 2.1): round trips on known models, common-mode
 // errors, noise, and every failure a user can cause.
 #include "compensator/calibration.h"
+#include "compensator/held_out.h"
 
 #include <gtest/gtest.h>
 
@@ -581,6 +582,36 @@ TEST(WholeSweepFit, OffersTheNearTiesOfItsLengthSearch) {
   }
   std::printf("\n");
   EXPECT_GT(hi - lo, 60.0);
+}
+
+}  // namespace
+}  // namespace xmr::compensator
+
+namespace xmr::compensator {
+namespace {
+
+// The model-family limit (compensator/held_out.h): the family fitted on an arbitrary log (random
+// moves, not a sweep) recovers a truth of that family; a log whose loop width ripples over the
+// period, which no constant-weight model follows, leaves the limit's fit residual far above the
+// noise.
+TEST(ModelFamilyLimit, RecoversATruthOfItsFamilyFromAnyLog) {
+  const auto truth = testing::EquidistantTruth(4, 30.0, 360.0);
+  const std::vector<double> xu = sim::ValidationRun(0, 1440, 0.05, 20, 40, 11);
+  const std::vector<double> y = testing::Forward(truth, xu);
+  std::vector<double> x(xu.size());
+  for (size_t k = 0; k < xu.size(); ++k) x[k] = WrapPositive(xu[k], 360.0);
+  const FamilyFit f = FitFamilyOnLog(x, y, 4, 30.0, ModelInput::kReference, 360.0, 1);
+  ASSERT_TRUE(f.ok) << f.message;
+  EXPECT_DOUBLE_EQ(f.length, 30.0);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(f.params.w[i], truth.w[i], 1e-6) << i;
+  EXPECT_LT(f.rms, 1e-6);
+  // The width rippling by +-50% four times a period: the family's best leaves a residual.
+  std::vector<double> yr(y.size());
+  for (size_t k = 0; k < y.size(); ++k)
+    yr[k] = x[k] + (y[k] - x[k]) * (1.0 + 0.5 * std::cos(4 * xu[k] * std::numbers::pi / 180));
+  const FamilyFit r = FitFamilyOnLog(x, yr, 4, 30.0, ModelInput::kReference, 360.0, 1);
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_GT(r.rms, 0.05 * truth.loop_width());
 }
 
 }  // namespace
