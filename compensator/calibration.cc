@@ -539,6 +539,13 @@ bool FitWholeSweepModel(const std::vector<double>& xu, const std::vector<double>
   fo.num_domains = n_dom;
   fo.period = opt.remove_common_mode ? opt.period : 0.0;
   fo.common_mode_periods = opt.common_mode_periods;
+  if (opt.remove_common_mode && !(opt.period > 0)) {
+    // No period (a magnet's current, a piezo's voltage): the common mode is the log's own
+    // single-valued curve (an anhysteretic or saturation curve), a spline over twice the sweep's
+    // span, so that its wrap-around leaves the visited range free.
+    const auto [lo, hi] = std::minmax_element(xu.begin(), xu.end());
+    fo.common_mode_span = 2.0 * (*hi - *lo);
+  }
   // Travel of the model input after the turn, and its median step.
   double s_max = 0;
   std::vector<double> steps;
@@ -769,6 +776,16 @@ namespace {
 void GuardAgainstHarm(std::span<const double> x, std::span<const double> y,
                       const CalibrationOptions& opt, CalibrationSummary& s) {
   if (!opt.rate_model) return;  // a raw fit, compared by its residual alone
+  bool any_weight = false;
+  for (double w : s.params.w) any_weight = any_weight || w != 0.0;
+  if (!any_weight && s.params.modulation.empty()) {
+    // The identity is what would be handed out anyway; the verdict must say so.
+    RefuseModel(&s, s.params.w,
+                "not compensable: the fit found no hysteresis that the model represents (every "
+                "weight is 0: the error does not lag the input as play operators do, or never "
+                "settles within the sweep); the identity model (w = 0) is handed out");
+    return;
+  }
   const CompensationMode mode = opt.mode.value_or(DefaultMode(opt.input));
   const double settle = opt.period > 0 ? opt.period : 2.0 * s.length;
   try {
@@ -804,14 +821,24 @@ void RefuseModel(CalibrationSummary* s, std::vector<double> refused_w, std::stri
 }
 
 bool VetoOnHeldOut(CalibrationSummary* s, const std::vector<double>& chosen_w, bool position,
-                   const std::string& where, double hme_before, double hme_after) {
-  if (!(hme_after > hme_before)) return false;
+                   const std::string& where, double hme_before, double hme_after,
+                   double min_gain_without_self_check) {
+  const double gain = Gain(hme_before, hme_after);
+  // The held-out log stands in for a self-check that could not rate the model: the same bar.
+  const bool stand_in = !s->self_check.valid;
+  const double bar = stand_in ? min_gain_without_self_check : 0.0;
+  if (!(hme_after > hme_before) && !(stand_in && gain < bar)) return false;
   std::ostringstream v;
   v.precision(3);
   v << "not compensable: on " << where << " the " << (position ? "position" : "plain")
     << " model changes HME from " << hme_before << " to " << hme_after << " (gain "
-    << 100.0 * Gain(hme_before, hme_after) << "%) although its own sweep gained "
-    << 100.0 * s->self_check.gain << "%; the identity model (w = 0) is handed out instead";
+    << 100.0 * gain << "%)";
+  if (stand_in)
+    v << "; its sweep was too short to rate it, so the held-out log must show the "
+      << 100.0 * bar << "% a self-check requires";
+  else
+    v << " although its own sweep gained " << 100.0 * s->self_check.gain << "%";
+  v << "; the identity model (w = 0) is handed out instead";
   RefuseModel(s, chosen_w, v.str());
   return true;
 }

@@ -161,10 +161,12 @@ void RefuseModel(CalibrationSummary* summary, std::vector<double> refused_w, std
 
 // Held-out verification: when the chosen model makes held-out data worse (hme_after >
 // hme_before), refuses it (RefuseModel) with a verdict naming `where`, both HMEs and the sweep's
-// own self-check gain, and returns true.
+// own self-check gain, and returns true. When the self-check could not rate the model (a sweep
+// too short to settle), the held-out log stands in for it with its bar: a gain below
+// `min_gain_without_self_check` (CalibrationOptions::min_self_check_gain) is refused too.
 bool VetoOnHeldOut(CalibrationSummary* summary, const std::vector<double>& chosen_w,
                    bool position_model, const std::string& where, double hme_before,
-                   double hme_after);
+                   double hme_after, double min_gain_without_self_check);
 
 // x: reference [unit], y: sensor output [unit], one sample each, one sweep.
 CalibrationSummary Calibrate(std::span<const double> x, std::span<const double> y,

@@ -202,7 +202,7 @@ FamilyFit FitFamilyOnLog(std::span<const double> x, std::span<const double> y, i
   o.common_mode_periods = std::max(1, common_mode_periods);
   if (!(period > 0)) {
     const auto [lo, hi] = std::minmax_element(xu.begin(), xu.end());
-    o.common_mode_span = *hi - *lo;
+    o.common_mode_span = 2.0 * (*hi - *lo);  // as the calibration's (compensator/calibration.cc)
   }
   double best = HUGE_VAL;
   for (double factor : {0.6, 0.8, 1.0, 1.25, 1.6}) {

@@ -555,7 +555,8 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
     if (cmp::VetoOnHeldOut(&r.calibration, params.w, r.model_chosen == "position",
                            "held-out motion (the first half of the validation run; before and "
                            "after are rated on the second half)",
-                           r.verification_hme_before, r.verification_hme_after)) {
+                           r.verification_hme_before, r.verification_hme_after,
+                           co.min_self_check_gain)) {
       params = none;
       r.model_chosen = "plain";
       report_from = half;

@@ -6,11 +6,13 @@
 
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <fstream>
 #include <sstream>
 
+#include "common/errors.h"
 #include "common/format.h"
 #include "compensator/calibration.h"
 #include "compensator/held_out.h"
@@ -200,6 +202,191 @@ TEST(Commands, HeldOutLogsThatStartMagnetizedAreRatedFromAWarmState) {
     EXPECT_NEAR(plain[i].gain, plain[i].gain_after_first_period, 0.01) << logs[i].name;
     EXPECT_EQ(refined[i].n, refined[2].n) << logs[i].name;
     EXPECT_DOUBLE_EQ(refined[i].length, refined[2].length) << logs[i].name;
+  }
+}
+
+// Hysteresis of other mechanisms than play operators, from generators written here: the
+// product's path (calibrate with a held-out log, then compensate an independent log from its
+// own start) never makes a log worse than uncompensated: it compensates, or it refuses.
+namespace foreign {
+
+using Generator = std::function<std::vector<double>(const std::vector<double>&)>;
+
+// A Preisach model of relays at centre c and half-width r (up at x >= c + r, down at x <= c - r)
+// with a density over (r, c); the output is x plus `gain` times the weighted mean of the relays.
+Generator Preisach(std::function<double(double r, double c)> density, double gain) {
+  return [=](const std::vector<double>& x) {
+    struct Relay {
+      double c, r, mu;
+      double s;
+    };
+    std::vector<Relay> relays;
+    double total = 0;
+    for (int i = 0; i < 30; ++i)
+      for (int j = 0; j < 70; ++j) {
+        const double r = 0.5 + i, c = -20 + 2.0 * j, mu = density(r, c);
+        relays.push_back({c, r, mu, -1.0});
+        total += mu;
+      }
+    std::vector<double> y(x.size());
+    for (size_t k = 0; k < x.size(); ++k) {
+      double p = 0;
+      for (auto& h : relays) {
+        if (x[k] >= h.c + h.r) h.s = 1.0;
+        if (x[k] <= h.c - h.r) h.s = -1.0;
+        p += h.mu * h.s;
+      }
+      y[k] = x[k] + gain * p / total;
+    }
+    return y;
+  };
+}
+
+// Bouc-Wen (rate-independent, n = 1): dz = A dx - beta |dx| z - gamma dx |z|; y = x + z.
+Generator BoucWen(double a, double beta, double gamma) {
+  return [=](const std::vector<double>& x) {
+    std::vector<double> y(x.size());
+    double z = 0;
+    for (size_t k = 0; k < x.size(); ++k) {
+      if (k > 0) {
+        const double dx = (x[k] - x[k - 1]) / 8.0;
+        for (int i = 0; i < 8; ++i)
+          z += a * dx - beta * std::abs(dx) * z - gamma * dx * std::abs(z);
+      }
+      y[k] = x[k] + z;
+    }
+    return y;
+  };
+}
+
+// Jiles-Atherton on H = x - 50 (Ms 1, a 8, k 6, alpha 0.002, c 0.2), the standard guard that
+// the irreversible part never moves against the field; y = x + 3 M.
+Generator JilesAtherton() {
+  return [](const std::vector<double>& x) {
+    const double ms = 1, a = 8, k = 6, alpha = 0.002, c = 0.2;
+    auto man = [&](double he) {
+      const double t = he / a;
+      return ms * (std::abs(t) < 1e-4 ? t / 3 : 1 / std::tanh(t) - 1 / t);
+    };
+    std::vector<double> y(x.size());
+    double m = 0;
+    for (size_t i = 0; i < x.size(); ++i) {
+      if (i > 0) {
+        const int sub = 16;
+        const double dh = (x[i] - x[i - 1]) / sub;
+        for (int j = 0; j < sub; ++j) {
+          const double h = x[i - 1] - 50 + j * dh, delta = dh > 0 ? 1 : -1;
+          const double d = man(h + alpha * m) - m;
+          double irr = d / (delta * k - alpha * d);
+          if (irr * dh < 0 || d * delta < 0) irr = 0;
+          const double dman = (man(h + 1e-3 + alpha * m) - man(h - 1e-3 + alpha * m)) / 2e-3;
+          m += ((1 - c) * irr + c * dman) * dh;
+        }
+      }
+      y[i] = x[i] + 3 * m;
+    }
+    return y;
+  };
+}
+
+// Play operators with what real logs carry: noise, a slow drift of the output, stops (the
+// reference at rest for a while) and minor loops in the motion.
+Generator PlayWithNoiseDriftAndStops(uint64_t seed) {
+  return [=](const std::vector<double>& x) {
+    cmp::LaggingDomainParams p{{2, 5, 9, 14}, {0.05, 0.04, 0.03, 0.02}, 0.0, {}};
+    std::vector<double> y = testing::Forward(p, x);
+    std::mt19937_64 rng(seed);
+    std::normal_distribution<double> n(0.0, 0.01);
+    for (size_t k = 0; k < y.size(); ++k)
+      y[k] += n(rng) + 0.1 * static_cast<double>(k) / static_cast<double>(y.size());
+    return y;
+  };
+}
+
+// A motion with stops: every 500th sample held for 200 samples.
+std::vector<double> WithStops(const std::vector<double>& x) {
+  std::vector<double> out;
+  for (size_t k = 0; k < x.size(); ++k) {
+    out.push_back(x[k]);
+    if (k % 500 == 499) out.insert(out.end(), 200, x[k]);
+  }
+  return out;
+}
+
+LogArrays Log(const std::string& name, const std::vector<double>& x, const Generator& g) {
+  LogArrays a;
+  a.name = name;
+  a.x = x;
+  a.y = g(x);
+  a.where = [name](size_t k) { return name + ": sample " + std::to_string(k); };
+  return a;
+}
+
+}  // namespace foreign
+
+TEST(Commands, ForeignHysteresisIsCompensatedOrRefusedNeverMadeWorse) {
+  using namespace foreign;
+  auto gauss = [](double m, double s) {
+    return [=](double v) { return std::exp(-0.5 * (v - m) * (v - m) / (s * s)); };
+  };
+  auto lorentz = [](double m, double g) {
+    return [=](double v) { return 1.0 / (1.0 + (v - m) * (v - m) / (g * g)); };
+  };
+  const auto gr = gauss(6, 3), gc = gauss(50, 25);
+  const auto lr = lorentz(6, 3), lc = lorentz(50, 20);
+  const std::vector<std::pair<std::string, Generator>> classes = {
+      {"Preisach, Gaussian density", Preisach([=](double r, double c) { return gr(r) * gc(c); }, 4)},
+      {"Preisach, Lorentzian density",
+       Preisach([=](double r, double c) { return lr(r) * lc(c); }, 4)},
+      {"Bouc-Wen", BoucWen(0.3, 0.08, 0.02)},
+      {"Jiles-Atherton", JilesAtherton()},
+      {"play operators with noise, drift and stops", PlayWithNoiseDriftAndStops(4)}};
+  const std::vector<double> sweep_x = sim::CalibrationSweep(0, 100, 0, 0.05);
+  // Held out and independent: random moves of 2-60 units, many of them minor loops.
+  const std::vector<double> hold_x = WithStops(sim::ValidationRun(0, 100, 0.05, 2, 60, 21));
+  const std::vector<double> test_x = WithStops(sim::ValidationRun(0, 100, 0.05, 2, 60, 22));
+  for (const auto& [name, g] : classes) {
+    const LogArrays sweep = Log("sweep", sweep_x, g), hold = Log("hold", hold_x, g),
+                    test = Log("test", test_x, g);
+    CalibrateCommand c;
+    c.input = "sweep";
+    c.holdout = "hold";
+    c.format.unit = "none";
+    CalibrationOutcome r;
+    try {
+      r = CalibrateLogs(c, sweep, &hold);
+    } catch (const xmr::NotCalibratable& e) {  // refused outright: nothing handed out
+      std::printf("[ measured ] %s: not calibratable (%s)\n", name.c_str(), e.what());
+      continue;
+    }
+    const io::StoredParams sp = io::ParseParamsJson(r.params_json, "p.json");
+    const auto pj = nlohmann::json::parse(r.params_json);
+    if (pj.contains("verification"))
+      std::printf("[ measured ] %s: held-out verification gain %.1f %%, self-check %.1f %%\n",
+                  name.c_str(), 100 * pj["verification"]["gain"].get<double>(),
+                  pj["calibration"].contains("self_check")
+                      ? 100 * pj["calibration"]["self_check"]["gain"].get<double>()
+                      : NAN);
+    // The independent log compensated from its own start, as `compensate` does by default.
+    const cmp::InitialStateChoice start =
+        cmp::InferInitialState(sp.params, sp.mode, test.x, test.y);
+    std::vector<double> yc(test.y.size());
+    cmp::CompensateLog(sp.params, sp.mode, test.y, yc, {}, start.state);
+    const cmp::WarmStart warm =
+        cmp::FindWarmStart(test.y, 0.0, cmp::ForgettingTravel(sp.params, sp.mode));
+    cmp::HmeOptions ho;
+    ho.period = 0;
+    const double before = cmp::HmeFrom(test.x, test.y, warm.first_rated, ho).hme;
+    const double after = cmp::HmeFrom(test.x, yc, warm.first_rated, ho).hme;
+    const double whole_before = cmp::ComputeHme(test.x, test.y, ho).hme;
+    const double whole_after = cmp::ComputeHme(test.x, yc, ho).hme;
+    std::printf("[ measured ] %s: %s, N = %d; independent log: gain %.1f %% warm, %.1f %% whole "
+                "(HME %.4g -> %.4g)\n",
+                name.c_str(), r.compensable ? "compensated" : ("refused: " + r.verdict).c_str(),
+                sp.params.num_domains(), 100 * cmp::Gain(before, after),
+                100 * cmp::Gain(whole_before, whole_after), whole_before, whole_after);
+    EXPECT_LE(after, before) << name;
+    EXPECT_LE(whole_after, whole_before) << name;
   }
 }
 
