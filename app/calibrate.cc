@@ -107,8 +107,8 @@ CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& swe
       std::string position_failed;
       double h_plain = HUGE_VAL, h_pos = HUGE_VAL;
     };
-    std::vector<Rated> rated{{s, ps.params, ps.success && ps.compensable,
-                              ps.success ? "" : ps.message}};
+    std::vector<Rated> rated{
+        {s, ps.params, ps.success && ps.compensable, ps.success ? "" : ps.message}};
     if (s.compensable)
       for (double l : s.length_candidates) {
         cmp::CalibrationOptions at = o;
@@ -118,8 +118,8 @@ CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& swe
         at = op;
         at.length = l;
         const cmp::CalibrationSummary pp = cmp::Calibrate(x, y, at);
-        rated.push_back({pl, pp.params, pp.success && pp.compensable,
-                         pp.success ? "" : pp.message});
+        rated.push_back(
+            {pl, pp.params, pp.success && pp.compensable, pp.success ? "" : pp.message});
       }
     // Every candidate rated on the same warm part of the held-out log (compensator/held_out.h).
     std::vector<cmp::LaggingDomainParams> models;
@@ -142,8 +142,7 @@ CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& swe
     auto hme_after = [&](const cmp::LaggingDomainParams& p) {
       std::vector<double> yc(hy.size());
       cmp::CompensateLog(p, sp.mode, hy, yc, {});
-      if (by_halves)
-        return 0.5 * (part_hme(yc, from, mid).hme + part_hme(yc, mid, hx.size()).hme);
+      if (by_halves) return 0.5 * (part_hme(yc, from, mid).hme + part_hme(yc, mid, hx.size()).hme);
       const auto r = cmp::HmeFrom(hx, yc, from, ho);
       if (!r.valid) throw std::invalid_argument(holdout->name + ": " + r.message);
       return r.hme;
@@ -203,15 +202,16 @@ CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& swe
     ho.period = period;
     CheckHoldout(holdout->name, holdout->x, holdout->y, ho);
     // From a warm state: rated once the model has forgotten how it started.
-    const cmp::WarmStart warm = cmp::FindWarmStart(
-        holdout->y, period, cmp::ForgettingTravel(sp.params, sp.mode));
+    const cmp::WarmStart warm =
+        cmp::FindWarmStart(holdout->y, period, cmp::ForgettingTravel(sp.params, sp.mode));
     const cmp::HeldOutRating rating =
         cmp::RateHeldOut(holdout->x, holdout->y, sp.params, sp.mode, ho, warm);
     if (!rating.valid) throw std::invalid_argument(holdout->name + ": " + rating.message);
     const cmp::HmeResult& before = rating.before;
     const cmp::HmeResult& after = rating.after;
-    const bool veto = after.hme > before.hme ||
-                      (!s.self_check.valid && cmp::Gain(before.hme, after.hme) < o.min_self_check_gain);
+    const bool veto =
+        after.hme > before.hme ||
+        (!s.self_check.valid && cmp::Gain(before.hme, after.hme) < o.min_self_check_gain);
     verification = {{"holdout", holdout->name},
                     {"hme_before", before.hme},
                     {"hme_after", after.hme},
@@ -220,8 +220,8 @@ CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& swe
                     {"first_rated", warm.first_rated},
                     {"vetoed", veto}};
     out << "held-out verification on " << holdout->name << ": HME " << before.hme << " -> "
-        << after.hme << " (" << 100.0 * cmp::Gain(before.hme, after.hme) << "%; "
-        << warm.Describe() << ")\n";
+        << after.hme << " (" << 100.0 * cmp::Gain(before.hme, after.hme) << "%; " << warm.Describe()
+        << ")\n";
     if (cmp::VetoOnHeldOut(&s, sp.params.w, !sp.params.modulation.empty(),
                            "the held-out log " + holdout->name, before.hme, after.hme,
                            o.min_self_check_gain)) {
@@ -241,8 +241,8 @@ CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& swe
       fitting::SelectionOptions so;
       // The search over N: up to --max-domains, else --domains, else (auto) the first N an
       // automatic calibration starts from.
-      so.max_domains = c.max_domains > 0 ? c.max_domains
-                                         : (c.domains > 0 ? c.domains : cmp::kAutoFirstDomains);
+      so.max_domains =
+          c.max_domains > 0 ? c.max_domains : (c.domains > 0 ? c.domains : cmp::kAutoFirstDomains);
       so.mode = sp.mode;
       so.refine = ro;
       const fitting::SelectionSummary sel = fitting::SelectAndRefine(cal, hold, o, so);

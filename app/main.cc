@@ -65,7 +65,9 @@ CLI::Validator AutoOrRange(int lo, int hi) {
 }
 
 void AddFormat(CLI::App* app, xmr::app::LogFormat* f, bool with_x = true) {
-  app->add_option("--unit", f->unit, "unit of the x and y columns: deg, rad, mm, um, m, or none (any linear quantity: A, V, T, ...; no wrapping)")
+  app->add_option("--unit", f->unit,
+                  "unit of the x and y columns: deg, rad, mm, um, m, or none (any linear quantity: "
+                  "A, V, T, ...; no wrapping)")
       ->capture_default_str();
   app->add_option("--period", f->period,
                   "period of x and y in --unit (0 = no wrapping; default from --unit)")
@@ -204,7 +206,9 @@ int main(int argc, char** argv) {
   h->add_option("log", hme.input, "log CSV")->required();
   h->add_option("--column", hme.column,
                 "output column to rate (default: y, and y_comp when present)");
-  h->add_option("--grid-step", hme.grid_step, "compare on a regular grid of this step in --unit (default: at every sample position, exact)")
+  h->add_option("--grid-step", hme.grid_step,
+                "compare on a regular grid of this step in --unit (default: at every sample "
+                "position, exact)")
       ->check(Finite(0, 1e12));
   h->add_option("--period-length-mm", hme.format.period_length_mm,
                 "length of one period [mm], to report um")

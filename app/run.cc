@@ -201,8 +201,7 @@ int RunScenario(const RunCommand& c, std::ostream& json_out) {
     out << "model-family limit: " << 100.0 * r.family_limit.gain
         << " % (the same family fitted on the rated samples themselves; what the gain falls "
            "short of it is the calibration's, what it falls short of 100 % the model's)\n";
-  out
-      << "suitability: " << r.suitability.verdict << "\n";
+  out << "suitability: " << r.suitability.verdict << "\n";
   out << "working range: lowest vector length " << std::setprecision(3) << r.min_amplitude_ratio
       << " of a saturated film's (limit " << sc.min_amplitude_ratio << ")";
   if (r.field_monitored)

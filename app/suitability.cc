@@ -33,8 +33,9 @@ json FamilyLimitOnSweepJson(std::span<const double> x, std::span<const double> y
   o.min_self_check_gain = -HUGE_VAL;  // rated, never refused: this is a measurement
   const cmp::CalibrationSummary s = cmp::Calibrate(x, y, o);
   if (!s.success || !s.self_check.valid)
-    return {{"gain", nullptr},
-            {"why", s.success ? s.self_check.message : "the sweep cannot be calibrated: " + s.message}};
+    return {
+        {"gain", nullptr},
+        {"why", s.success ? s.self_check.message : "the sweep cannot be calibrated: " + s.message}};
   return {{"gain", s.self_check.gain},
           {"domains", s.params.num_domains()},
           {"length", s.length},

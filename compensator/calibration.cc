@@ -151,7 +151,8 @@ bool CalibrationOptions::IsValid(std::string* why) const {
   else if (min_samples_per_segment < 3)
     m = "min samples per segment = " + std::to_string(min_samples_per_segment) + "; expected >= 3";
   else if (position_model && (modulation_order < 0 || modulation_order > 16))
-    m = "modulation order = " + std::to_string(modulation_order) + "; expected 1 to 16, or 0 (auto)";
+    m = "modulation order = " + std::to_string(modulation_order) +
+        "; expected 1 to 16, or 0 (auto)";
   else if (position_model && (modulation_cells < 2 || modulation_cells > 4096 ||
                               (modulation_cells & (modulation_cells - 1)) != 0))
     m = "modulation cells = " + std::to_string(modulation_cells) +
@@ -233,7 +234,8 @@ std::string CalibrationSummary::BriefReport() const {
     o << ")\n";
   };
   if (domains_auto) scan_text("N =", domains_scan, params.num_domains());
-  if (!modulation_scan.empty()) scan_text("position-model order", modulation_scan, modulation_order);
+  if (!modulation_scan.empty())
+    scan_text("position-model order", modulation_scan, modulation_order);
   if (!compensable) o << "  " << verdict << "\n";
   for (const auto& w : warnings) o << "  warning: " << w << "\n";
   return o.str();
@@ -780,6 +782,7 @@ void GuardAgainstHarm(std::span<const double> x, std::span<const double> y,
   for (double w : s.params.w) any_weight = any_weight || w != 0.0;
   if (!any_weight && s.params.modulation.empty()) {
     // The identity is what would be handed out anyway; the verdict must say so.
+    s.no_lag_found = true;
     RefuseModel(&s, s.params.w,
                 "not compensable: the fit found no hysteresis that the model represents (every "
                 "weight is 0: the error does not lag the input as play operators do, or never "
@@ -831,11 +834,11 @@ bool VetoOnHeldOut(CalibrationSummary* s, const std::vector<double>& chosen_w, b
   std::ostringstream v;
   v.precision(3);
   v << "not compensable: on " << where << " the " << (position ? "position" : "plain")
-    << " model changes HME from " << hme_before << " to " << hme_after << " (gain "
-    << 100.0 * gain << "%)";
+    << " model changes HME from " << hme_before << " to " << hme_after << " (gain " << 100.0 * gain
+    << "%)";
   if (stand_in)
-    v << "; its sweep was too short to rate it, so the held-out log must show the "
-      << 100.0 * bar << "% a self-check requires";
+    v << "; its sweep was too short to rate it, so the held-out log must show the " << 100.0 * bar
+      << "% a self-check requires";
   else
     v << " although its own sweep gained " << 100.0 * s->self_check.gain << "%";
   v << "; the identity model (w = 0) is handed out instead";
@@ -876,7 +879,8 @@ CalibrationSummary CalibrateAutoDomains(std::span<const double> x, std::span<con
   std::vector<OrderCandidate> scan;
   for (int n = 1; n <= kMaxAutoDomains; ++n) {
     f.num_domains = n;
-    const CalibrationSummary c = n == kAutoFirstDomains && opt.length <= 0 ? first : Calibrate(x, y, f);
+    const CalibrationSummary c =
+        n == kAutoFirstDomains && opt.length <= 0 ? first : Calibrate(x, y, f);
     scan.push_back({n, c.success, c.fit_rms * c.fit_rms, c.fit_samples});
   }
   const int chosen = SmallestWithinScatter(scan);
@@ -918,10 +922,40 @@ CalibrationSummary CalibrateAutoModulation(std::span<const double> x, std::span<
   return s;
 }
 
+// A loop whose up branch lies above its down branch (the output leads the input, as some
+// actuators' and magnets' loops do) has no lagging fit: every weight comes out 0. Its mirror
+// image, the log with its error negated (y' = x - e), lags; its fit, with the weights negated
+// (w <= 0), is the leading loop's model, rated on the original sweep by the same guard.
+CalibrationSummary TryLeadingLoop(std::span<const double> x, std::span<const double> y,
+                                  const CalibrationOptions& opt, CalibrationSummary lagging) {
+  if (!lagging.success || lagging.compensable || !lagging.no_lag_found || opt.position_model)
+    return lagging;
+  std::vector<double> mirrored(y.size());
+  for (size_t k = 0; k < y.size(); ++k)
+    mirrored[k] = WrapPositive(x[k] - WrapSymmetric(y[k] - x[k], opt.period), opt.period);
+  CalibrationSummary m = Calibrate(x, mirrored, opt);
+  if (!m.success || !m.compensable) return lagging;
+  for (double& w : m.params.w) w = -w;
+  m.leading = true;
+  m.self_check = SelfCheck{};
+  m.warnings.push_back(
+      "the error leads the input (the up branch above the down branch): fitted as a leading "
+      "loop, with weights <= 0");
+  std::string why;
+  if (!m.params.IsValid(&why)) return lagging;
+  GuardAgainstHarm(x, y, opt, m);
+  return m.compensable ? m : lagging;
+}
+
 }  // namespace
 
 CalibrationSummary Calibrate(std::span<const double> x, std::span<const double> y,
                              const CalibrationOptions& opt) {
+  if (opt.allow_leading && opt.IsValid(nullptr)) {
+    CalibrationOptions o = opt;
+    o.allow_leading = false;
+    return TryLeadingLoop(x, y, o, Calibrate(x, y, o));
+  }
   if (opt.num_domains == 0 && opt.IsValid(nullptr)) return CalibrateAutoDomains(x, y, opt);
   if (opt.position_model && opt.modulation_order == 0 && opt.IsValid(nullptr))
     return CalibrateAutoModulation(x, y, opt);

@@ -88,6 +88,8 @@ struct CalibrationOptions {
   // false: no self-check at all (a raw fit that only its residual will judge: the automatic
   // order's scan). The model is then handed out unrated.
   bool rate_model = true;
+  // When the lagging fit finds no weight, try the loop as a leading one (weights <= 0).
+  bool allow_leading = true;
   // How the model will compensate (the self-check compensates the same way); default: the mode
   // that matches `input` (DefaultMode).
   std::optional<CompensationMode> mode;
@@ -135,14 +137,14 @@ struct CalibrationSummary {
   double post_turn_travel = 0.0;  // model-input travel after the turn [input unit]
   std::vector<double> slopes;     // k_j, j = 1..N [1]
   std::vector<size_t> segment_samples;
-  double fit_rms = 0.0;        // RMS residual of the piecewise fit incl. the plateau [unit]
-  size_t fit_samples = 0;      // the samples that residual is over
+  double fit_rms = 0.0;    // RMS residual of the piecewise fit incl. the plateau [unit]
+  size_t fit_samples = 0;  // the samples that residual is over
   // Automatic order: every N (or position-model order) tried, at the first calibration's L. The
   // chosen one is the smallest whose mean square lies within sqrt(2 / n) of the least.
   bool domains_auto = false;
   std::vector<OrderCandidate> domains_scan;
   std::vector<OrderCandidate> modulation_scan;
-  int modulation_order = 0;  // the position model's order (0: no position model)
+  int modulation_order = 0;    // the position model's order (0: no position model)
   LaggingDomainParams params;  // phi, w, period
   ModelInput input = ModelInput::kOutput;
   // Do no harm. compensable = false: params carry the fitted lags with w = 0 (the identity),
@@ -151,6 +153,8 @@ struct CalibrationSummary {
   bool compensable = true;
   std::string verdict;
   std::vector<double> fitted_w;
+  bool no_lag_found = false;  // the lagging fit's weights were all 0
+  bool leading = false;       // fitted as a leading loop (weights <= 0)
 
   std::string BriefReport() const;
 };

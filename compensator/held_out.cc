@@ -137,8 +137,9 @@ InitialStateChoice InferInitialState(const LaggingDomainParams& params, Compensa
                                      std::span<const double> x, std::span<const double> y) {
   InitialStateChoice c;
   if (x.empty() || x.size() != y.size() || y.size() < 3) {
-    c.reason = "neutral: no reference to tell the film's state at the start (the estimate starts "
-               "at 0, no worse than uncompensated)";
+    c.reason =
+        "neutral: no reference to tell the film's state at the start (the estimate starts "
+        "at 0, no worse than uncompensated)";
     return c;
   }
   const WarmStart w = FindWarmStart(y, params.period, ForgettingTravel(params, mode));

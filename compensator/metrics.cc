@@ -126,8 +126,8 @@ void Accumulate(std::span<const double> xu, std::span<const double> e,
   g->up_n.assign(np, 0);
   g->dn_n.assign(np, 0);
   for (const auto& p : passes) {
-    size_t gi = static_cast<size_t>(std::lower_bound(g->pos.begin(), g->pos.end(), p.lo) -
-                                    g->pos.begin());
+    size_t gi =
+        static_cast<size_t>(std::lower_bound(g->pos.begin(), g->pos.end(), p.lo) - g->pos.begin());
     const bool up = p.dir > 0;
     auto& mxv = up ? g->up_max : g->dn_max;
     auto& mnv = up ? g->up_min : g->dn_min;

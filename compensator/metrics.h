@@ -30,8 +30,8 @@ struct HmeOptions {
   double period = 360.0;         // [unit]; 0 = positions do not wrap
   double grid_step = 0.0;        // regular grid step [unit]; 0 = every sample position (exact)
   double period_length_m = 0.0;  // length of one period [m], for results in micrometres; 0 = none
-  size_t max_grid_points = 2'000'000;    // comparison positions at most
-  double max_interpolations = 6.4e7;     // pass-position interpolations at most
+  size_t max_grid_points = 2'000'000;  // comparison positions at most
+  double max_interpolations = 6.4e7;   // pass-position interpolations at most
   bool IsValid(std::string* why) const;
 };
 

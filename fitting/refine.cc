@@ -319,15 +319,15 @@ std::string SelectionSummary::BriefReport() const {
   r.precision(5);
   if (!success) return "refinement failed: " + message + "\n";
   r << "refinement: " << candidates << " candidates; the best refined one has N = " << domains
-    << ", L = " << length << " (objective " << refined.initial_cost << " -> "
-    << refined.final_cost << ")\n";
+    << ", L = " << length << " (objective " << refined.initial_cost << " -> " << refined.final_cost
+    << ")\n";
   r << "  held-out log " << holdout_start.Describe() << "\n";
   r << "  held-out HME: before " << holdout_hme_before << ", paper calibration "
     << holdout_hme_paper << " (gain " << 100 * cmp::Gain(holdout_hme_before, holdout_hme_paper)
     << " %), refined " << holdout_hme_refined << " (gain "
     << 100 * cmp::Gain(holdout_hme_before, holdout_hme_refined) << " %); chose " << ToString(choice)
-    << (choice == Choice::kNone ? " (no compensation)" : "")
-    << " (N = " << chosen.num_domains() << ")\n";
+    << (choice == Choice::kNone ? " (no compensation)" : "") << " (N = " << chosen.num_domains()
+    << ")\n";
   return r.str();
 }
 

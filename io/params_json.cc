@@ -33,6 +33,7 @@ json SummaryJson(const cmp::CalibrationSummary& summary) {
   c["method"] = cmp::ToString(s->method);
   c["common_mode_periods"] = s->common_mode_periods;
   c["compensable"] = s->compensable;
+  c["loop"] = s->leading ? "leading" : "lagging";
   if (!s->compensable) {
     c["verdict"] = s->verdict;
     c["refused_w"] = s->fitted_w;
@@ -46,8 +47,9 @@ json SummaryJson(const cmp::CalibrationSummary& summary) {
   if (s->domains_auto)
     c["domains_auto"] = {{"chosen", s->params.num_domains()},
                          {"scan", scan_json(s->domains_scan)},
-                         {"rule", "the smallest N whose mean squared fit residual lies within "
-                                  "sqrt(2/n) of the least, at the first calibration's L"}};
+                         {"rule",
+                          "the smallest N whose mean squared fit residual lies within "
+                          "sqrt(2/n) of the least, at the first calibration's L"}};
   if (!s->modulation_scan.empty())
     c["modulation_order_auto"] = {{"chosen", s->modulation_order},
                                   {"scan", scan_json(s->modulation_scan)}};

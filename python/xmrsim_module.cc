@@ -163,7 +163,8 @@ py::tuple Compensate(const Params& p, const py::handle& y, std::optional<std::st
   } else {
     const auto xs = View(x, "x");
     SameLength(xs, ys);
-    start = xmr::app::ResolveInitialState(initial_state, p.stored.params, m, xs.span, ys.span).state;
+    start =
+        xmr::app::ResolveInitialState(initial_state, p.stored.params, m, xs.span, ys.span).state;
   }
   Array yc(static_cast<py::ssize_t>(ys.size())), eh(static_cast<py::ssize_t>(ys.size()));
   const int t =
@@ -171,10 +172,9 @@ py::tuple Compensate(const Params& p, const py::handle& y, std::optional<std::st
   size_t bad = 0;
   {
     py::gil_scoped_release release;  // the batch path on the numpy buffers, no copy
-    bad =
-        xmr::app::CompensateArrays(p.stored.params, m, ys.span, t, size_t{1} << 16, wrap,
-                                   {yc.mutable_data(), ys.size()}, {eh.mutable_data(), ys.size()},
-                                   start);
+    bad = xmr::app::CompensateArrays(p.stored.params, m, ys.span, t, size_t{1} << 16, wrap,
+                                     {yc.mutable_data(), ys.size()}, {eh.mutable_data(), ys.size()},
+                                     start);
   }
   if (bad < ys.size())
     throw std::invalid_argument(
@@ -341,13 +341,13 @@ PYBIND11_MODULE(xmrsim, m) {
                " L=" + std::to_string(p.stored.length) + " " + p.stored.unit + ">";
       });
 
-  m.def("calibrate", &Calibrate, py::arg("x"), py::arg("y"), py::kw_only(), py::arg("domains") = "auto",
-        py::arg("length") = py::none(), py::arg("method") = "whole_sweep",
-        py::arg("model") = "plain", py::arg("input") = "output", py::arg("mode") = "auto",
-        py::arg("period") = 360.0, py::arg("unit") = "deg", py::arg("common_mode_period") = 0,
-        py::arg("min_self_check_gain") = 0.15, py::arg("modulation_order") = 2,
-        py::arg("holdout") = py::none(), py::arg("refine") = false, py::arg("max_domains") = 0,
-        py::arg("filter") = 0, py::arg("source") = "python",
+  m.def("calibrate", &Calibrate, py::arg("x"), py::arg("y"), py::kw_only(),
+        py::arg("domains") = "auto", py::arg("length") = py::none(),
+        py::arg("method") = "whole_sweep", py::arg("model") = "plain", py::arg("input") = "output",
+        py::arg("mode") = "auto", py::arg("period") = 360.0, py::arg("unit") = "deg",
+        py::arg("common_mode_period") = 0, py::arg("min_self_check_gain") = 0.15,
+        py::arg("modulation_order") = 2, py::arg("holdout") = py::none(), py::arg("refine") = false,
+        py::arg("max_domains") = 0, py::arg("filter") = 0, py::arg("source") = "python",
         "calibrate on one down-turn-up sweep, as `xmrsim calibrate` (same options, same bits); "
         "holdout=(x, y): chooses model='position', scores refine's search and verifies the "
         "model (one that makes the held-out log worse is refused: the identity, compensable "

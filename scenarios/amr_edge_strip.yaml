@@ -7,14 +7,11 @@
 # (the second-harmonic error of Guo, Deng and Wang 2017), and the four strips share one set of
 # end cells. The position model (order 4) follows the ripple that leaves over the period, kept
 # only where it wins on held-out data, as are the near ties of L.
-# The quadrature: 80 edge nodes x (2 H_K x 2 axis strata) on the sides, 80 x 16 tangents on
-# the shared ends (2,560 grains): doubling any of the four counts moves HME by 1.5-2.6% at most
-# over 0.2-2.65 mm on 0.1 mm grids, and by 3.9% at 0.754 mm (160 edge nodes; docs/film.md), in
-# 0.48 s a run.
+# The quadrature: 96 edge nodes x (2 H_K x 2 axis strata) on the sides, 96 x 16 tangents on
+# the shared ends. Doubling any of the four counts, on a 0.1 mm grid over 0.2-2.6 mm, moves HME
+# by 3.1% at most and the gain by up to 6.3 points (the held-out choice among near-equal models).
 # HME rises monotonically with the distance over the whole working range (0.048 deg at 0.2 mm
-# to 3.0 deg at 2.75 mm) and every point beyond is flagged. Not yet the default: the gain moves
-# by up to 9.5 points between quadratures (the held-out choice among models), and 5 deg inside
-# the working range is not reached (docs/film.md).
+# to 3.0 deg at 2.75 mm) and every point beyond is flagged. Not yet the default (docs/film.md).
 name: amr_edge_strip
 sensor: amr
 scale:

@@ -597,9 +597,9 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
   // The model-family limit: the chosen family fitted on the rated samples themselves.
   if (r.calibration.success && r.calibration.length > 0) {
     const int n = std::max(1, r.final_params.num_domains());
-    const cmp::FamilyFit fit = cmp::FitFamilyOnLog(
-        xr, tail(sim->validation.y_deg), n, r.calibration.length, r.calibration.input, 360.0,
-        r.calibration.common_mode_periods);
+    const cmp::FamilyFit fit =
+        cmp::FitFamilyOnLog(xr, tail(sim->validation.y_deg), n, r.calibration.length,
+                            r.calibration.input, 360.0, r.calibration.common_mode_periods);
     r.family_limit.message = fit.message;
     if (fit.ok) {
       std::vector<double> yl(y.size());

@@ -127,7 +127,8 @@ std::vector<double> StartStates(const Model& m, const std::vector<StridedLog>& l
   std::vector<double> d0(jobs * nd, 0.0);
   // The first block of each log starts from the log's initial lags (empty: neutral).
   if (!first.empty())
-    for (size_t l = 0; l < logs.size(); ++l) std::copy(first.begin(), first.end(), &d0[l * nb * nd]);
+    for (size_t l = 0; l < logs.size(); ++l)
+      std::copy(first.begin(), first.end(), &d0[l * nb * nd]);
   // Blocks whose window did not collapse; their state follows from the previous block's.
   std::vector<char> open(jobs, 0);
   ParallelFor(jobs, threads, [&](size_t j0, size_t j1) {

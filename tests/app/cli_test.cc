@@ -78,7 +78,8 @@ TEST_F(Cli, CompensateStartsInTheStateAsked) {
   // The example log's validation run starts where its calibration sweep left the film.
   const double loop = compensator::WrapSymmetric(out["up"][0] - out["down"][0], 360.0);
   EXPECT_GT(std::abs(loop), 0.1);
-  EXPECT_NEAR(compensator::WrapSymmetric(out["neutral"][0] - out["down"][0], 360.0), 0.5 * loop, 1e-9);
+  EXPECT_NEAR(compensator::WrapSymmetric(out["neutral"][0] - out["down"][0], 360.0), 0.5 * loop,
+              1e-9);
   EXPECT_TRUE(out["auto"] == out["up"] || out["auto"] == out["down"] ||
               out["auto"] == out["neutral"]);
   // Without an x column, auto is neutral.
@@ -88,8 +89,8 @@ TEST_F(Cli, CompensateStartsInTheStateAsked) {
     f << "y\n";
     for (double v : t.Numeric("y")) f << FormatDouble(v) << "\n";
   }
-  const auto r = Run("compensate " + P("y_only.csv") + " --params " + P("p.json") + " -o " +
-                     P("yo.csv"));
+  const auto r =
+      Run("compensate " + P("y_only.csv") + " --params " + P("p.json") + " -o " + P("yo.csv"));
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("initial state: neutral (neutral: no reference"), std::string::npos)
       << r.out;
@@ -116,7 +117,8 @@ TEST_F(Cli, LogsInAnyLinearUnitNeedOnlyUnitNone) {
     }
     const auto vx = compensator::Unwrap(val.Numeric("x"), 360.0),
                vy = compensator::Unwrap(val.Numeric("y"), 360.0);
-    for (size_t k = 0; k < vx.size(); ++k) v << FormatDouble(vx[k] / 10) << "," << FormatDouble(vy[k] / 10) << "\n";
+    for (size_t k = 0; k < vx.size(); ++k)
+      v << FormatDouble(vx[k] / 10) << "," << FormatDouble(vy[k] / 10) << "\n";
   }
   auto r = Run("calibrate " + P("amps.csv") + " --unit none -o " + P("a.json"));
   ASSERT_EQ(r.code, 0) << r.err << r.out;
@@ -574,11 +576,10 @@ TEST_F(SimCli, ScheduledModelCalibratesCompensatesAndExports) {
   r = Run("compensate " + P("0.9.h5") + " --params " + P("s.json") + " --schedule-value " + s09 +
           " -o " + P("a.csv"));
   ASSERT_EQ(r.code, 0) << r.err;
-  ASSERT_EQ(
-      Run("compensate " + P("0.9.h5") + " --params " + P("one.json") +
-          " --initial-state neutral -o " + P("b.csv"))
-          .code,
-      0);  // a scheduled model starts neutral: the same start for the one model
+  ASSERT_EQ(Run("compensate " + P("0.9.h5") + " --params " + P("one.json") +
+                " --initial-state neutral -o " + P("b.csv"))
+                .code,
+            0);  // a scheduled model starts neutral: the same start for the one model
   const auto a = ReadCsv(P("a.csv")).Numeric("y_comp"), b = ReadCsv(P("b.csv")).Numeric("y_comp");
   ASSERT_EQ(a.size(), b.size());
   for (size_t k = 0; k < a.size(); ++k) ASSERT_NEAR(a[k], b[k], 1e-9) << k;

@@ -6,10 +6,10 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <random>
-#include <fstream>
 #include <sstream>
 
 #include "common/errors.h"
@@ -17,8 +17,8 @@
 #include "compensator/calibration.h"
 #include "compensator/held_out.h"
 #include "compensator/metrics.h"
-#include "sim/motion.h"
 #include "io/params_json.h"
+#include "sim/motion.h"
 #include "tests/support/example_log.h"
 #include "tests/support/fixtures.h"
 
@@ -179,7 +179,8 @@ TEST(Commands, HeldOutLogsThatStartMagnetizedAreRatedFromAWarmState) {
     o.gain_after_first_period = cmp::Gain(cmp::HmeFrom(hold.x, hold.y, one.first_rated, ho).hme,
                                           cmp::HmeFrom(hold.x, yc, one.first_rated, ho).hme);
     // Rated cold, the whole log from a neutral model state: what the start transient costs.
-    o.gain_cold = cmp::Gain(cmp::ComputeHme(hold.x, hold.y, ho).hme, cmp::ComputeHme(hold.x, yc, ho).hme);
+    o.gain_cold =
+        cmp::Gain(cmp::ComputeHme(hold.x, hold.y, ho).hme, cmp::ComputeHme(hold.x, yc, ho).hme);
     return o;
   };
   const LogArrays logs[] = {HeldOut(up, log, "up.csv"), HeldOut(down, log, "down.csv"),
@@ -188,11 +189,11 @@ TEST(Commands, HeldOutLogsThatStartMagnetizedAreRatedFromAWarmState) {
   for (const LogArrays& h : logs) {
     plain.push_back(run(h, false));
     refined.push_back(run(h, true));
-    std::printf("[ measured ] %s: verification gain %.2f %% (after the first period %.2f %%, "
-                "rated cold %.2f %%); refine chose N = %d, L = %.4g\n",
-                h.name.c_str(), 100 * plain.back().gain,
-                100 * plain.back().gain_after_first_period, 100 * plain.back().gain_cold,
-                refined.back().n, refined.back().length);
+    std::printf(
+        "[ measured ] %s: verification gain %.2f %% (after the first period %.2f %%, "
+        "rated cold %.2f %%); refine chose N = %d, L = %.4g\n",
+        h.name.c_str(), 100 * plain.back().gain, 100 * plain.back().gain_after_first_period,
+        100 * plain.back().gain_cold, refined.back().n, refined.back().length);
   }
   // The premise: rated cold, the magnetized starts read far lower than they are.
   EXPECT_LT(plain[0].gain_cold, plain[0].gain - 0.05);
@@ -335,7 +336,8 @@ TEST(Commands, ForeignHysteresisIsCompensatedOrRefusedNeverMadeWorse) {
   const auto gr = gauss(6, 3), gc = gauss(50, 25);
   const auto lr = lorentz(6, 3), lc = lorentz(50, 20);
   const std::vector<std::pair<std::string, Generator>> classes = {
-      {"Preisach, Gaussian density", Preisach([=](double r, double c) { return gr(r) * gc(c); }, 4)},
+      {"Preisach, Gaussian density",
+       Preisach([=](double r, double c) { return gr(r) * gc(c); }, 4)},
       {"Preisach, Lorentzian density",
        Preisach([=](double r, double c) { return lr(r) * lc(c); }, 4)},
       {"Bouc-Wen", BoucWen(0.3, 0.08, 0.02)},
@@ -380,11 +382,12 @@ TEST(Commands, ForeignHysteresisIsCompensatedOrRefusedNeverMadeWorse) {
     const double after = cmp::HmeFrom(test.x, yc, warm.first_rated, ho).hme;
     const double whole_before = cmp::ComputeHme(test.x, test.y, ho).hme;
     const double whole_after = cmp::ComputeHme(test.x, yc, ho).hme;
-    std::printf("[ measured ] %s: %s, N = %d; independent log: gain %.1f %% warm, %.1f %% whole "
-                "(HME %.4g -> %.4g)\n",
-                name.c_str(), r.compensable ? "compensated" : ("refused: " + r.verdict).c_str(),
-                sp.params.num_domains(), 100 * cmp::Gain(before, after),
-                100 * cmp::Gain(whole_before, whole_after), whole_before, whole_after);
+    std::printf(
+        "[ measured ] %s: %s, N = %d; independent log: gain %.1f %% warm, %.1f %% whole "
+        "(HME %.4g -> %.4g)\n",
+        name.c_str(), r.compensable ? "compensated" : ("refused: " + r.verdict).c_str(),
+        sp.params.num_domains(), 100 * cmp::Gain(before, after),
+        100 * cmp::Gain(whole_before, whole_after), whole_before, whole_after);
     EXPECT_LE(after, before) << name;
     EXPECT_LE(whole_after, whole_before) << name;
   }

@@ -1,7 +1,6 @@
 // Calibration from one sweep (paper section 2.1): round trips on known models, common-mode
 // errors, noise, and every failure a user can cause.
 #include "compensator/calibration.h"
-#include "compensator/held_out.h"
 
 #include <gtest/gtest.h>
 
@@ -11,6 +10,7 @@
 #include "common/constants.h"
 #include "common/random.h"
 #include "compensator/angle.h"
+#include "compensator/held_out.h"
 #include "compensator/metrics.h"
 #include "sim/motion.h"
 #include "tests/support/example_log.h"
@@ -257,6 +257,26 @@ TEST(Calibration, AutomaticOrderIsTheSmallestTheDataSupport) {
   const auto c = CalibrateRef(s.x, s.y, 0, 30);
   ASSERT_TRUE(c.success) << c.message;
   EXPECT_LE(c.params.num_domains(), 3);
+}
+
+// A leading loop (the up branch above the down branch): the lagging fit finds no weight, the
+// mirrored log's fit gives the weights with their sign, and the model compensates the sweep.
+TEST(Calibration, ALeadingLoopIsFittedWithNegativeWeights) {
+  auto truth = testing::EquidistantTruth(4, 30.0);
+  for (double& w : truth.w) w = -w;
+  const auto s = KnownSweep(truth, true, 0.02);
+  const auto c = CalibrateRef(s.x, s.y, 4, 30);
+  ASSERT_TRUE(c.success) << c.message;
+  EXPECT_TRUE(c.compensable) << c.verdict;
+  EXPECT_TRUE(c.leading);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(c.params.w[i], truth.w[i], 1e-6) << i;
+  ASSERT_TRUE(c.self_check.valid);
+  EXPECT_GT(c.self_check.gain, 0.99);
+  // A lagging one is left as it is.
+  const auto lag =
+      CalibrateRef(KnownSweep(testing::EquidistantTruth(4, 30.0), true, 0.02).x,
+                   KnownSweep(testing::EquidistantTruth(4, 30.0), true, 0.02).y, 4, 30);
+  EXPECT_FALSE(lag.leading);
 }
 
 TEST(CalibrationFailure, DomainCountOutOfRange) {

@@ -21,6 +21,28 @@ std::vector<double> Trajectory(uint64_t seed) {
   return x;
 }
 
+// A model's lags and weights in the core's fixed-point formats (period 360 deg): q32 lags in
+// 2^-32 periods with Q31 weights, q16 lags in 2^-16 periods with Q15 weights.
+struct FixedPoint {
+  explicit FixedPoint(const LaggingDomainParams& p) {
+    for (int i = 0; i < p.num_domains(); ++i) {
+      phi32.push_back(static_cast<int32_t>(std::llround(p.phi[i] / 360.0 * 4294967296.0)));
+      w31.push_back(static_cast<int32_t>(std::llround(p.w[i] * 2147483648.0)));
+      phi16.push_back(static_cast<int32_t>(std::llround(p.phi[i] / 360.0 * 65536.0)));
+      w15.push_back(static_cast<int32_t>(std::llround(p.w[i] * 32768.0)));
+    }
+  }
+  std::vector<int32_t> phi32, w31, phi16, w15;
+};
+
+// Degrees as the core's binary angles.
+uint32_t b32(double deg) {
+  return static_cast<uint32_t>(std::llround(deg / 360.0 * 4294967296.0) & 0xffffffffLL);
+}
+uint16_t b16(double deg) {
+  return static_cast<uint16_t>(std::llround(deg / 360.0 * 65536.0) & 0xffff);
+}
+
 TEST(FirmwareCore, FloatMatchesTheHostBitForBit) {
   const auto p = testing::TypicalTruth();
   std::vector<float> phi(p.phi.begin(), p.phi.end()), w(p.w.begin(), p.w.end());
@@ -40,13 +62,8 @@ TEST(FirmwareCore, FloatMatchesTheHostBitForBit) {
 
 TEST(FirmwareCore, FixedPointAgreesWithDoubleWithinATenThousandthOfThePeriod) {
   const auto p = testing::TypicalTruth();
-  std::vector<int32_t> phi32, w31, phi16, w15;
-  for (int i = 0; i < p.num_domains(); ++i) {
-    phi32.push_back(static_cast<int32_t>(std::llround(p.phi[i] / 360.0 * 4294967296.0)));
-    w31.push_back(static_cast<int32_t>(std::llround(p.w[i] * 2147483648.0)));
-    phi16.push_back(static_cast<int32_t>(std::llround(p.phi[i] / 360.0 * 65536.0)));
-    w15.push_back(static_cast<int32_t>(std::llround(p.w[i] * 32768.0)));
-  }
+  const FixedPoint fx(p);
+  const auto &phi32 = fx.phi32, &w31 = fx.w31, &phi16 = fx.phi16, &w15 = fx.w15;
   xmr_ld_q32 q32{};
   xmr_ld_q16 q16{};
   ASSERT_EQ(xmr_ld_q32_init(&q32, p.num_domains(), phi32.data(), w31.data()), 0);
@@ -55,12 +72,6 @@ TEST(FirmwareCore, FixedPointAgreesWithDoubleWithinATenThousandthOfThePeriod) {
     const auto y = Trajectory(seed);
     Compensator<double> host(p, CompensationMode::kFeedOutput);
     host.ResetNeutral(y[0]);
-    auto b32 = [](double deg) {
-      return static_cast<uint32_t>(std::llround(deg / 360.0 * 4294967296.0) & 0xffffffffLL);
-    };
-    auto b16 = [](double deg) {
-      return static_cast<uint16_t>(std::llround(deg / 360.0 * 65536.0) & 0xffff);
-    };
     xmr_ld_q32_reset(&q32, b32(y[0]));
     xmr_ld_q16_reset(&q16, b16(y[0]));
     double worst32 = 0, worst16 = 0;
@@ -84,17 +95,12 @@ TEST(FirmwareCore, FixedPointAgreesWithDoubleWithinATenThousandthOfThePeriod) {
 TEST(FirmwareCore, StartsMovingUpOrDownAsTheHostDoes) {
   const auto p = testing::TypicalTruth();
   std::vector<float> phi(p.phi.begin(), p.phi.end()), w(p.w.begin(), p.w.end());
-  std::vector<int32_t> phi32, w31, phi16, w15;
-  for (int i = 0; i < p.num_domains(); ++i) {
-    phi32.push_back(static_cast<int32_t>(std::llround(p.phi[i] / 360.0 * 4294967296.0)));
-    w31.push_back(static_cast<int32_t>(std::llround(p.w[i] * 2147483648.0)));
-    phi16.push_back(static_cast<int32_t>(std::llround(p.phi[i] / 360.0 * 65536.0)));
-    w15.push_back(static_cast<int32_t>(std::llround(p.w[i] * 32768.0)));
-  }
+  const FixedPoint fx(p);
+  const auto &phi32 = fx.phi32, &w31 = fx.w31, &phi16 = fx.phi16, &w15 = fx.w15;
   const auto y = Trajectory(5);
-  for (const auto [dir, start] : {std::pair{1, InitialState::kUp},
-                                  std::pair{-1, InitialState::kDown},
-                                  std::pair{0, InitialState::kNeutral}}) {
+  for (const auto [dir, start] :
+       {std::pair{1, InitialState::kUp}, std::pair{-1, InitialState::kDown},
+        std::pair{0, InitialState::kNeutral}}) {
     xmr_ld_f32 core{};
     ASSERT_EQ(xmr_ld_f32_init(&core, p.num_domains(), phi.data(), w.data(), 360.0f), 0);
     Compensator<float> host(p, CompensationMode::kFeedOutput);
@@ -108,12 +114,6 @@ TEST(FirmwareCore, StartsMovingUpOrDownAsTheHostDoes) {
     xmr_ld_q16 q16{};
     ASSERT_EQ(xmr_ld_q32_init(&q32, p.num_domains(), phi32.data(), w31.data()), 0);
     ASSERT_EQ(xmr_ld_q16_init(&q16, p.num_domains(), phi16.data(), w15.data()), 0);
-    auto b32 = [](double deg) {
-      return static_cast<uint32_t>(std::llround(deg / 360.0 * 4294967296.0) & 0xffffffffLL);
-    };
-    auto b16 = [](double deg) {
-      return static_cast<uint16_t>(std::llround(deg / 360.0 * 65536.0) & 0xffff);
-    };
     Compensator<double> ref(p, CompensationMode::kFeedOutput);
     ref.Reset(y[0], start);
     xmr_ld_q32_reset_moving(&q32, b32(y[0]), dir);
@@ -122,8 +122,9 @@ TEST(FirmwareCore, StartsMovingUpOrDownAsTheHostDoes) {
     for (size_t k = 0; k < y.size(); ++k) {
       const double r = ref.Compensate(y[k]) / 360.0;
       if (k == 0) first = r;
-      worst32 = std::max(worst32, std::abs(WrapSymmetric(
-                                      xmr_ld_q32_compensate(&q32, b32(y[k])) / 4294967296.0 - r, 1.0)));
+      worst32 = std::max(
+          worst32,
+          std::abs(WrapSymmetric(xmr_ld_q32_compensate(&q32, b32(y[k])) / 4294967296.0 - r, 1.0)));
       worst16 = std::max(worst16, std::abs(WrapSymmetric(
                                       xmr_ld_q16_compensate(&q16, b16(y[k])) / 65536.0 - r, 1.0)));
     }

@@ -169,8 +169,8 @@ double BruteForceHme(const std::vector<double>& x, const std::vector<double>& y)
 // first set point, which a grid from the smallest x with the median step never compared.
 TEST(Hme, SparseSetPointLoopMatchesTheBruteForceComparison) {
   std::vector<double> x, y;
-  const double offsets[] = {0.0002, 0.0011, -0.0007, 0.0004, 0.0013, -0.0012,
-                            0.0009, -0.0003, 0.0006, -0.0010, 0.0000};
+  const double offsets[] = {0.0002, 0.0011,  -0.0007, 0.0004,  0.0013, -0.0012,
+                            0.0009, -0.0003, 0.0006,  -0.0010, 0.0000};
   for (int i = 0; i <= 10; ++i) {  // up: y lags below
     const double v = 16.5 * i + (i == 0 ? 0.0002 : offsets[i]);
     x.push_back(v);
