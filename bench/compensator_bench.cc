@@ -1,6 +1,8 @@
 // Nanoseconds per sample of the streaming compensator (N = 1, 5, 16, 64; float and double) on
 // 10^7 samples, against a plain loop of the paper's equations (absolute form, eq. 1-2) in the same
-// run; and of the scheduled compensator, its schedule held or moving every sample.
+// run; and of the scheduled compensator, its schedule held or moving every sample. BM_Hme: the
+// HME of a compensated log (its passes compared at every sample position) against compensating
+// the same log (BM_CompensateLog), at 10^5 and 10^6 samples: the ratio, and its scaling.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -8,6 +10,7 @@
 #include <vector>
 
 #include "compensator/lagging_domain.h"
+#include "compensator/metrics.h"
 #include "compensator/schedule.h"
 
 namespace {
@@ -131,6 +134,48 @@ void BM_ScheduledCompensator(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(kSamples) * state.iterations(),
                          benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
+
+// A log of n samples with a reversal every 4000 (the reference and a lagging output).
+struct HmeLog {
+  std::vector<double> x, y;
+};
+const HmeLog& LogOf(size_t n) {
+  static std::vector<std::pair<size_t, HmeLog>> cache;
+  for (const auto& [m, l] : cache)
+    if (m == n) return l;
+  HmeLog l;
+  const auto& in = Input<double>();
+  l.x.assign(in.begin(), in.begin() + static_cast<std::ptrdiff_t>(n));
+  l.y.resize(n);
+  xmr::compensator::CompensateLog(Params(5), CompensationMode::kFeedOutput, l.x, l.y, {});
+  cache.emplace_back(n, std::move(l));
+  return cache.back().second;
+}
+
+void BM_Hme(benchmark::State& state) {
+  const HmeLog& l = LogOf(static_cast<size_t>(state.range(0)));
+  for (auto _ : state) {
+    const auto r = xmr::compensator::ComputeHme(l.x, l.y, {});
+    benchmark::DoNotOptimize(r.hme);
+  }
+  state.counters["ns_per_sample"] =
+      benchmark::Counter(static_cast<double>(l.x.size()) * state.iterations(),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+void BM_CompensateLog(benchmark::State& state) {
+  const HmeLog& l = LogOf(static_cast<size_t>(state.range(0)));
+  std::vector<double> out(l.x.size());
+  for (auto _ : state) {
+    xmr::compensator::CompensateLog(Params(5), CompensationMode::kFeedOutput, l.y, out, {});
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.counters["ns_per_sample"] =
+      benchmark::Counter(static_cast<double>(l.x.size()) * state.iterations(),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_Hme)->Arg(100'000)->Arg(1'000'000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CompensateLog)->Arg(100'000)->Arg(1'000'000)->Unit(benchmark::kMillisecond);
 
 #define XMR_ARGS ->Arg(1)->Arg(5)->Arg(16)->Arg(64)->Unit(benchmark::kMillisecond)->MinTime(0.5)
 BENCHMARK(BM_PaperLoop<double>) XMR_ARGS;

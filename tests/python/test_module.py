@@ -181,3 +181,25 @@ def test_hme_of_a_sparse_set_point_log_compares_every_covered_position(work):
     c = cli("hme", "sparse.csv", "--json", "--unit", "mm", "--period", "0", cwd=work)
     assert c.returncode == 0, c.stderr
     assert json.loads(c.stdout)["y"]["hme"] == r["hme"]
+
+
+def test_the_new_options_of_calibrate_compensate_and_suitability(work, sim):
+    """domains='auto' (the default) and modulation_order='auto'; compensate's initial_state;
+    suitability's model-family limit; bad values name the argument."""
+    cal, val = sim["calibration"], sim["validation"]
+    p = xmrsim.calibrate(cal["x"], cal["y"])
+    assert p.summary["domains_auto"]["chosen"] == p.domains
+    assert xmrsim.calibrate(cal["x"], cal["y"], domains=3).domains == 3
+    for bad in (0, -1, "many", 2.5, True):
+        with pytest.raises(ValueError, match="domains"):
+            xmrsim.calibrate(cal["x"], cal["y"], domains=bad)
+    starts = {s: xmrsim.compensate(p, val["y"], initial_state=s)[0]
+              for s in ("neutral", "up", "down")}
+    assert not np.array_equal(starts["up"], starts["down"])
+    assert np.array_equal(xmrsim.compensate(p, val["y"])[0], starts["neutral"])  # no x: neutral
+    inferred = xmrsim.compensate(p, val["y"], x=val["x"])[0]
+    assert any(np.array_equal(inferred, v) for v in starts.values())
+    with pytest.raises(ValueError, match="initial-state 'sideways'"):
+        xmrsim.compensate(p, val["y"], initial_state="sideways")
+    s = xmrsim.suitability(cal["x"], cal["y"])
+    assert s["model_family_limit"]["gain"] == pytest.approx(p.summary["self_check"]["gain"])
