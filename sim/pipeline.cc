@@ -196,11 +196,29 @@ void Simulate(const Scenario& s, SampleSink& sink, const SimulateOptions& o) {
       a[k] = cal[k].signals_V.x();
       b[k] = cal[k].signals_V.y();
     }
-    state.SetCorrection(sensor::FitEllipse(a, b));
-    for (auto& c : cal) {
-      c.y_deg = state.Decode(c.signals_V);
-      c.amplitude_ratio = state.AmplitudeRatio(c.signals_V);
+    bool fitted = true;
+    try {
+      state.SetCorrection(sensor::FitEllipse(a, b));
+    } catch (const std::invalid_argument&) {
+      // Beyond the working range the readings need not trace an ellipse at all (a field too
+      // weak to turn the film). Where the sweep's own monitors flag the point, it runs on
+      // uncorrected and is reported as field_too_weak (CalibrateAndCompensate), not as a
+      // failure of this stage; inside the range the failure stands.
+      double amplitude = HUGE_VAL, field = HUGE_VAL;
+      for (const auto& c : cal) {
+        amplitude = std::min(amplitude, c.amplitude_ratio);
+        field = std::min(field, c.field_channel_T);
+      }
+      const bool monitored =
+          s.field_source == FieldSourceKind::kScale || s.field_source == FieldSourceKind::kRotating;
+      if (!(amplitude < s.min_amplitude_ratio) && !(monitored && field < s.min_field_T)) throw;
+      fitted = false;
     }
+    if (fitted)
+      for (auto& c : cal) {
+        c.y_deg = state.Decode(c.signals_V);
+        c.amplitude_ratio = state.AmplitudeRatio(c.signals_V);
+      }
   }
   sink.Append(Segment::kCalibration, cal.data(), ncal);
   if (o.progress) o.progress(ncal, n);

@@ -804,6 +804,21 @@ TEST_F(SimCli, AmrEdgeStripHysteresisRisesWithDistanceAndIsFlaggedBeyondTheWorki
   EXPECT_GT(ExpectHmeRisesUntilTheWorkingRangeEnds(P("edge_d/sweep.csv"), 6), 1.5);
 }
 
+// Beyond the working range every point ends as field_too_weak, up to 5 mm, for TMR and AMR: the
+// decoder's ellipse fit, which has nothing to fit there, is not what ends it (exit 0).
+TEST_F(SimCli, EveryPointBeyondTheWorkingRangeEndsAsFieldTooWeak) {
+  const std::pair<const char*, std::vector<double>> cases[] = {
+      {"tmr_default", {0.8, 1.0, 2.0, 3.0, 5.0}}, {"amr_default", {3.0, 4.0, 5.0}}};
+  for (const auto& [name, distances] : cases)
+    for (double d : distances) {
+      const auto r = Run("run " + std::string(XMR_SOURCE_DIR) + "/scenarios/" + name +
+                         ".yaml --set scale.distance_mm=" + FormatDouble(d) + " --json");
+      ASSERT_EQ(r.code, 0) << name << " at " << d << " mm: " << r.err;
+      EXPECT_EQ(nlohmann::json::parse(r.out)["status"], "field_too_weak")
+          << name << " at " << d << " mm";
+    }
+}
+
 // The field-strength monitor: at 3.2 mm the readings keep most of their amplitude while the
 // film's soft bulk turns hysteretic. The field channel reads 0.66 mT, below the 1 mT minimum
 // field, and the point is flagged; without the monitor it would not be.
