@@ -89,7 +89,11 @@ CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& swe
   sp.length = s.length;
   json refinement, model_selection;
   if (c.model == "position") {
-    cmp::CalibrationOptions op = o;
+    // N is chosen once, on the sweep at its own L (--domains auto): the candidates below vary L
+    // and the model only, so every one has the plain summary's N.
+    cmp::CalibrationOptions plain_at_n = o;
+    if (plain_at_n.num_domains == 0) plain_at_n.num_domains = s.params.num_domains();
+    cmp::CalibrationOptions op = plain_at_n;
     op.position_model = true;
     op.modulation_order = c.modulation_order;
     const cmp::CalibrationSummary ps = cmp::Calibrate(x, y, op);
@@ -111,7 +115,7 @@ CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& swe
         {s, ps.params, ps.success && ps.compensable, ps.success ? "" : ps.message}};
     if (s.compensable)
       for (double l : s.length_candidates) {
-        cmp::CalibrationOptions at = o;
+        cmp::CalibrationOptions at = plain_at_n;
         at.length = l;
         const cmp::CalibrationSummary pl = cmp::Calibrate(x, y, at);
         if (!pl.success || !pl.compensable) continue;

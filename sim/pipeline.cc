@@ -489,7 +489,12 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
       throw std::invalid_argument("scenario '" + s.name +
                                   "': keys 'compensator.model' = position and "
                                   "'compensator.refine' = true cannot be combined");
-    cmp::CalibrationOptions cp = co;
+    // N is chosen once, on the sweep at its own L (compensator.domains: auto): the candidates
+    // below vary L and the model only, so every one has the plain summary's N.
+    cmp::CalibrationOptions plain_at_n = co;
+    if (plain_at_n.num_domains == 0 && r.calibration.success)
+      plain_at_n.num_domains = r.calibration.params.num_domains();
+    cmp::CalibrationOptions cp = plain_at_n;
     cp.position_model = true;
     cp.modulation_order = s.modulation_order;
     // Both models at the sweep's L and, when the sweep's residual cannot tell L apart, at each
@@ -506,7 +511,7 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
     r.length_candidates.push_back(candidate(r.calibration, false));
     if (r.calibration.compensable)
       for (double l : r.calibration.length_candidates) {
-        cmp::CalibrationOptions at = co;
+        cmp::CalibrationOptions at = plain_at_n;
         at.length = l;
         const cmp::CalibrationSummary plain =
             cmp::Calibrate(sim->calibration.x_deg, sim->calibration.y_deg, at);

@@ -269,6 +269,9 @@ TEST_F(Cli, PositionModelIsKeptOnlyOnHeldOutEvidence) {
   EXPECT_TRUE(listed);
   EXPECT_EQ(std::min(plain, position), least);
   EXPECT_EQ(j["model_selection"]["length"].get<double>(), j["length"].get<double>());
+  // N is chosen once on the sweep (--domains auto): the written model has the summary's N.
+  EXPECT_EQ(j["phi"].size(), j["domains"].get<size_t>());
+  EXPECT_EQ(j["calibration"]["domains_auto"]["chosen"], j["domains"]);
   // The fixture's held-out log runs both ways in each half: its halves' mean HME chose.
   EXPECT_EQ(j["model_selection"]["chosen_by"], "the mean HME of the held-out log's two halves");
   // The order is settable (1..16) and recorded.

@@ -461,5 +461,22 @@ TEST(Physics, AValidationRunCompensatedFromItsOwnStartIsNeverWorseInItsFirstPeri
   }
 }
 
+// N is chosen once, on the calibration sweep (compensator.domains: auto); the position model and
+// the near ties of L are rated at that N. So the model handed out has the N of the summary that
+// is reported with it (a mismatch broke the run's figure).
+TEST(Physics, TheChosenModelHasTheReportedSummarysDomainCount) {
+  for (const char* name : {"tmr_position", "amr_edge_strip"}) {
+    Simulation sim =
+        Simulate(LoadScenario(std::string(XMR_SOURCE_DIR) + "/scenarios/" + name + ".yaml"));
+    const RunReport r = CalibrateAndCompensate(&sim);
+    EXPECT_EQ(r.final_params.num_domains(), r.calibration.params.num_domains()) << name;
+    for (const auto& c : r.length_candidates) {
+      EXPECT_EQ(c.plain.params.num_domains(), r.calibration.params.num_domains()) << name;
+      if (std::isfinite(c.hme_position))  // the position model was fitted there
+        EXPECT_EQ(c.position_params.num_domains(), r.calibration.params.num_domains()) << name;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace xmr::sim
