@@ -30,7 +30,7 @@ json FamilyLimitOnSweepJson(std::span<const double> x, std::span<const double> y
   cmp::CalibrationOptions o;
   o.num_domains = 0;  // the order the data support
   o.period = period;
-  o.common_mode_periods = 0;  // auto, as calibrate's default
+  o.common_mode_periods = 0;          // auto, as calibrate's default
   o.min_self_check_gain = -HUGE_VAL;  // rated, never refused: this is a measurement
   const cmp::CalibrationSummary s = cmp::Calibrate(x, y, o);
   if (!s.success || !s.self_check.valid)
