@@ -213,9 +213,9 @@ CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& swe
     if (!rating.valid) throw std::invalid_argument(holdout->name + ": " + rating.message);
     const cmp::HmeResult& before = rating.before;
     const cmp::HmeResult& after = rating.after;
-    const bool veto =
-        after.hme > before.hme ||
-        (!s.self_check.valid && cmp::Gain(before.hme, after.hme) < o.min_self_check_gain);
+    const bool veto = cmp::VetoOnHeldOut(&s, sp.params.w, !sp.params.modulation.empty(),
+                                         "the held-out log " + holdout->name, before.hme, after.hme,
+                                         o.min_self_check_gain);
     verification = {{"holdout", holdout->name},
                     {"hme_before", before.hme},
                     {"hme_after", after.hme},
@@ -226,9 +226,7 @@ CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& swe
     out << "held-out verification on " << holdout->name << ": HME " << before.hme << " -> "
         << after.hme << " (" << 100.0 * cmp::Gain(before.hme, after.hme) << "%; " << warm.Describe()
         << ")\n";
-    if (cmp::VetoOnHeldOut(&s, sp.params.w, !sp.params.modulation.empty(),
-                           "the held-out log " + holdout->name, before.hme, after.hme,
-                           o.min_self_check_gain)) {
+    if (veto) {
       sp.params = s.params;  // the plain fit's lags, w = 0: the identity
     }
   }

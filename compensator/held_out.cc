@@ -148,20 +148,27 @@ InitialStateChoice InferInitialState(const LaggingDomainParams& params, Compensa
     return c;
   }
   const double period = params.period;
+  // Past the warm-up every start gives the same output, so the settled error (and its common
+  // mode) comes from one full run; the other starts need only the warm-up itself.
+  std::vector<double> yc(y.size());
+  CompensateLog(params, mode, y, yc, {}, InitialState::kNeutral);
+  std::vector<double> e(y.size());
+  for (size_t k = 0; k < y.size(); ++k) e[k] = WrapSymmetric(yc[k] - x[k], period);
+  const CommonMode h = CommonModeByPosition(x, e, w.first_rated, period, kCommonModeCells);
+  const size_t m = w.first_rated;
   double best = HUGE_VAL;
   for (InitialState s : {InitialState::kNeutral, InitialState::kUp, InitialState::kDown}) {
-    std::vector<double> yc(y.size()), e(y.size());
-    CompensateLog(params, mode, y, yc, {}, s);
-    for (size_t k = 0; k < y.size(); ++k) e[k] = WrapSymmetric(yc[k] - x[k], period);
+    std::vector<double> wc(m);
+    CompensateLog(params, mode, y.first(m), wc, {}, s);
     // Compensated and settled, the error is the common mode alone: the start that makes the
     // warm-up's error closest to it is the one consistent with what follows.
-    const CommonMode h = CommonModeByPosition(x, e, w.first_rated, period, kCommonModeCells);
     double ss = 0;
     size_t n = 0;
-    for (size_t k = 0; k < w.first_rated; ++k) {
+    for (size_t k = 0; k < m; ++k) {
       const double hk = h.At(x[k]);
       if (std::isnan(hk)) continue;
-      ss += (e[k] - hk) * (e[k] - hk);
+      const double d = WrapSymmetric(wc[k] - x[k], period) - hk;
+      ss += d * d;
       ++n;
     }
     if (n == 0) {
