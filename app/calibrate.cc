@@ -16,6 +16,7 @@
 #include "common/format.h"
 #include "compensator/calibration.h"
 #include "compensator/held_out.h"
+#include "fitting/model_choice.h"
 #include "fitting/refine.h"
 #include "io/files.h"
 #include "io/params_json.h"
@@ -25,17 +26,6 @@ namespace xmr::app {
 namespace cmp = xmr::compensator;
 using nlohmann::json;
 using namespace xmr::io;
-
-namespace {
-
-// A held-out log must be rateable by itself; its faults are its own, not the sweep's.
-void CheckHoldout(const std::string& path, const std::vector<double>& x,
-                  const std::vector<double>& y, const cmp::HmeOptions& o) {
-  const cmp::HmeResult r = cmp::ComputeHme(x, y, o);
-  if (!r.valid) throw std::invalid_argument(path + " (--holdout): " + r.message);
-}
-
-}  // namespace
 
 namespace {
 
@@ -72,123 +62,63 @@ cmp::CalibrationOptions OptionsOf(const CalibrateCommand& c) {
 CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& sweep,
                                  const LogArrays* holdout) {
   std::ostringstream out;
-  const double period = c.format.Period();
-  cmp::CalibrationOptions o = OptionsOf(c);
-  StoredParams sp;
-  sp.model_input = o.input;
-  sp.mode = cmp::ParseMode(c.mode, o.input);
-  const std::vector<double>& x = sweep.x;
-  const std::vector<double>& y = sweep.y;
-  if (c.model == "position" && !holdout)
-    throw std::invalid_argument("--model position needs --holdout LOG");
-  cmp::CalibrationSummary s = cmp::Calibrate(x, y, o);
-  if (s.success) o.common_mode_periods = s.common_mode_periods;  // what auto chose, for the rest
+  fitting::ModelChoiceOptions mo;
+  mo.calibration = OptionsOf(c);
+  mo.mode = cmp::ParseMode(c.mode, mo.calibration.input);
+  mo.position = c.model == "position";
+  mo.modulation_order = c.modulation_order;
+  mo.refine = c.refine;
+  // The search over N: up to --max-domains, else --domains, else (auto) the first N an automatic
+  // calibration starts from.
+  mo.selection.max_domains =
+      c.max_domains > 0 ? c.max_domains : (c.domains > 0 ? c.domains : cmp::kAutoFirstDomains);
+  if (mo.position && !holdout) throw std::invalid_argument("--model position needs --holdout LOG");
+  std::optional<fitting::HeldOutLog> h;
+  if (holdout)
+    h = fitting::HeldOutLog{holdout->name + " (--holdout)",
+                            "the held-out log " + holdout->name,
+                            holdout->x,
+                            holdout->y,
+                            {}};
+  fitting::ModelChoice mc;
+  try {
+    mc = fitting::ChooseModel(sweep.x, sweep.y, h ? &*h : nullptr, mo);
+  } catch (const fitting::RefinementFailed& e) {  // the sweep's fault
+    throw std::invalid_argument(sweep.name + ": " + e.what());
+  }
+  cmp::CalibrationSummary& s = mc.calibration;
   if (!s.success)  // the log was read; its content admits no model: status 3
     throw NotCalibratable(sweep.where(s.failure_index) + ": calibration failed: " + s.message);
-  sp.params = s.params;
+  StoredParams sp;
+  sp.model_input = mo.calibration.input;
+  sp.mode = mo.mode;
+  sp.params = mc.params;
   sp.length = s.length;
   json refinement, model_selection;
-  if (c.model == "position") {
-    // N is chosen once, on the sweep at its own L (--domains auto): the candidates below vary L
-    // and the model only, so every one has the plain summary's N.
-    cmp::CalibrationOptions plain_at_n = o;
-    if (plain_at_n.num_domains == 0) plain_at_n.num_domains = s.params.num_domains();
-    cmp::CalibrationOptions op = plain_at_n;
-    op.position_model = true;
-    op.modulation_order = c.modulation_order;
-    const cmp::CalibrationSummary ps = cmp::Calibrate(x, y, op);
-    const auto& hx = holdout->x;
-    const auto& hy = holdout->y;
-    cmp::HmeOptions ho;
-    ho.period = period;
-    CheckHoldout(holdout->name, hx, hy, ho);
-    // Both models at the sweep's L and at each near tie of its residual
-    // (CalibrationSummary::length_candidates): the held-out log chooses among them all.
-    struct Rated {
-      cmp::CalibrationSummary plain;
-      cmp::LaggingDomainParams position;
-      bool has_position;
-      std::string position_failed;
-      double h_plain = HUGE_VAL, h_pos = HUGE_VAL;
-    };
-    std::vector<Rated> rated{
-        {s, ps.params, ps.success && ps.compensable, ps.success ? "" : ps.message}};
-    if (s.compensable)
-      for (double l : s.length_candidates) {
-        cmp::CalibrationOptions at = plain_at_n;
-        at.length = l;
-        const cmp::CalibrationSummary pl = cmp::Calibrate(x, y, at);
-        if (!pl.success || !pl.compensable) continue;
-        at = op;
-        at.length = l;
-        const cmp::CalibrationSummary pp = cmp::Calibrate(x, y, at);
-        rated.push_back(
-            {pl, pp.params, pp.success && pp.compensable, pp.success ? "" : pp.message});
-      }
-    // Every candidate rated on the same warm part of the held-out log (compensator/held_out.h).
-    std::vector<cmp::LaggingDomainParams> models;
-    for (const Rated& r : rated) {
-      models.push_back(r.plain.params);
-      if (r.has_position) models.push_back(r.position);
-    }
-    const cmp::WarmStart warm =
-        cmp::FindWarmStart(hy, period, cmp::ForgettingTravel(models, sp.mode));
-    // The choosing statistic, as `run`'s (sim/pipeline.cc): the mean HME of the rated part's
-    // two halves, which weighs one extreme pair of passes half as much as the whole part's HME
-    // does; the whole part's where a half is not visited both ways.
-    const size_t from = warm.first_rated, mid = from + (hx.size() - from) / 2;
-    auto part_hme = [&](const std::vector<double>& y, size_t a, size_t b) {
-      return cmp::ComputeHme(std::span<const double>(hx).subspan(a, b - a),
-                             std::span<const double>(y).subspan(a, b - a), ho);
-    };
-    const bool by_halves =
-        mid > from && part_hme(hy, from, mid).valid && part_hme(hy, mid, hx.size()).valid;
-    auto hme_after = [&](const cmp::LaggingDomainParams& p) {
-      std::vector<double> yc(hy.size());
-      cmp::CompensateLog(p, sp.mode, hy, yc, {});
-      if (by_halves) return 0.5 * (part_hme(yc, from, mid).hme + part_hme(yc, mid, hx.size()).hme);
-      const auto r = cmp::HmeFrom(hx, yc, from, ho);
-      if (!r.valid) throw std::invalid_argument(holdout->name + ": " + r.message);
-      return r.hme;
-    };
-    for (Rated& r : rated) {
-      r.h_plain = hme_after(r.plain.params);
-      if (r.has_position) r.h_pos = hme_after(r.position);
-    }
-    size_t best = 0;
-    bool keep = false;
-    double best_hme = HUGE_VAL;
+  if (mo.position) {
     json lengths = json::array();
-    for (size_t i = 0; i < rated.size(); ++i) {
-      if (rated[i].h_plain < best_hme) best = i, keep = false, best_hme = rated[i].h_plain;
-      if (rated[i].h_pos < best_hme) best = i, keep = true, best_hme = rated[i].h_pos;
-      json l = {{"length", rated[i].plain.length}, {"holdout_hme_plain", rated[i].h_plain}};
-      if (std::isfinite(rated[i].h_pos)) l["holdout_hme_position"] = rated[i].h_pos;
+    for (const fitting::ModelCandidate& m : mc.candidates) {
+      json l = {{"length", m.plain.length}, {"holdout_hme_plain", m.hme_plain}};
+      if (std::isfinite(m.hme_position)) l["holdout_hme_position"] = m.hme_position;
       lengths.push_back(l);
     }
-    const Rated& chosen = rated[best];
-    if (best > 0) {  // the near tie's summary, which still records the sweep's near ties
-      std::vector<double> ties = s.length_candidates;
-      s = chosen.plain;
-      s.length_detected = true;
-      s.length_candidates = std::move(ties);
-      sp.length = s.length;
-    }
-    sp.params = keep ? chosen.position : chosen.plain.params;
-    const double h_plain = chosen.h_plain, h_pos = chosen.h_pos;
-    model_selection = {{"holdout", holdout->name},
-                       {"holdout_hme_plain", h_plain},
-                       {"chose", keep ? "position" : "plain"},
-                       {"modulation_order", c.modulation_order},
-                       {"length", s.length},
-                       {"length_from", best > 0 ? "a near tie of the sweep's residual, chosen on "
+    const fitting::ModelCandidate& chosen = mc.candidates[mc.chosen_candidate];
+    const bool keep = mc.model == "position";
+    const double h_plain = mc.selection_hme_plain, h_pos = mc.selection_hme_position;
+    model_selection = {
+        {"holdout", holdout->name},
+        {"holdout_hme_plain", h_plain},
+        {"chose", mc.model},
+        {"modulation_order", c.modulation_order},
+        {"length", s.length},
+        {"length_from", mc.chosen_candidate > 0 ? "a near tie of the sweep's residual, chosen on "
                                                   "the held-out log"
                                                 : "the sweep's least residual"},
-                       {"lengths", lengths},
-                       {"chosen_by", by_halves ? "the mean HME of the held-out log's two halves"
-                                               : "the held-out log's HME"},
-                       {"holdout_start", warm.Describe()},
-                       {"holdout_first_rated", warm.first_rated}};
+        {"lengths", lengths},
+        {"chosen_by",
+         mc.by_halves ? "the mean HME of the held-out log's two halves" : "the held-out log's HME"},
+        {"holdout_start", mc.selection_start.Describe()},
+        {"holdout_first_rated", mc.selection_start.first_rated}};
     if (std::isfinite(h_pos)) model_selection["holdout_hme_position"] = h_pos;
     if (!chosen.position_failed.empty())
       model_selection["position_failed"] = chosen.position_failed;
@@ -196,81 +126,35 @@ CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& swe
         << (std::isfinite(h_pos) ? std::to_string(h_pos) : std::string("(not fitted)"))
         << "; chose " << (keep ? "position" : "plain") << "\n";
   }
-  // Held-out verification (not with --refine, whose search already scores the identity on the
-  // held-out log): a model that makes the held-out log worse than the identity is refused.
   json verification;
-  bool has_weight = false;
-  for (double w : sp.params.w) has_weight = has_weight || w != 0.0;
-  if (holdout && !c.refine && s.compensable && has_weight) {
-    cmp::HmeOptions ho;
-    ho.period = period;
-    CheckHoldout(holdout->name, holdout->x, holdout->y, ho);
-    // From a warm state: rated once the model has forgotten how it started.
-    const cmp::WarmStart warm =
-        cmp::FindWarmStart(holdout->y, period, cmp::ForgettingTravel(sp.params, sp.mode));
-    const cmp::HeldOutRating rating =
-        cmp::RateHeldOut(holdout->x, holdout->y, sp.params, sp.mode, ho, warm);
-    if (!rating.valid) throw std::invalid_argument(holdout->name + ": " + rating.message);
-    const cmp::HmeResult& before = rating.before;
-    const cmp::HmeResult& after = rating.after;
-    const bool veto = cmp::VetoOnHeldOut(&s, sp.params.w, !sp.params.modulation.empty(),
-                                         "the held-out log " + holdout->name, before.hme, after.hme,
-                                         o.min_self_check_gain);
-    verification = {{"holdout", holdout->name},
-                    {"hme_before", before.hme},
-                    {"hme_after", after.hme},
-                    {"gain", cmp::Gain(before.hme, after.hme)},
-                    {"start", warm.Describe()},
-                    {"first_rated", warm.first_rated},
-                    {"vetoed", veto}};
-    out << "held-out verification on " << holdout->name << ": HME " << before.hme << " -> "
-        << after.hme << " (" << 100.0 * cmp::Gain(before.hme, after.hme) << "%; " << warm.Describe()
-        << ")\n";
-    if (veto) {
-      sp.params = s.params;  // the plain fit's lags, w = 0: the identity
-    }
+  if (mc.verified) {
+    const cmp::HeldOutRating& v = mc.verification;
+    verification = {{"holdout", holdout->name},    {"hme_before", v.before.hme},
+                    {"hme_after", v.after.hme},    {"gain", v.gain},
+                    {"start", v.start.Describe()}, {"first_rated", v.start.first_rated},
+                    {"vetoed", mc.vetoed}};
+    out << "held-out verification on " << holdout->name << ": HME " << v.before.hme << " -> "
+        << v.after.hme << " (" << 100.0 * v.gain << "%; " << v.start.Describe() << ")\n";
   }
-  if (c.refine && s.compensable) {
-    const fitting::Trace cal{x, y};
-    fitting::RefineOptions ro;
-    ro.input = o.input;
-    ro.period = period;
-    if (holdout) {
-      const fitting::Trace hold{holdout->x, holdout->y};
-      cmp::HmeOptions ho;
-      ho.period = period;
-      CheckHoldout(holdout->name, hold.x, hold.y, ho);
-      fitting::SelectionOptions so;
-      // The search over N: up to --max-domains, else --domains, else (auto) the first N an
-      // automatic calibration starts from.
-      so.max_domains =
-          c.max_domains > 0 ? c.max_domains : (c.domains > 0 ? c.domains : cmp::kAutoFirstDomains);
-      so.mode = sp.mode;
-      so.refine = ro;
-      const fitting::SelectionSummary sel = fitting::SelectAndRefine(cal, hold, o, so);
-      if (!sel.success) throw std::invalid_argument(sweep.name + ": " + sel.message);
-      sp.params = sel.chosen;
-      sp.length = sel.length;
-      out << sel.BriefReport();
-      refinement = {{"initial_objective", sel.refined.initial_cost},
-                    {"refined_objective", sel.refined.final_cost},
-                    {"domains", sel.domains},
-                    {"length", sel.length},
-                    {"holdout", holdout->name},
-                    {"holdout_hme_before", sel.holdout_hme_before},
-                    {"holdout_hme_paper", sel.holdout_hme_paper},
-                    {"holdout_hme_refined", sel.holdout_hme_refined},
-                    {"chose", fitting::ToString(sel.choice)}};
-    } else {
-      const fitting::Trace traces[] = {cal};
-      const fitting::RefineSummary r = fitting::Refine(s.params, traces, ro);
-      if (!r.success) throw std::invalid_argument(sweep.name + ": " + r.message);
-      sp.params = r.params;
-      out << r.BriefReport();
-      refinement = {{"initial_objective", r.initial_cost},
-                    {"refined_objective", r.final_cost},
-                    {"domains", r.params.num_domains()}};
-    }
+  if (mc.refined && holdout) {
+    const fitting::SelectionSummary& sel = mc.selection;
+    sp.length = sel.length;
+    out << sel.BriefReport();
+    refinement = {{"initial_objective", sel.refined.initial_cost},
+                  {"refined_objective", sel.refined.final_cost},
+                  {"domains", sel.domains},
+                  {"length", sel.length},
+                  {"holdout", holdout->name},
+                  {"holdout_hme_before", sel.holdout_hme_before},
+                  {"holdout_hme_paper", sel.holdout_hme_paper},
+                  {"holdout_hme_refined", sel.holdout_hme_refined},
+                  {"chose", fitting::ToString(sel.choice)}};
+  } else if (mc.refined) {
+    const fitting::RefineSummary& r = mc.refinement;
+    out << r.BriefReport();
+    refinement = {{"initial_objective", r.initial_cost},
+                  {"refined_objective", r.final_cost},
+                  {"domains", r.params.num_domains()}};
   }
   sp.unit = c.format.unit;
   sp.source = std::filesystem::path(sweep.name).filename().string();

@@ -86,7 +86,7 @@ json ReportJson(const Simulation& sim, const RunReport& r) {
         {"hme_before", r.verification_hme_before},
         {"hme_after", r.verification_hme_after},
         {"gain", cmp::Gain(r.verification_hme_before, r.verification_hme_after)},
-        {"vetoed", r.verification_hme_after > r.verification_hme_before},
+        {"vetoed", r.vetoed},
         {"on",
          "first half of the validation run, held out; a model that makes it worse is "
          "replaced by the identity"}};

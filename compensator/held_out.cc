@@ -15,11 +15,13 @@ std::string WarmStart::Describe() const {
   if (travel <= 0)
     s << "rated from the start";
   else if (warm)
-    s << "warm: the model ran from a neutral start and was rated from sample " << first_rated
-      << ", once the input had spanned " << travel << " (2 phi_max), where its start is forgotten";
+    s << "warm: the model ran from a neutral start"
+      << (lead > 0 ? " over " + std::to_string(lead) + " samples of lead" : std::string())
+      << " and was rated from sample " << first_rated << ", once the input had spanned " << travel
+      << " (2 phi_max), where its start is forgotten";
   else
-    s << "cold: the input never spans " << travel
-      << " (2 phi_max), so the whole log is rated from a neutral start";
+    s << "cold: the input never spans " << travel << " (2 phi_max), so the whole log is rated from "
+      << (lead > 0 ? "the state its lead left" : "a neutral start");
   return s.str();
 }
 
@@ -44,6 +46,27 @@ WarmStart FindWarmStart(std::span<const double> u, double period, double travel)
   return w;  // never spanned: cold, from sample 0
 }
 
+WarmStart FindWarmStart(std::span<const double> lead_u, std::span<const double> u, double period,
+                        double travel) {
+  if (lead_u.empty()) return FindWarmStart(u, period, travel);
+  std::vector<double> all(lead_u.begin(), lead_u.end());
+  all.insert(all.end(), u.begin(), u.end());
+  WarmStart w = FindWarmStart(all, period, travel);
+  w.first_rated = w.first_rated > lead_u.size() ? w.first_rated - lead_u.size() : 0;
+  w.lead = lead_u.size();
+  return w;
+}
+
+std::vector<double> CompensateAfterLead(const LaggingDomainParams& params, CompensationMode mode,
+                                        std::span<const double> lead_y, std::span<const double> y) {
+  std::vector<double> all(lead_y.begin(), lead_y.end());
+  all.insert(all.end(), y.begin(), y.end());
+  std::vector<double> out(all.size());
+  CompensateLog(params, mode, all, out, {});
+  out.erase(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(lead_y.size()));
+  return out;
+}
+
 double ForgettingTravel(const LaggingDomainParams& params, CompensationMode mode) {
   const LaggingDomainParams run = mode == CompensationMode::kInverse ? InverseOf(params) : params;
   double m = 0;
@@ -65,11 +88,11 @@ HmeResult HmeFrom(std::span<const double> x, std::span<const double> y, size_t f
 
 HeldOutRating RateHeldOut(std::span<const double> x, std::span<const double> y,
                           const LaggingDomainParams& params, CompensationMode mode,
-                          const HmeOptions& hme, const WarmStart& start) {
+                          const HmeOptions& hme, const WarmStart& start,
+                          std::span<const double> lead_y) {
   HeldOutRating r;
   r.start = start;
-  std::vector<double> yc(y.size());
-  CompensateLog(params, mode, y, yc, {});
+  const std::vector<double> yc = CompensateAfterLead(params, mode, lead_y, y);
   r.before = HmeFrom(x, y, start.first_rated, hme);
   r.after = HmeFrom(x, yc, start.first_rated, hme);
   if (!r.before.valid || !r.after.valid) {

@@ -30,12 +30,22 @@ struct WarmStart {
   double travel = 0.0;     // the warm-up travel asked for [unit]
   size_t first_rated = 0;  // the first sample rated
   bool warm = false;       // the input spanned `travel` before first_rated; false: rated cold
+  size_t lead = 0;         // samples of lead the model ran over before the log (not rated)
   std::string Describe() const;
 };
 
 // The first sample at which u (unwrapped with `period`; 0 = no wrapping) has spanned `travel`
 // since u[0]. travel <= 0: sample 0, warm.
 WarmStart FindWarmStart(std::span<const double> u, double period, double travel);
+
+// The same for a log preceded by a lead (output that came before it, e.g. a run's calibration
+// sweep before its validation run): the span counts from lead_u[0]; first_rated indexes u.
+WarmStart FindWarmStart(std::span<const double> lead_u, std::span<const double> u, double period,
+                        double travel);
+
+// The model's output over y (size y.size()) after it has run over lead_y from a neutral start.
+std::vector<double> CompensateAfterLead(const LaggingDomainParams& params, CompensationMode mode,
+                                        std::span<const double> lead_y, std::span<const double> y);
 
 // 2 max phi of the model that runs in `mode` (the inverse's lags in inverse mode) [unit]: the
 // input span after which its state no longer depends on how it started.
@@ -52,11 +62,12 @@ struct HeldOutRating {
   double gain = 0.0;
 };
 
-// Compensates the whole log (x reference, y output) with `params` from a neutral start and rates
-// it from `start.first_rated` on.
+// Compensates the whole log (x reference, y output) with `params` from a neutral start (run over
+// lead_y first, when given) and rates it from `start.first_rated` on.
 HeldOutRating RateHeldOut(std::span<const double> x, std::span<const double> y,
                           const LaggingDomainParams& params, CompensationMode mode,
-                          const HmeOptions& hme, const WarmStart& start);
+                          const HmeOptions& hme, const WarmStart& start,
+                          std::span<const double> lead_y = {});
 
 // The HME of y_comp against x from sample `from` on (the warm part of a rating).
 HmeResult HmeFrom(std::span<const double> x, std::span<const double> y, size_t from,

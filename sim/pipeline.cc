@@ -10,6 +10,7 @@
 #include "common/format.h"
 #include "compensator/angle.h"
 #include "compensator/held_out.h"
+#include "fitting/model_choice.h"
 #include "fitting/refine.h"
 #include "sensor/decoder.h"
 #include "sim/motion.h"
@@ -376,13 +377,7 @@ ScheduleReport RunSchedule(const Simulation& sim, const cmp::CalibrationOptions&
 
 }  // namespace
 
-RunReport CalibrateAndCompensate(Simulation* sim) {
-  const Scenario& s = sim->scenario;
-  if (s.field_source == FieldSourceKind::kStep)
-    throw std::invalid_argument("scenario '" + s.name +
-                                "': key 'field_source' = step is a film dynamics check with no "
-                                "position to calibrate; expected `xmrsim simulate`");
-  RunReport r;
+cmp::CalibrationOptions CalibrationOptionsOf(const Scenario& s) {
   cmp::CalibrationOptions co;
   co.num_domains = s.domains;
   co.length = s.length_deg;
@@ -394,8 +389,19 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
   // whole span when it fits better (pitch errors).
   co.common_mode_periods = s.common_mode_periods;
   co.auto_common_mode_first = s.CommonModePeriods();
-  r.mode = cmp::ParseMode(s.mode, s.model_input);
-  co.mode = r.mode;
+  co.mode = cmp::ParseMode(s.mode, s.model_input);
+  return co;
+}
+
+RunReport CalibrateAndCompensate(Simulation* sim) {
+  const Scenario& s = sim->scenario;
+  if (s.field_source == FieldSourceKind::kStep)
+    throw std::invalid_argument("scenario '" + s.name +
+                                "': key 'field_source' = step is a film dynamics check with no "
+                                "position to calibrate; expected `xmrsim simulate`");
+  RunReport r;
+  cmp::CalibrationOptions co = CalibrationOptionsOf(s);
+  r.mode = *co.mode;
   const cmp::CalibrationOptions type_options = co;  // each type calibration chooses its own
   // The working-range monitor, before anything is calibrated.
   r.min_amplitude_ratio = HUGE_VAL;
@@ -424,7 +430,36 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
       s.field_source == FieldSourceKind::kScale || s.field_source == FieldSourceKind::kRotating;
   r.in_range = !(r.min_amplitude_ratio < s.min_amplitude_ratio) &&
                !(r.field_monitored && r.min_field_T < s.min_field_T);
-  r.calibration = cmp::Calibrate(sim->calibration.x_deg, sim->calibration.y_deg, co);
+  // The model: the policy of fitting/model_choice.h, with the first half of the validation run
+  // held out (after the calibration sweep, which the model runs over first, as the encoder
+  // would). The second half is then reported whenever the first chose or vetoed.
+  const size_t half = sim->validation.x_deg.size() / 2;
+  const std::span<const double> vx(sim->validation.x_deg), vy(sim->validation.y_deg);
+  const fitting::HeldOutLog held_out{
+      "scenario '" + s.name + "': the first half of the validation run",
+      "held-out motion (the first half of the validation run; before and after are rated on the "
+      "second half)",
+      vx.first(half), vy.first(half), sim->calibration.y_deg};
+  if (s.model == "position" && s.refine)
+    throw std::invalid_argument("scenario '" + s.name +
+                                "': keys 'compensator.model' = position and "
+                                "'compensator.refine' = true cannot be combined");
+  fitting::ModelChoiceOptions mo;
+  mo.calibration = co;
+  mo.mode = r.mode;
+  mo.position = s.model == "position";
+  mo.modulation_order = s.modulation_order;
+  mo.refine = s.refine;
+  mo.selection.max_domains = s.max_domains;
+  mo.verify = s.schedule.sets == 0;  // a schedule compares its own models
+  fitting::ModelChoice mc;
+  try {
+    mc = fitting::ChooseModel(sim->calibration.x_deg, sim->calibration.y_deg,
+                              half > 0 ? &held_out : nullptr, mo);
+  } catch (const fitting::RefinementFailed& e) {
+    throw std::runtime_error("scenario '" + s.name + "': refinement failed: " + e.what());
+  }
+  r.calibration = mc.calibration;
   if (r.calibration.success) co.common_mode_periods = r.calibration.common_mode_periods;
   if (!r.calibration.success && !r.in_range) {
     // Out of range and not even calibratable: report the point as such, uncompensated.
@@ -444,115 +479,25 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
     r.calibration.compensable = false;
     r.calibration.verdict = "the in-situ calibration failed: " + r.calibration.message;
     r.calibration.params = cmp::LaggingDomainParams{{1.0}, {0.0}, 360.0, {}};
+    mc.params = r.calibration.params;
   } else if (!r.calibration.success) {
     throw std::runtime_error("scenario '" + s.name +
                              "': calibration failed: " + r.calibration.message);
   }
-  cmp::LaggingDomainParams params = r.calibration.params;
+  cmp::LaggingDomainParams params = mc.params;
   size_t report_from = 0;  // first validation sample rated
-  // Every candidate compensates the whole log, as the encoder would; the first half of the
-  // validation run is held out to choose (and to verify), the second half is then reported.
-  const size_t ncal = sim->calibration.y_deg.size(), half = sim->validation.x_deg.size() / 2;
-  std::vector<double> yall = sim->calibration.y_deg;
-  yall.insert(yall.end(), sim->validation.y_deg.begin(), sim->validation.y_deg.end());
-  const std::vector<double> xsel(sim->validation.x_deg.begin(),
-                                 sim->validation.x_deg.begin() + half);
-  auto hme_first_half = [&](const cmp::LaggingDomainParams& p) {
-    std::vector<double> yc(yall.size());
-    cmp::CompensateLog(p, r.mode, yall, yc, {});
-    const std::vector<double> ysel(yc.begin() + ncal, yc.begin() + ncal + half);
-    return cmp::ComputeHme(xsel, ysel, cmp::HmeOptions{}).hme;
-  };
-  // The statistic that chooses among models: the mean HME of the first half's two quarters.
-  // HME is a maximum over passes and grows with the motion rated (0.130 deg over a half against
-  // 0.077 over each of its quarters), so one extreme pair of passes decides a half's ranking;
-  // the quarters' mean halves its weight. Rated on the second half, it chose better than the
-  // whole half in 141 cases of three scenario families (docs/compensator.md). Where a quarter
-  // is not visited both ways, the whole half chooses.
-  const size_t quarter = half / 2;
-  auto quarter_hme = [&](const std::vector<double>& y, size_t a, size_t b) {
-    const std::vector<double> xq(sim->validation.x_deg.begin() + a,
-                                 sim->validation.x_deg.begin() + b);
-    const std::vector<double> yq(y.begin() + ncal + a, y.begin() + ncal + b);
-    return cmp::ComputeHme(xq, yq, cmp::HmeOptions{});
-  };
-  const bool by_quarters =
-      quarter > 0 && quarter_hme(yall, 0, quarter).valid && quarter_hme(yall, quarter, half).valid;
-  auto selection_hme = [&](const cmp::LaggingDomainParams& p) {
-    if (!by_quarters) return hme_first_half(p);
-    std::vector<double> yc(yall.size());
-    cmp::CompensateLog(p, r.mode, yall, yc, {});
-    return 0.5 * (quarter_hme(yc, 0, quarter).hme + quarter_hme(yc, quarter, half).hme);
-  };
-  if (s.model == "position") {
-    if (s.refine)
-      throw std::invalid_argument("scenario '" + s.name +
-                                  "': keys 'compensator.model' = position and "
-                                  "'compensator.refine' = true cannot be combined");
-    // N is chosen once, on the sweep at its own L (compensator.domains: auto): the candidates
-    // below vary L and the model only, so every one has the plain summary's N.
-    cmp::CalibrationOptions plain_at_n = co;
-    if (plain_at_n.num_domains == 0 && r.calibration.success)
-      plain_at_n.num_domains = r.calibration.params.num_domains();
-    cmp::CalibrationOptions cp = plain_at_n;
-    cp.position_model = true;
-    cp.modulation_order = s.modulation_order;
-    // Both models at the sweep's L and, when the sweep's residual cannot tell L apart, at each
-    // near tie (CalibrationSummary::length_candidates): the first half chooses among them all.
-    auto candidate = [&](const cmp::CalibrationSummary& plain, bool given_length) {
-      cmp::CalibrationOptions pl = cp;
-      if (given_length) pl.length = plain.length;
-      const cmp::CalibrationSummary pos =
-          cmp::Calibrate(sim->calibration.x_deg, sim->calibration.y_deg, pl);
-      LengthCandidate c{plain.length, plain, pos.params, selection_hme(plain.params), HUGE_VAL};
-      if (pos.success && pos.compensable) c.hme_position = selection_hme(pos.params);
-      return c;
-    };
-    r.length_candidates.push_back(candidate(r.calibration, false));
-    if (r.calibration.compensable)
-      for (double l : r.calibration.length_candidates) {
-        cmp::CalibrationOptions at = plain_at_n;
-        at.length = l;
-        const cmp::CalibrationSummary plain =
-            cmp::Calibrate(sim->calibration.x_deg, sim->calibration.y_deg, at);
-        if (plain.success && plain.compensable)
-          r.length_candidates.push_back(candidate(plain, true));
-      }
-    size_t best = 0;
-    bool position = false;
-    double best_hme = HUGE_VAL;
-    for (size_t i = 0; i < r.length_candidates.size(); ++i) {
-      const LengthCandidate& c = r.length_candidates[i];
-      if (c.hme_plain < best_hme) best = i, position = false, best_hme = c.hme_plain;
-      if (c.hme_position < best_hme) best = i, position = true, best_hme = c.hme_position;
-    }
-    const LengthCandidate& chosen = r.length_candidates[best];
-    if (best > 0) {  // the near tie's summary, which still records the sweep's near ties
-      std::vector<double> ties = r.calibration.length_candidates;
-      r.calibration = chosen.plain;
-      r.calibration.length_detected = true;
-      r.calibration.length_candidates = std::move(ties);
-      r.length_chosen_held_out = true;
-    }
-    params = position ? chosen.position_params : chosen.plain.params;
-    r.selection_hme_plain = chosen.hme_plain;
-    r.selection_hme_position = chosen.hme_position;
-    if (position) r.model_chosen = "position";
+  if (mo.position) {
+    for (const fitting::ModelCandidate& m : mc.candidates)
+      r.length_candidates.push_back(
+          {m.plain.length, m.plain, m.position, m.hme_plain, m.hme_position});
+    r.length_chosen_held_out = mc.chosen_candidate > 0;
+    r.selection_hme_plain = mc.selection_hme_plain;
+    r.selection_hme_position = mc.selection_hme_position;
+    r.model_chosen = mc.model;
     report_from = half;
   }
-  if (s.refine && r.calibration.compensable) {
-    auto part = [&](size_t a, size_t b) {
-      return fitting::Trace{{sim->validation.x_deg.begin() + a, sim->validation.x_deg.begin() + b},
-                            {sim->validation.y_deg.begin() + a, sim->validation.y_deg.begin() + b}};
-    };
-    fitting::SelectionOptions so;
-    so.max_domains = s.max_domains;
-    so.mode = r.mode;
-    const fitting::SelectionSummary sel = fitting::SelectAndRefine(
-        {sim->calibration.x_deg, sim->calibration.y_deg}, part(0, half), co, so);
-    if (!sel.success)
-      throw std::runtime_error("scenario '" + s.name + "': refinement failed: " + sel.message);
-    params = sel.chosen;
+  if (mc.refined) {
+    const fitting::SelectionSummary& sel = mc.selection;
     report_from = half;
     r.refined = true;
     r.refinement = sel.BriefReport();
@@ -562,25 +507,12 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
     r.initial_objective = sel.refined.initial_cost;
     r.refined_objective = sel.refined.final_cost;
   }
-  // Held-out verification (not with refine, which chose on the same half, nor with a
-  // schedule, which compares its own models): a model that makes the first half of the
-  // validation run worse than the identity does is not handed out. A veto only: a model that
-  // passes is rated as before (on the whole run, or on the second half when the first chose).
-  bool has_weight = false;
-  for (double w : params.w) has_weight = has_weight || w != 0.0;
-  if (has_weight && !r.refined && s.schedule.sets == 0 && half > 0) {
-    cmp::LaggingDomainParams none = params;
-    std::fill(none.w.begin(), none.w.end(), 0.0);
-    none.modulation.clear();
-    r.verification_hme_before = hme_first_half(none);
-    r.verification_hme_after = hme_first_half(params);
+  if (mc.verified) {
     r.verified = true;
-    if (cmp::VetoOnHeldOut(&r.calibration, params.w, r.model_chosen == "position",
-                           "held-out motion (the first half of the validation run; before and "
-                           "after are rated on the second half)",
-                           r.verification_hme_before, r.verification_hme_after,
-                           co.min_self_check_gain)) {
-      params = none;
+    r.vetoed = mc.vetoed;
+    r.verification_hme_before = mc.verification.before.hme;
+    r.verification_hme_after = mc.verification.after.hme;
+    if (mc.vetoed) {
       r.model_chosen = "plain";
       report_from = half;
     }

@@ -193,7 +193,7 @@ struct RunReport {
   // HME of the first half of the validation run without and with the chosen model. When the
   // model makes it worse, the identity is handed out (status "not_compensated", the
   // calibration's verdict says why) and before/after are rated on the second half.
-  bool verified = false;
+  bool verified = false, vetoed = false;
   double verification_hme_before = 0, verification_hme_after = 0;
   int refined_domains = 0;
   double refined_length = 0;
@@ -204,7 +204,11 @@ struct RunReport {
 // HME of the uncompensated validation run (needs no calibration).
 compensator::HmeResult HmeBefore(const Simulation& sim);
 
-// Calibrates on sim->calibration, compensates both segments (fills y_comp_deg), rates validation.
+// The calibration options a scenario's compensator keys give (angles in degrees, period 360).
+compensator::CalibrationOptions CalibrationOptionsOf(const Scenario& scenario);
+
+// Calibrates on sim->calibration and chooses the model (fitting/model_choice.h, the first half of
+// the validation run held out), compensates both segments (fills y_comp_deg), rates validation.
 RunReport CalibrateAndCompensate(Simulation* sim);
 
 }  // namespace xmr::sim

@@ -126,7 +126,7 @@ target_compile_definitions(scenario_test PRIVATE XMR_SOURCE_DIR="${PROJECT_SOURC
 xmr_add_test(regression_test SOURCES regression/scenarios_test.cc
              LIBS xmr::sim xmr::io nlohmann_json::nlohmann_json)
 target_compile_definitions(regression_test PRIVATE XMR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-xmr_add_test(fitting_test SOURCES fitting/refine_test.cc
+xmr_add_test(fitting_test SOURCES fitting/refine_test.cc fitting/model_choice_test.cc
              LIBS xmr::fitting xmr::sim xmr::io xmr::motion xmr_test_support)
 target_compile_definitions(fitting_test PRIVATE XMR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

@@ -17,6 +17,7 @@
 #include "compensator/calibration.h"
 #include "compensator/held_out.h"
 #include "compensator/metrics.h"
+#include "fitting/model_choice.h"
 #include "io/params_json.h"
 #include "sim/motion.h"
 #include "tests/support/example_log.h"
@@ -125,6 +126,43 @@ LogArrays HeldOut(const std::vector<double>& prefix, const std::vector<double>& 
 }
 
 }  // namespace held_out
+
+// `calibrate` (and the Python module, which calls the same CalibrateLogs) hands out exactly what
+// the one entry point of the selection policy (fitting/model_choice.h) chooses on the same
+// sweep and held-out log, for the plain model with its veto and for the position model.
+TEST(Commands, CalibrateHandsOutWhatTheOneEntryPointChooses) {
+  using namespace held_out;
+  const std::vector<double> xs = sim::CalibrationSweep(400, 700, 400, 0.2);
+  LogArrays sweep;
+  sweep.name = "sweep";
+  const std::vector<double> ys = Noisy(testing::Forward(Truth(), xs), 7);
+  for (size_t k = 0; k < xs.size(); ++k) {
+    sweep.x.push_back(cmp::WrapPositive(xs[k], 360.0));
+    sweep.y.push_back(ys[k]);
+  }
+  sweep.where = [](size_t k) { return "sweep: sample " + std::to_string(k); };
+  const LogArrays hold = HeldOut({}, sim::ValidationRun(1000, 2440, 0.2, 20, 40, 3), "hold.csv");
+  for (const std::string model : {"plain", "position"}) {
+    SCOPED_TRACE(model);
+    CalibrateCommand c;
+    c.input = "sweep";
+    c.holdout = hold.name;
+    c.model = model;
+    const io::StoredParams cli =
+        io::ParseParamsJson(CalibrateLogs(c, sweep, &hold).params_json, "p.json");
+    fitting::ModelChoiceOptions o;
+    o.calibration.num_domains = 0;  // the CLI's defaults: auto N, detected L, auto common mode
+    o.calibration.common_mode_periods = 0;
+    o.mode = cmp::CompensationMode::kFeedOutput;
+    o.position = model == "position";
+    const fitting::HeldOutLog h{"hold.csv", "the held-out log hold.csv", hold.x, hold.y, {}};
+    const fitting::ModelChoice mc = fitting::ChooseModel(sweep.x, sweep.y, &h, o);
+    EXPECT_EQ(cli.params.phi, mc.params.phi);
+    EXPECT_EQ(cli.params.w, mc.params.w);
+    EXPECT_EQ(cli.params.modulation, mc.params.modulation);
+    EXPECT_TRUE(mc.compensates());
+  }
+}
 
 TEST(Commands, HeldOutLogsThatStartMagnetizedAreRatedFromAWarmState) {
   using namespace held_out;
