@@ -310,6 +310,8 @@ constexpr size_t kFewPlateauSamples = 10;
 // beyond what the plateau's own noise makes its slope (kPlateauNoiseSigmas standard errors).
 constexpr double kMaxPlateauDrift = 0.1;
 constexpr double kPlateauNoiseSigmas = 3.0;
+// A sweep that turns back before 2 L: the shortest plateau that places L, as a share of L.
+constexpr double kShortPlateauOfL = 0.25;
 
 // The plateau drifts over `extent` by less than kMaxPlateauDrift of `drop` (the loop), allowing
 // for the slope that the plateau's noise alone makes. Without that allowance a sweep whose
@@ -573,14 +575,16 @@ bool FitWholeSweepModel(const std::vector<double>& xu, const std::vector<double>
   } else {
     s.length_detected = true;
     const double l_min = kSamplesPerSegmentAtShortestL * n_dom * step;
-    const double l_max =
-        opt.period > 0 ? std::min(s_max / 2.0, kLongestLOfPeriod * opt.period) : s_max / 2.0;
-    if (!(l_max > l_min))
+    const double l_cap = opt.period > 0 ? kLongestLOfPeriod * opt.period : HUGE_VAL;
+    const double l_max = std::min(s_max / 2.0, l_cap);
+    // A sweep that turns back sooner still shows L up to its whole post-turn travel.
+    const double l_short = std::min(s_max * (1.0 - 1e-9), l_cap);
+    if (!(l_short > l_min))
       return Fail(s,
-                  "N = " + std::to_string(n_dom) + " is too large for this sweep: " +
-                      std::to_string(n_dom) + " segments of " + Num(kSamplesPerSegmentAtShortestL) +
-                      " samples and a plateau as long need a travel above " + Num(2.0 * l_min) +
-                      " after the turn (and L below " + Num(kLongestLOfPeriod) +
+                  "N = " + std::to_string(n_dom) +
+                      " is too large for this sweep: " + std::to_string(n_dom) + " segments of " +
+                      Num(kSamplesPerSegmentAtShortestL) + " samples need a travel above " +
+                      Num(l_min) + " after the turn (and L below " + Num(kLongestLOfPeriod) +
                       " of the period), the model input travels " + Num(s_max),
                   n - 1);
     // An L after which the post-turn error is not flat does not saturate the sweep: such L are
@@ -593,34 +597,105 @@ bool FitWholeSweepModel(const std::vector<double>& xu, const std::vector<double>
       const WholeSweepFit f = fit_at(l);
       return f.ok && f.used > 0 ? f.sse / static_cast<double>(f.used) : HUGE_VAL;
     };
-    const GridMinimum m =
-        MinimizeOnGrid(sse, l_min, l_max, kWholeSweepGridPoints, kWholeSweepGoldenTolerance);
-    if (!(m.grid_f < HUGE_VAL))
-      return Fail(s,
-                  "the sweep is too short to saturate: for no L up to " + Num(l_max) +
-                      " is the error flat after L (post-turn travel " + Num(branch.s_max) +
-                      branch.limit_note + ")",
-                  n - 1);
-    length = m.x;
-    fit = fit_at(length);
-    // The near ties: grid L whose residual lies within the mean square's own scatter,
-    // sqrt(2 / n) of it, of the best, away from the chosen L. The residual cannot tell them
-    // apart (on a chip-frame strip film it stays within 0.7% over L = 120-260 deg, while the
-    // validation gain is 79-82% below 180 and 70% above 220), so a held-out log may choose.
-    if (fit.ok && fit.used > 0) {
-      const double bound = m.f * (1.0 + std::sqrt(2.0 / static_cast<double>(fit.used)));
+    // A sweep that turns back before 2 L: an L whose plateau is shorter than itself.
+    auto sse_short = [&](double l) {
+      const PiecewiseFit f = FitSegments(branch.s, branch.d, branch.pre_travel, n_dom, l);
+      if (f.plateau_count < kMinPlateauSamples || s_max - l < kShortPlateauOfL * l) return HUGE_VAL;
+      const double drop = std::abs(f.plateau_level - branch.d.front());
+      if (!PlateauFlat(f, l, drop)) return HUGE_VAL;
+      if (!SegmentsFilled(SegmentSamples(u, t1, n_dom, l, nullptr))) return HUGE_VAL;
+      const WholeSweepFit wf = fit_at(l);
+      return wf.ok && wf.used > 0 ? wf.sse / static_cast<double>(wf.used) : HUGE_VAL;
+    };
+    GridMinimum m{};
+    m.grid_f = HUGE_VAL;
+    if (l_max > l_min)
+      m = MinimizeOnGrid(sse, l_min, l_max, kWholeSweepGridPoints, kWholeSweepGoldenTolerance);
+    if (!(m.grid_f < HUGE_VAL)) {
+      // No L with a plateau as long as itself: the sweep turns back before the error has been
+      // seen flat for a further L. What the plateau allows, in order:
+      //   1. an L after which the sweep shows a plateau of at least kShortPlateauOfL L (and
+      //      kMinPlateauSamples) as flat as a saturated one: its slope would drift less than
+      //      kMaxPlateauDrift of the loop over a further L;
+      //   2. no plateau at all: L is the post-turn travel itself, where the model assumes the
+      //      loop saturates. Loops within the sweep's amplitude are what it was fitted on; a
+      //      larger motion is compensated as if the loop saturated there (a warning says so).
+      const double lo = std::max(l_min, l_max);
+      GridMinimum ms{};
+      ms.grid_f = HUGE_VAL;
+      if (l_short > lo)
+        ms = MinimizeOnGrid(sse_short, lo, l_short, kWholeSweepGridPoints,
+                            kWholeSweepGoldenTolerance);
+      if (ms.grid_f < HUGE_VAL) {
+        length = ms.x;
+        s.length_basis = LengthBasis::kShortPlateau;
+        s.warnings.push_back("the sweep turns back " + Num(s_max) +
+                             " after the turn, less than 2L = " + Num(2.0 * length) +
+                             ": L is placed by a plateau shorter than itself");
+      } else if (s_max * (1.0 - 1e-9) < l_cap &&  // turned back, not stopped by the period
+                 SegmentsFilled(SegmentSamples(u, t1, n_dom, l_short, nullptr)) &&
+                 fit_at(l_short).ok) {
+        length = l_short;
+        s.length_basis = LengthBasis::kTurnBack;
+        s.warnings.push_back(
+            "the error is still changing where the sweep turns back (post-turn travel " +
+            Num(s_max) + branch.limit_note +
+            "): L is set to that travel, where the model assumes the loop saturates; motion "
+            "of a larger amplitude is compensated as if it saturated there");
+      } else if (!(s_max * (1.0 - 1e-9) < l_cap)) {
+        return Fail(s,
+                    "the sweep does not saturate: for no L up to " + Num(l_short) +
+                        " is the error flat after L (post-turn travel " + Num(branch.s_max) +
+                        branch.limit_note + ", beyond the period's L limit)",
+                    n - 1);
+      } else {
+        return Fail(s,
+                    "the sweep is too short to estimate L: after the turn the model input "
+                    "travels " +
+                        Num(s_max) + branch.limit_note + ", too little for " +
+                        std::to_string(n_dom) + " segments of " +
+                        std::to_string(kMinSegmentSamples) +
+                        " samples each; expected a longer or denser return leg",
+                    n - 1);
+      }
+      fit = fit_at(length);
+    } else {
+      length = m.x;
+      // The least residual at the top of the range, where a plateau as long as L ends it: the
+      // sweep may turn back before 2 L. A longer L on a shorter plateau (as above) that fits
+      // better is taken instead.
       const double spacing = (l_max - l_min) / (kWholeSweepGridPoints - 1);
-      std::vector<double> near;
-      // The grid's ends are where the admissible range cuts the search off (the longest L
-      // spans nearly the whole period, where issue 13 found the weights to be differences of
-      // noisy slopes), not fits of their own: not offered.
-      for (size_t g = 1; g + 1 < m.grid.size(); ++g)
-        if (m.value[g] <= bound && std::abs(m.grid[g] - length) > 1.5 * spacing)
-          near.push_back(m.grid[g]);
-      const size_t k = std::min(near.size(), kLengthCandidates);
-      for (size_t i = 0; i < k; ++i)
-        s.length_candidates.push_back(
-            near[k == 1 ? near.size() / 2 : i * (near.size() - 1) / (k - 1)]);
+      if (l_short > l_max && length > l_max - 1.5 * spacing) {
+        const GridMinimum ms = MinimizeOnGrid(sse_short, l_max, l_short, kWholeSweepGridPoints,
+                                              kWholeSweepGoldenTolerance);
+        if (ms.grid_f < HUGE_VAL && ms.f < m.f) {
+          length = ms.x;
+          s.length_basis = LengthBasis::kShortPlateau;
+          s.warnings.push_back("the sweep turns back " + Num(s_max) +
+                               " after the turn, less than 2L = " + Num(2.0 * length) +
+                               ": L is placed by a plateau shorter than itself");
+        }
+      }
+      fit = fit_at(length);
+      // The near ties: grid L whose residual lies within the mean square's own scatter,
+      // sqrt(2 / n) of it, of the best, away from the chosen L. The residual cannot tell them
+      // apart (on a chip-frame strip film it stays within 0.7% over L = 120-260 deg, while the
+      // validation gain is 79-82% below 180 and 70% above 220), so a held-out log may choose.
+      if (fit.ok && fit.used > 0) {
+        const double bound = m.f * (1.0 + std::sqrt(2.0 / static_cast<double>(fit.used)));
+        const double spacing = (l_max - l_min) / (kWholeSweepGridPoints - 1);
+        std::vector<double> near;
+        // The grid's ends are where the admissible range cuts the search off (the longest L
+        // spans nearly the whole period, where issue 13 found the weights to be differences of
+        // noisy slopes), not fits of their own: not offered.
+        for (size_t g = 1; g + 1 < m.grid.size(); ++g)
+          if (m.value[g] <= bound && std::abs(m.grid[g] - length) > 1.5 * spacing)
+            near.push_back(m.grid[g]);
+        const size_t k = std::min(near.size(), kLengthCandidates);
+        for (size_t i = 0; i < k; ++i)
+          s.length_candidates.push_back(
+              near[k == 1 ? near.size() / 2 : i * (near.size() - 1) / (k - 1)]);
+      }
     }
   }
   if (!fit.ok)
@@ -816,6 +891,18 @@ void GuardAgainstHarm(std::span<const double> x, std::span<const double> y,
 
 }  // namespace
 
+const char* ToString(LengthBasis b) {
+  switch (b) {
+    case LengthBasis::kPlateau:
+      return "plateau";
+    case LengthBasis::kShortPlateau:
+      return "short_plateau";
+    case LengthBasis::kTurnBack:
+      return "turn_back";
+  }
+  return "?";
+}
+
 void RefuseModel(CalibrationSummary* s, std::vector<double> refused_w, std::string verdict) {
   s->compensable = false;
   s->verdict = std::move(verdict);
@@ -1010,14 +1097,29 @@ CalibrationSummary Calibrate(std::span<const double> x, std::span<const double> 
     if (!FitWholeSweepModel(xu, e, u, branch, opt, s)) return s;
     const PiecewiseFit flat =
         FitSegments(branch.s, branch.d, branch.pre_travel, opt.num_domains, s.length);
-    if (flat.plateau_count < kMinPlateauSamples) {
+    if (!s.length_detected) {  // a given L: what the sweep shows of the plateau after it
+      if (flat.plateau_count < kMinPlateauSamples) {
+        s.length_basis = LengthBasis::kTurnBack;
+        s.warnings.push_back("no plateau after the given L = " + Num(s.length) +
+                             " (post-turn travel " + Num(branch.s_max) + branch.limit_note +
+                             "): motion of a larger amplitude is compensated as if the loop "
+                             "saturated at L");
+      } else if (2.0 * s.length > branch.s_max) {
+        s.length_basis = LengthBasis::kShortPlateau;
+      }
+    }
+    // Saturated means flat after L (a slope that drifts less than kMaxPlateauDrift of the loop
+    // over a further L), on whatever plateau the sweep shows; nothing to check when it turns back
+    // at L.
+    if (s.length_basis == LengthBasis::kPlateau && flat.plateau_count < kMinPlateauSamples) {
       Fail(s,
            "the sweep is too short to saturate: no plateau after L = " + Num(s.length) +
                " (post-turn travel " + Num(branch.s_max) + branch.limit_note + ")",
            branch.index.back());
       return s;
     }
-    if (!CheckPlateau(branch, flat, s.length, s)) return s;
+    if (s.length_basis != LengthBasis::kTurnBack && !CheckPlateau(branch, flat, s.length, s))
+      return s;
     if (opt.position_model && !FitPositionModel(xu, e, u, opt, s)) return s;
     if (!s.params.IsValid(&why)) {
       Fail(s, "calibrated parameters are unusable: " + why);

@@ -47,6 +47,9 @@ struct OrderCandidate {
   size_t samples = 0;
 };
 
+enum class LengthBasis { kPlateau, kShortPlateau, kTurnBack };
+const char* ToString(LengthBasis b);  // "plateau" | "short_plateau" | "turn_back"
+
 struct CalibrationOptions {
   CalibrationMethod method = CalibrationMethod::kWholeSweep;
   // Whole sweep: the common mode's span in periods (an AMR bridge's repeats every pole pair: 2),
@@ -129,6 +132,9 @@ struct CalibrationSummary {
   size_t saturation_index = 0;                  // t2, first post-turn sample with travel >= L
   double length = 0.0;                          // L [input unit]
   bool length_detected = false;                 // L found automatically
+  // What placed a detected L (whole-sweep method): a plateau at least as long as L; a shorter
+  // plateau (the sweep turns back before 2 L); or none (L is where the sweep turned back).
+  LengthBasis length_basis = LengthBasis::kPlateau;
   // With L found automatically (whole-sweep method): up to 4 other L, spread over those whose
   // fit residual lies within its own statistical scatter (sqrt(2 / n) of the mean square) of
   // the best; the sweep cannot tell them from the chosen L, a held-out log can (sim/pipeline).

@@ -25,6 +25,7 @@ json SummaryJson(const cmp::CalibrationSummary& summary) {
   c["turn_index"] = s->turn_index;
   c["saturation_index"] = s->saturation_index;
   c["length_detected"] = s->length_detected;
+  if (s->length_detected) c["length_basis"] = compensator::ToString(s->length_basis);
   if (!s->length_candidates.empty()) c["length_near_ties"] = s->length_candidates;
   c["slopes"] = s->slopes;
   c["segment_samples"] = s->segment_samples;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "common/constants.h"
@@ -203,34 +204,92 @@ TEST(CalibrationFailure, NoTurningPoint) {
   EXPECT_NE(c.message.find("no turning point"), std::string::npos) << c.message;
 }
 
-TEST(CalibrationFailure, SweepTooShortToSaturate) {
+// A given L longer than the sweep's return leg cannot be fitted: refused, saying why.
+TEST(CalibrationFailure, SweepShorterThanAGivenL) {
   const auto truth = testing::EquidistantTruth(5, 30.0);
   Sweep s;
   s.x = sim::CalibrationSweep(300, 100, 120, 0.01);  // only 20 back, L = 30
   s.y = testing::Forward(truth, s.x);
-  auto c = CalibrateRef(s.x, s.y, 5, 30.0);
-  EXPECT_FALSE(c.success);
-  EXPECT_NE(c.message.find("too short to saturate"), std::string::npos) << c.message;
-  c = CalibrateRef(s.x, s.y, 5);
+  const auto c = CalibrateRef(s.x, s.y, 5, 30.0);
   EXPECT_FALSE(c.success);
   EXPECT_NE(c.message.find("too short to saturate"), std::string::npos) << c.message;
 }
 
-// The plateau's noise allowance does not excuse a sweep that is really too short: with noise
-// (0.003 deg, as the noise-floor test below) on a loop of 3.3 deg that has not saturated, the
-// calibration still fails and says why, for every draw.
-TEST(CalibrationFailure, SweepTooShortToSaturateAlsoUnderNoise) {
-  const auto truth = testing::EquidistantTruth(5, 30.0);
-  for (uint64_t seed = 1; seed <= 6; ++seed) {
+// A sweep that turns back before the error has saturated (0.67 L here) shows the reversal curve
+// F(t) of the hysteresis up to its return travel t_max. A play-operator model with L = t_max
+// reproduces every loop of amplitude up to t_max: a play that never clamps within the amplitude
+// acts alike whether it would clamp at t_max or later. So L is set to the return travel, with a
+// warning that larger motion is extrapolated; under noise too (every draw). Loops within the
+// sweep's amplitude are then compensated nearly exactly; and the error saturating before the
+// sweep turns back but after half its return (a plateau shorter than L) places L by that
+// plateau.
+TEST(Calibration, ASweepThatTurnsBackBeforeLFitsTheLoopsWithinItsAmplitude) {
+  const auto truth = testing::EquidistantTruth(5, 30.0);  // L = 30: plays clamp at 6..30
+  const std::vector<double> hold_x = sim::ValidationRun(102, 118, 0.01, 4, 40, 3);  // within 20
+  for (uint64_t seed = 0; seed <= 4; ++seed) {
+    SCOPED_TRACE(seed);
     Sweep s;
-    s.x = sim::CalibrationSweep(300, 100, 120, 0.01);  // only 20 back, L = 30
+    s.x = sim::CalibrationSweep(300, 100, 120, 0.01);  // only 20 back
     s.y = testing::Forward(truth, s.x);
     GaussianSource g(seed);
-    for (double& y : s.y) y += 0.003 * g.Next();
-    const auto c = CalibrateRef(s.x, s.y, 5);
-    EXPECT_FALSE(c.success) << "seed " << seed;
-    EXPECT_NE(c.message.find("too short to saturate"), std::string::npos) << c.message;
+    if (seed > 0)
+      for (double& y : s.y) y += 0.003 * g.Next();
+    CalibrationOptions o;
+    o.num_domains = 0;
+    o.period = 0;
+    o.input = ModelInput::kReference;  // the truth's own input: its travel is the reference's
+    const auto c = Calibrate(s.x, s.y, o);
+    ASSERT_TRUE(c.success) << c.message;
+    EXPECT_EQ(c.length_basis, LengthBasis::kTurnBack);
+    EXPECT_NEAR(c.length, 20.0, 0.05);
+    bool warned = false;
+    for (const auto& w : c.warnings) warned = warned || w.find("still changing") != w.npos;
+    EXPECT_TRUE(warned);
+    // Loops of up to 16 within the sweep's 20, after the sweep (the same log).
+    std::vector<double> all = s.x;
+    all.insert(all.end(), hold_x.begin(), hold_x.end());
+    const std::vector<double> y = testing::Forward(truth, all);
+    std::vector<double> yc(y.size());
+    CompensateLog(c.params, DefaultMode(o.input), y, yc, {});
+    HmeOptions ho;
+    ho.period = 0;
+    const auto tail = [&](const std::vector<double>& v) {
+      return std::vector<double>(v.begin() + static_cast<std::ptrdiff_t>(s.x.size()), v.end());
+    };
+    const double before = ComputeHme(hold_x, tail(y), ho).hme;
+    const double after = ComputeHme(hold_x, tail(yc), ho).hme;
+    std::printf(
+        "[ measured ] seed %d: L = %.4g, loops within the sweep: HME %.4g -> %.4g (%.1f%%)\n",
+        static_cast<int>(seed), c.length, before, after, 100 * Gain(before, after));
+    EXPECT_GT(Gain(before, after), 0.99) << before << " -> " << after;
   }
+  // Plays that all clamp by 24 (L = 24) on a sweep that turns back 40: a plateau of 16, shorter
+  // than L, places it.
+  const auto early = testing::EquidistantTruth(4, 24.0);
+  Sweep e;
+  e.x = sim::CalibrationSweep(300, 100, 140, 0.01);
+  e.y = testing::Forward(early, e.x);
+  CalibrationOptions o;
+  o.num_domains = 4;
+  o.period = 0;
+  o.input = ModelInput::kReference;
+  const auto c = Calibrate(e.x, e.y, o);
+  ASSERT_TRUE(c.success) << c.message;
+  EXPECT_EQ(c.length_basis, LengthBasis::kShortPlateau);
+  EXPECT_NEAR(c.length, 24.0, 0.1);
+}
+
+// A return leg too short for the segments of the model is refused, and says why: how far it
+// travels against what N segments need.
+TEST(CalibrationFailure, AReturnTooShortToEstimateL) {
+  const auto truth = testing::EquidistantTruth(5, 30.0);
+  Sweep s;
+  s.x = sim::CalibrationSweep(300, 100, 100.1, 0.01);  // 10 samples back
+  s.y = testing::Forward(truth, s.x);
+  const auto c = CalibrateRef(s.x, s.y, 5);
+  EXPECT_FALSE(c.success);
+  EXPECT_NE(c.message.find("too large for this sweep"), std::string::npos) << c.message;
+  EXPECT_NE(c.message.find("the model input travels 0.1"), std::string::npos) << c.message;
 }
 
 // N = 0: the order chosen by the data. A truth of 2 equidistant domains is fitted exactly by
