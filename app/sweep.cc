@@ -493,7 +493,7 @@ int RunSweep(const SweepCommand& c, std::ostream& out) {
     fs::remove(f, ec);
   }
   folder->Keep();
-  Plot("plot_sweep.py", {csv}, c.output_dir, {plot}, c.force, c.plot_format);
+  Plot("plot_sweep.py", {csv, resolved}, c.output_dir, {plot}, c.force, c.plot_format);
   if (scheduled)  // the gains of the schedule, the nominal model and each distance's own
     Plot("plot_schedule.py", {csv, resolved}, c.output_dir, {schedule_plot}, c.force,
          c.plot_format);

@@ -78,6 +78,15 @@ add_test(NAME Tools.StripCrossSectionClosedForms
 set_tests_properties(Tools.StripCrossSectionClosedForms PROPERTIES SKIP_RETURN_CODE 77
                      TIMEOUT ${XMR_TEST_TIMEOUT})
 
+# tools/plot_sweep.py on synthetic sweeps: flagged points and errors marked and counted, never
+# drawn at their values or dropped; lots and many-valued second keys with bounded legends.
+# Skipped (77) where matplotlib is missing.
+add_test(NAME Tools.SweepPlotMarksAndCountsEveryPoint
+         COMMAND bash -c "/usr/bin/python3 -c 'import matplotlib' 2>/dev/null || exit 77; exec /usr/bin/python3 \"$0\" \"$1\""
+                 ${CMAKE_CURRENT_SOURCE_DIR}/tools/plot_sweep_check.py ${PROJECT_SOURCE_DIR}/tools)
+set_tests_properties(Tools.SweepPlotMarksAndCountsEveryPoint PROPERTIES SKIP_RETURN_CODE 77
+                     TIMEOUT ${XMR_TEST_TIMEOUT})
+
 # The Python module against the CLI (pytest; issue 19), when the module is built.
 if(TARGET xmrsim_python)
   add_test(NAME Python.ModuleMatchesTheCommandLine
