@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -43,7 +44,14 @@ sim::SweepAxis ParseSet(const std::string& set, const sim::Scenario& base, doubl
                                 " values; the limit is " + WholeNumber(max_points) +
                                 " points (raise it with --max-points)");
   const int n = static_cast<int>(count);
-  for (int i = 0; i < n; ++i) a.values.push_back(n == 1 ? lo : lo + (hi - lo) * i / (n - 1));
+  for (int i = 0; i < n; ++i) {
+    const double v = n == 1 ? lo : lo + (hi - lo) * i / (n - 1);
+    // As a person would type it: 2.8, not 2.8000000000000003 from the rounding of the step
+    // (12 significant digits keep every grid of up to 10^5 points distinct).
+    char text[32];
+    std::snprintf(text, sizeof text, "%.12g", v);
+    a.values.push_back(std::strtod(text, nullptr));
+  }
   sim::Scenario probe = base;
   sim::SetScenarioValue(&probe, a.key, a.values.front());  // unknown keys fail before any work
   return a;

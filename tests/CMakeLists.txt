@@ -78,6 +78,20 @@ add_test(NAME Tools.StripCrossSectionClosedForms
 set_tests_properties(Tools.StripCrossSectionClosedForms PROPERTIES SKIP_RETURN_CODE 77
                      TIMEOUT ${XMR_TEST_TIMEOUT})
 
+# The sensing-distance studies: from 0.2 mm past the working range's end, HME before never falls
+# by more than 3% from one point to the next and every point beyond is field_too_weak. The
+# grounded AMR film on a 0.1 mm grid; TMR on a coarser one (0.1 mm).
+foreach(study amr_edge_strip=0.2:3.2:31 tmr_default=0.2:1.0:9)
+  string(REPLACE "=" ";" parts ${study})
+  list(GET parts 0 scen)
+  list(GET parts 1 grid)
+  add_test(NAME Sweep.DistanceStudyRisesToTheFlag.${scen}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/distance_sweep_check.py
+                   $<TARGET_FILE:xmrsim> ${PROJECT_SOURCE_DIR}/scenarios/${scen}.yaml ${grid})
+  set_tests_properties(Sweep.DistanceStudyRisesToTheFlag.${scen} PROPERTIES
+                       TIMEOUT ${XMR_TEST_TIMEOUT} PROCESSORS 2)
+endforeach()
+
 # tools/plot_sweep.py on synthetic sweeps: flagged points and errors marked and counted, never
 # drawn at their values or dropped; lots and many-valued second keys with bounded legends.
 # Skipped (77) where matplotlib is missing.
