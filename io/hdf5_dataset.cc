@@ -82,6 +82,7 @@ struct SegmentColumns {
   H5::Group group;
   Column time, position, x, y, y_comp, field, magnetization, amplitude, saturation, signals,
       field_channel, distance;
+  Column y_comp_scheduled;  // a scheduled run's: made with the first segment that has it
   bool with_y_comp = false;
 };
 
@@ -355,6 +356,19 @@ void Hdf5DatasetWriter::AppendSegment(sim::Segment segment, const SegmentData& d
         throw std::logic_error("HDF5 writer: y_comp has another length than x");
       s.y_comp.Append(d.y_comp_deg.data(), n);
     }
+    if (!d.y_comp_scheduled_deg.empty()) {
+      if (d.y_comp_scheduled_deg.size() != n)
+        throw std::logic_error("HDF5 writer: y_comp_scheduled has another length than x");
+      if (s.y_comp_scheduled.ds.getId() <= 0) {
+        s.y_comp_scheduled = MakeColumn(
+            s.group, "y_comp_scheduled", 1, "deg",
+            "output compensated by the distance schedule (compensator.schedule), electrical "
+            "angle, [0, 360)");
+        if (H5DSattach_scale(s.y_comp_scheduled.ds.getId(), s.time.ds.getId(), 0) < 0)
+          throw H5::DataSetIException("H5DSattach_scale", "cannot attach the time scale");
+      }
+      s.y_comp_scheduled.Append(d.y_comp_scheduled_deg.data(), n);
+    }
     s.field.Append(field.data(), n);
     if (d.magnetization_deg.size() != n * impl_->films || d.amplitude_ratio.size() != n ||
         d.film_saturation.size() != n)
@@ -389,9 +403,13 @@ void Hdf5DatasetWriter::Close() {
 void WriteSimulationHdf5(const std::string& path, const Simulation& sim, bool overwrite) {
   WriteAtomicallyToPath(path, overwrite, [&](const std::string& tmp) {
     const bool y_comp = !sim.calibration.y_comp_deg.empty() || !sim.validation.y_comp_deg.empty();
+    const bool scheduled = !sim.validation.y_comp_scheduled_deg.empty();
+    // The room check counts samples of BytesPerSample; the schedule's column is 8 bytes more.
+    const double per = BytesPerSample(sim.films.size(), y_comp);
     Hdf5DatasetWriter w(
         tmp, path, sim.scenario, sim.films, y_comp,
-        static_cast<double>(sim.calibration.x_deg.size() + sim.validation.x_deg.size()));
+        static_cast<double>(sim.calibration.x_deg.size() + sim.validation.x_deg.size()) *
+            (scheduled ? (per + 8.0) / per : 1.0));
     w.AppendSegment(sim::Segment::kCalibration, sim.calibration);
     w.AppendSegment(sim::Segment::kValidation, sim.validation);
     w.Close();

@@ -305,7 +305,8 @@ TypeSet CalibrateAtDistance(const Scenario& s, double distance_m, const cmp::Cal
 }
 
 ScheduleReport RunSchedule(const Simulation& sim, const cmp::CalibrationOptions& co,
-                           const std::vector<double>& y, size_t report_from) {
+                           const std::vector<double>& y, size_t report_from,
+                           std::vector<double>* y_scheduled) {
   const Scenario& s = sim.scenario;
   const ScheduleOptions& o = s.schedule;
   ScheduleReport r;
@@ -358,6 +359,7 @@ ScheduleReport RunSchedule(const Simulation& sim, const cmp::CalibrationOptions&
               (field ? d->field_channel_T : d->distance_m).end());
   std::vector<double> ys(y.size()), yn(y.size());
   cmp::CompensateScheduledLog(r.params, y, sv, ys, {});
+  *y_scheduled = ys;
   cmp::CompensateLog(nominal, cmp::CompensationMode::kFeedOutput, y, yn, {});
   const size_t from = sim.calibration.y_deg.size() + report_from;
   const std::vector<double> xr(
@@ -549,6 +551,7 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
   if (!r.before.valid || !r.after.valid)
     throw std::runtime_error("HME: " + r.before.message + " / " + r.after.message);
   r.gain = cmp::Gain(r.before.hme, r.after.hme);
+  r.rated_from = report_from;
   // The model-family limit: the chosen family fitted on the rated samples themselves.
   if (r.calibration.success && r.calibration.length > 0) {
     const int n = std::max(1, r.final_params.num_domains());
@@ -571,7 +574,11 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
   }
   if (!r.in_range) r.status = "field_too_weak";
   if (s.schedule.sets > 0) {
-    r.schedule = RunSchedule(*sim, type_options, y, report_from);
+    std::vector<double> ys;
+    r.schedule = RunSchedule(*sim, type_options, y, report_from, &ys);
+    const auto at = ys.begin() + static_cast<std::ptrdiff_t>(sim->calibration.y_deg.size());
+    sim->calibration.y_comp_scheduled_deg.assign(ys.begin(), at);
+    sim->validation.y_comp_scheduled_deg.assign(at, ys.end());
     if (!r.schedule.after_scheduled.valid || !r.schedule.after_nominal.valid)
       throw std::runtime_error("HME (schedule): " + r.schedule.after_scheduled.message + " / " +
                                r.schedule.after_nominal.message);

@@ -16,20 +16,21 @@
 namespace xmr::sim {
 
 struct SegmentData {
-  std::vector<double> time_s;          // [s]
-  std::vector<double> position_m;      // head position [m] (field angle [rad] for uniform fields)
-  std::vector<double> x_deg;           // reference electrical angle [deg], [0, 360)
-  std::vector<double> y_deg;           // decoded output [deg], [0, 360)
-  std::vector<double> y_comp_deg;      // compensated output [deg] (after Run)
-  std::vector<Eigen::Vector3d> field;  // applied field at the chip centre [A/m]
-  int films = 1;                       // films on the chip (EncoderModel::films)
-  std::vector<double> magnetization_deg;   // [sample * films + film] mean magnetization angle,
-                                           // film frame [deg]
-  std::vector<double> amplitude_ratio;     // readings' vector length / saturated amplitude [1]
-  std::vector<double> film_saturation;     // smallest |<m>| over the films [1]
-  std::vector<Eigen::Vector2d> signals_V;  // ADC readings of channels A and B [V]
-  std::vector<double> field_channel_T;     // the read head's field-magnitude channel [T]
-  std::vector<double> distance_m;          // true sensing distance [m]
+  std::vector<double> time_s;      // [s]
+  std::vector<double> position_m;  // head position [m] (field angle [rad] for uniform fields)
+  std::vector<double> x_deg;       // reference electrical angle [deg], [0, 360)
+  std::vector<double> y_deg;       // decoded output [deg], [0, 360)
+  std::vector<double> y_comp_deg;  // compensated output [deg] (after Run)
+  std::vector<double> y_comp_scheduled_deg;  // by the distance schedule [deg] (scheduled runs)
+  std::vector<Eigen::Vector3d> field;        // applied field at the chip centre [A/m]
+  int films = 1;                             // films on the chip (EncoderModel::films)
+  std::vector<double> magnetization_deg;     // [sample * films + film] mean magnetization angle,
+                                             // film frame [deg]
+  std::vector<double> amplitude_ratio;       // readings' vector length / saturated amplitude [1]
+  std::vector<double> film_saturation;       // smallest |<m>| over the films [1]
+  std::vector<Eigen::Vector2d> signals_V;    // ADC readings of channels A and B [V]
+  std::vector<double> field_channel_T;       // the read head's field-magnitude channel [T]
+  std::vector<double> distance_m;            // true sensing distance [m]
 };
 
 struct Simulation {
@@ -153,6 +154,8 @@ struct RunReport {
   compensator::CompensationMode mode = compensator::CompensationMode::kFeedOutput;
   compensator::HmeResult before, after;
   double gain = 0.0;
+  size_t rated_from =
+      0;  // the first validation sample rated (half of it when the first half chose)
   // "ok"; "not_compensated": the calibration refused its model (it would not reduce the
   // hysteresis of its own sweep, or it made held-out motion worse: `verified` below), the
   // identity model ran, so after == before and gain == 0;

@@ -55,7 +55,8 @@ def up_down_difference(xu, e, step):
 def main(h5_path, report_path, out_dir, fmt="png"):
     report = json.load(open(report_path))
     with h5py.File(h5_path, "r") as f:
-        val = {k: f["validation"][k][()] for k in f["validation"] if k in ("x", "y", "y_comp")}
+        val = {k: f["validation"][k][()] for k in f["validation"]
+               if k in ("x", "y", "y_comp", "y_comp_scheduled")}
         cal = {k: f["calibration"][k][()] for k in ("x", "y")}
     if "y_comp" not in val:
         sys.exit(f"{h5_path}: no y_comp (the dataset was not compensated)")
@@ -65,29 +66,38 @@ def main(h5_path, report_path, out_dir, fmt="png"):
     pos_label = ("position [mm], from the lowest visited" if period_mm > 0
                  else "reference electrical angle [deg]")
     up = np.gradient(xu) > 0
-    fig, ax = plt.subplots(3, 1, sharex=True, figsize=(8, 8.5))
-    errors = {c: wrap(val[c] - val["x"]) for c in ("y", "y_comp")}
-    lim = max(np.abs(errors["y"]).max(), np.abs(errors["y_comp"]).max()) * 1.05
-    for a, col, title in ((ax[0], "y", "before"), (ax[1], "y_comp", "after")):
+    # A scheduled run: the schedule's output too, what the encoder runs across distances.
+    sched = report.get("schedule")
+    scheduled = "y_comp_scheduled" in val and bool(sched)
+    # (column, panel title, difference label, HME)
+    cols = [("y", "before compensation", "before", report["hme_before"]),
+            ("y_comp", "after, in-situ calibration" if scheduled else "after compensation",
+             "in situ" if scheduled else "after", report["hme_after"])]
+    if scheduled:
+        cols.append(("y_comp_scheduled", "after, distance schedule", "schedule",
+                     sched["hme_after_scheduled_deg"]))
+    fig, ax = plt.subplots(len(cols) + 1, 1, sharex=True, figsize=(8, 2.8 * (len(cols) + 1)))
+    errors = {c: wrap(val[c] - val["x"]) for c, *_ in cols}
+    lim = max(np.abs(e).max() for e in errors.values()) * 1.05
+    for a, (col, title, _, h) in zip(ax, cols):
         e = errors[col]
         a.plot(to_pos(xu[up]), e[up], ".", ms=1, label="moving up")
         a.plot(to_pos(xu[~up]), e[~up], ".", ms=1, label="moving down")
-        key = "hme_before" if col == "y" else "hme_after"
-        a.set_title(f"{title} compensation: HME = {report[key]:.4g} el. deg")
+        a.set_title(f"{title}: HME = {h:.4g} el. deg")
         a.set_ylabel("error y - x [el. deg]")
-        a.set_ylim(-lim, lim)  # shared scale: the two panels compare by eye
+        a.set_ylim(-lim, lim)  # shared scale: the panels compare by eye
         a.legend(markerscale=8, loc="upper right")
     step = max(np.median(np.abs(np.diff(xu))), 1e-9) * 4
-    for col, label, colour in (("y", "before", "C0"), ("y_comp", "after", "C3")):
+    diff = ax[len(cols)]
+    for (col, _, label, h), colour in zip(cols, ("C0", "C3", "C2")):
         gx, d = up_down_difference(xu, errors[col], step)
-        key = "hme_before" if col == "y" else "hme_after"
-        ax[2].plot(to_pos(gx), d, "-", lw=0.8, color=colour, label=f"{label} (HME {report[key]:.3g})")
-        ax[2].axhline(report[key], color=colour, ls=":", lw=0.8)
-        ax[2].axhline(-report[key], color=colour, ls=":", lw=0.8)
-    ax[2].set_ylabel("e_up - e_down [el. deg]")
-    ax[2].set_title("up-down difference (dotted: +-HME)")
-    ax[2].legend(loc="upper right")
-    ax[2].set_xlabel(pos_label)
+        diff.plot(to_pos(gx), d, "-", lw=0.8, color=colour, label=f"{label} (HME {h:.3g})")
+        diff.axhline(h, color=colour, ls=":", lw=0.8)
+        diff.axhline(-h, color=colour, ls=":", lw=0.8)
+    diff.set_ylabel("e_up - e_down [el. deg]")
+    diff.set_title("up-down difference (dotted: +-HME)")
+    diff.legend(loc="upper right")
+    diff.set_xlabel(pos_label)
     fig.suptitle(annotation(report), fontsize=10)
     fig.tight_layout()
     fig.savefig(f"{out_dir}/error_vs_position.{fmt}", dpi=120)

@@ -408,6 +408,26 @@ TEST(Physics, PerSampleSchedulingFollowsRunoutAlongTheTravel) {
   EXPECT_GE(r.gain_scheduled, r.gain + 0.10);
 }
 
+// A scheduled run keeps the schedule's output beside the in-situ model's (dataset
+// y_comp_scheduled, drawn by tools/plot_run.py): over the rated samples it gives exactly the
+// schedule's reported HME, and it differs from the in-situ output.
+TEST(Physics, AScheduledRunKeepsTheSchedulesOutput) {
+  Simulation sim =
+      Simulate(LoadScenario(std::string(XMR_SOURCE_DIR) + "/scenarios/amr_runout_schedule.yaml"));
+  const RunReport r = CalibrateAndCompensate(&sim);
+  const SegmentData& v = sim.validation;
+  ASSERT_EQ(v.y_comp_scheduled_deg.size(), v.x_deg.size());
+  ASSERT_EQ(sim.calibration.y_comp_scheduled_deg.size(), sim.calibration.x_deg.size());
+  const size_t from = r.rated_from;
+  compensator::HmeOptions ho;
+  ho.period_length_m = sim.scenario.period_length_m();
+  const std::vector<double> x(v.x_deg.begin() + static_cast<std::ptrdiff_t>(from), v.x_deg.end()),
+      y(v.y_comp_scheduled_deg.begin() + static_cast<std::ptrdiff_t>(from),
+        v.y_comp_scheduled_deg.end());
+  EXPECT_DOUBLE_EQ(compensator::ComputeHme(x, y, ho).hme, r.schedule.after_scheduled.hme);
+  EXPECT_NE(v.y_comp_scheduled_deg, v.y_comp_deg);
+}
+
 // A log that starts mid-motion (compensate --initial-state auto): the validation run compensated
 // on its own, after the calibration sweep left the film magnetized, with the start inferred from
 // its first motion. Over the first period of travel, the compensated error never deviates more
