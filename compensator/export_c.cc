@@ -78,25 +78,80 @@ void CheckRepresentable(const LaggingDomainParams& p, const ExportCOptions& o) {
   }
   const int bits = o.format == CFormat::kQ32 ? 32 : 16;
   const double full = std::ldexp(1.0, bits);
+  // In the target types after rounding: a lag below half the period (the core's int32 lag and
+  // its binary-angle arithmetic), a Q31 weight within int32 (2^31 would wrap to -1).
+  const long long max_phi = (1LL << (bits - 1)) - 1, max_w = (1LL << 31) - 1;
   long long prev = 0;
   for (int i = 0; i < n; ++i) {
     const long long q = std::llround(p.phi[i] / p.period * full);
     if (q < 1)
       Refuse(o, "phi[" + std::to_string(i) + "] = " + num(p.phi[i]) + " rounds to 0 (one step is " +
                     num(p.period / full) + " " + o.unit + ")");
+    if (q > max_phi)
+      Refuse(o, "phi[" + std::to_string(i) + "] = " + num(p.phi[i]) + " rounds to " +
+                    std::to_string(q) + " binary-angle steps, beyond the largest lag " +
+                    std::to_string(max_phi) + " (half the period less one step, " +
+                    num(max_phi * p.period / full) + " " + o.unit + ")");
+    if (bits == 32 && std::abs(std::llround(p.w[i] * 2147483648.0)) > max_w)
+      Refuse(o, "w[" + std::to_string(i) + "] = " + num(p.w[i]) +
+                    " does not fit Q31 after rounding (w 2^31 = " +
+                    std::to_string(std::llround(p.w[i] * 2147483648.0)) +
+                    "); expected |w| <= 1 - 2^-31 (use --format float)");
     if (i > 0 && q <= prev)
       Refuse(o, "phi[" + std::to_string(i - 1) + "] and phi[" + std::to_string(i) +
                     "] round to the same binary angle; expected lags at least " +
                     num(p.period / full) + " " + o.unit + " apart");
     prev = q;
-    // Q31 weights live in int32: |w| < 1. Q15 weights (int32 too) may reach 2; the sum bounds them.
-    if (bits == 32 && !(std::abs(p.w[i]) < 1.0))
-      Refuse(o, "w[" + std::to_string(i) + "] = " + num(p.w[i]) +
-                    " does not fit Q31; expected |w| < 1 (use --format float)");
+    // Q15 weights live in int32 too and may reach 2: the sum |w| < 1.9 of the header bounds them.
   }
 }
 
 bool IsCIdentifier(const std::string& s);
+std::string MacroOf(const std::string& name);
+
+}  // namespace
+
+// Every identifier compensator/lagging_domain_core.h defines (a test keeps the list complete).
+const char* const kCoreIdentifiers[] = {"XMR_LAGGING_DOMAIN_CORE_H_",
+                                        "XMR_LD_MAX_DOMAINS",
+                                        "XMR_LD_MAX_SETS",
+                                        "xmr_ld_f32",
+                                        "xmr_ld_f32_compensate",
+                                        "xmr_ld_f32_init",
+                                        "xmr_ld_f32_reset",
+                                        "xmr_ld_f32_reset_moving",
+                                        "xmr_ld_f32_set_modulation",
+                                        "xmr_ld_f32_update",
+                                        "xmr_ld_q16",
+                                        "xmr_ld_q16_compensate",
+                                        "xmr_ld_q16_init",
+                                        "xmr_ld_q16_reset",
+                                        "xmr_ld_q16_reset_moving",
+                                        "xmr_ld_q32",
+                                        "xmr_ld_q32_compensate",
+                                        "xmr_ld_q32_init",
+                                        "xmr_ld_q32_reset",
+                                        "xmr_ld_q32_reset_moving",
+                                        "xmr_ld_q32_set_modulation",
+                                        "xmr_ld_sched_f32",
+                                        "xmr_ld_sched_f32_compensate",
+                                        "xmr_ld_sched_f32_init",
+                                        "xmr_ld_sched_f32_reset",
+                                        "xmr_ld_sched_f32_set",
+                                        "xmr_ld_sched_q32",
+                                        "xmr_ld_sched_q32_compensate",
+                                        "xmr_ld_sched_q32_init",
+                                        "xmr_ld_sched_q32_reset",
+                                        "xmr_ld_sched_q32_set"};
+
+std::vector<std::string> GeneratedIdentifiers(const std::string& name) {
+  const std::string m = MacroOf(name);
+  return {name + "_phi",     name + "_w",      name + "_w_q31",  name + "_w_q15", name + "_mod",
+          name + "_mod_q27", name + "_s",      m + "_H_",        m + "_N",        m + "_K",
+          m + "_PERIOD",     m + "_MOD_CELLS", m + "_S_PER_UNIT"};
+}
+
+namespace {
 
 // What every header needs: a period for binary angles, and a name that is a C identifier.
 void CheckPeriodAndName(bool fixed, double period, const ExportCOptions& o) {
@@ -107,6 +162,13 @@ void CheckPeriodAndName(bool fixed, double period, const ExportCOptions& o) {
   if (!IsCIdentifier(o.name) || o.name.size() > 64)
     throw std::invalid_argument("--name " + CommentText(o.name) +
                                 "; expected a C identifier of at most 64 characters");
+  // A name whose generated identifiers include one of the core's would not compile beside it.
+  for (const std::string& id : GeneratedIdentifiers(o.name))
+    for (const char* core : kCoreIdentifiers)
+      if (id == core)
+        throw std::invalid_argument("--name " + o.name + ": the header would define " + id +
+                                    ", a name of the firmware core " +
+                                    "(compensator/lagging_domain_core.h); expected another name");
 }
 
 std::string MacroOf(const std::string& name) {
@@ -245,6 +307,11 @@ std::string ExportCScheduleHeader(const ScheduledParams& p, const ExportCOptions
                                     " round to the same int32 (1e-6 of their unit)");
       s[j] = std::to_string(static_cast<long long>(v));
     } else {
+      if (!(std::abs(p.values[j]) <= std::numeric_limits<float>::max()))
+        throw std::invalid_argument(o.params_file + ": schedule value " + std::to_string(j) +
+                                    " = " + CFloat(p.values[j]).substr(0, 12) +
+                                    " exceeds the float range (3.4e38); expected a value a "
+                                    "float holds");
       if (j > 0 && !(static_cast<float>(p.values[j]) > static_cast<float>(p.values[j - 1])))
         throw std::invalid_argument(o.params_file + ": schedule values " + std::to_string(j - 1) +
                                     " and " + std::to_string(j) + " are equal in float");

@@ -5,6 +5,7 @@
 // Standard library only, like the rest of the compensator.
 
 #include <string>
+#include <vector>
 
 #include "compensator/lagging_domain.h"
 #include "compensator/schedule.h"
@@ -31,12 +32,19 @@ struct ExportCOptions {
   CompensationMode mode = CompensationMode::kFeedOutput;
 };
 
+// Every identifier the firmware core (compensator/lagging_domain_core.h) defines, and every one a
+// header named `name` defines: a name whose identifiers meet the core's is refused.
+extern const char* const kCoreIdentifiers[31];
+std::vector<std::string> GeneratedIdentifiers(const std::string& name);
+
 // The header text. `feed_output_params` is the model the core runs (for the inverse mode, the
-// caller passes InverseOf(params)). Throws std::invalid_argument when the model does not fit the
-// format: non-finite or out-of-range values, lags that round to 0 or to equal values, Q31
-// weights with |w| >= 1, fixed point without a period or with sum |w| >= 1.9, N above the core's
-// XMR_LD_MAX_DOMAINS, or a name that is not a C identifier. Text (file names, unit) is reduced
-// to printable ASCII without comment delimiters.
+// caller passes InverseOf(params)). Every number is checked in its target type after rounding.
+// Throws std::invalid_argument when the model does not fit the format: non-finite or
+// out-of-range values, lags that round to 0, to equal values or (fixed point) to half the period
+// or beyond, Q31 weights that round to 2^31, fixed point without a period or with sum |w| >= 1.9,
+// N above the core's XMR_LD_MAX_DOMAINS, a name that is not a C identifier or whose identifiers
+// meet the core's. Text (file names, unit) is reduced to printable ASCII without comment
+// delimiters.
 std::string ExportCHeader(const LaggingDomainParams& feed_output_params, const ExportCOptions& o);
 
 // A scheduled model for the core's xmr_ld_sched_f32 / xmr_ld_sched_q32: K sets and their values,

@@ -27,6 +27,8 @@ xmr_add_test(compensator_test
           compensator/calibration_test.cc compensator/metrics_test.cc compensator/core_test.cc
           compensator/batch_test.cc compensator/export_c_test.cc compensator/schedule_test.cc
   LIBS xmr::compensator xmr::compensator_batch xmr::common xmr_test_support)
+# export-c's headers are compiled, with the core, by gcc and clang in C99 (ExportC.* tests).
+target_compile_definitions(compensator_test PRIVATE XMR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Packaging: the install tree and its consumers (see tests/packaging/).
 add_subdirectory(packaging)

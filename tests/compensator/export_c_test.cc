@@ -2,9 +2,18 @@
 #include "compensator/export_c.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <set>
+#include <sstream>
 #include <stdexcept>
 
+#include "compensator/schedule.h"
 #include "tests/support/fixtures.h"
 
 namespace xmr::compensator {
@@ -57,6 +66,129 @@ TEST(ExportC, RefusesWhatTheFormatCannotHold) {
   ExportCOptions q16;
   q16.format = CFormat::kQ16;
   EXPECT_THROW(ExportCHeader(pos, q16), std::invalid_argument);
+}
+
+// The error message of a header the generator refuses ("" when it writes one).
+template <class F>
+std::string Refusal(F&& f) {
+  try {
+    f();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// Every number is checked in its target type after rounding: a lag just below half the period
+// rounds to 2^31 in q32 (the core's int32 lag would read -2^31), a weight just below 1 rounds
+// to 2^31 in Q31 (it would wrap to -1), a float schedule value beyond the float range would be
+// written as inf. Each is refused with its limit; the largest values that fit are written.
+TEST(ExportC, EveryNumberIsCheckedInItsTargetTypeAfterRounding) {
+  ExportCOptions q32;
+  q32.format = CFormat::kQ32;
+  LaggingDomainParams p = testing::TypicalTruth();
+  p.phi.back() = std::nextafter(180.0, 0.0);
+  std::string e = Refusal([&] { ExportCHeader(p, q32); });
+  EXPECT_NE(e.find("beyond the largest lag 2147483647"), std::string::npos) << e;
+  p.phi.back() = 2147483647.0 * 360.0 / 4294967296.0;  // the largest lag: written
+  EXPECT_NE(ExportCHeader(p, q32).find(", 2147483647};"), std::string::npos);
+  ExportCOptions q16;
+  q16.format = CFormat::kQ16;
+  p.phi.back() = std::nextafter(180.0, 0.0);
+  e = Refusal([&] { ExportCHeader(p, q16); });
+  EXPECT_NE(e.find("beyond the largest lag 32767"), std::string::npos) << e;
+
+  LaggingDomainParams w = testing::TypicalTruth();
+  w.w = {0.9999999999, 0.0, 0.0, 0.0};
+  e = Refusal([&] { ExportCHeader(w, q32); });
+  EXPECT_NE(e.find("does not fit Q31 after rounding (w 2^31 = 2147483648)"), std::string::npos) << e;
+  w.w[0] = 1.0 - std::ldexp(1.0, -31);  // the largest Q31 weight: written
+  EXPECT_NE(ExportCHeader(w, q32).find("_w_q31[4] = {2147483647, "), std::string::npos);
+
+  ScheduledParams s;
+  s.variable = "field_channel";
+  s.variable_unit = "T";
+  s.interpolation = ScheduleInterpolation::kLinear;
+  s.values = {0.01, 1e300};
+  s.sets = {testing::TypicalTruth(), testing::TypicalTruth()};
+  e = Refusal([&] { ExportCScheduleHeader(s, ExportCOptions{}); });
+  EXPECT_NE(e.find("exceeds the float range"), std::string::npos) << e;
+  s.values[1] = 1e6;
+  s.sets[1].w = {0.9999999999, 0.0, 0.0, 0.0};
+  e = Refusal([&] { ExportCScheduleHeader(s, q32); });
+  EXPECT_NE(e.find("set 1"), std::string::npos) << e;
+  EXPECT_NE(e.find("does not fit Q31 after rounding (w 2^31 = 2147483648)"), std::string::npos) << e;
+}
+
+// A name whose generated identifiers meet the core's (its include guard first of all) is
+// refused; kCoreIdentifiers lists every identifier the core header defines.
+TEST(ExportC, NamesThatCollideWithTheCoreAreRefused) {
+  ExportCOptions o;
+  o.name = "xmr_lagging_domain_core";
+  const std::string e = Refusal([&] { ExportCHeader(testing::TypicalTruth(), o); });
+  EXPECT_NE(e.find("XMR_LAGGING_DOMAIN_CORE_H_"), std::string::npos) << e;
+  std::ifstream f(std::string(XMR_SOURCE_DIR) + "/compensator/lagging_domain_core.h");
+  std::stringstream text;
+  text << f.rdbuf();
+  const std::string core = text.str();
+  ASSERT_FALSE(core.empty());
+  std::set<std::string> defined;
+  const std::regex id(R"(\b(xmr_[a-z0-9_]+|XMR_[A-Z0-9_]+)\b)");
+  for (auto it = std::sregex_iterator(core.begin(), core.end(), id); it != std::sregex_iterator();
+       ++it)
+    defined.insert(it->str());
+  const std::set<std::string> listed(std::begin(kCoreIdentifiers), std::end(kCoreIdentifiers));
+  EXPECT_EQ(defined, listed);
+}
+
+// The boundary headers compile beside the core with gcc and clang in strict C99.
+TEST(ExportC, BoundaryHeadersCompileWithGccAndClang) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("xmr_export_c_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  LaggingDomainParams p = testing::TypicalTruth();
+  p.phi.back() = 2147483647.0 * 360.0 / 4294967296.0;
+  p.w = {1.0 - std::ldexp(1.0, -31), 0.0, 0.0, 0.0};
+  LaggingDomainParams f = testing::TypicalTruth();
+  f.modulation.assign(64, 1.25);
+  ScheduledParams s;
+  s.variable = "d";
+  s.variable_unit = "mm";
+  s.interpolation = ScheduleInterpolation::kLinear;
+  s.values = {-3.0e38, 3.0e38};
+  s.sets = {testing::TypicalTruth(), testing::TypicalTruth()};
+  ExportCOptions q32, fl, sq;
+  q32.format = CFormat::kQ32;
+  q32.name = "edge_q32";
+  fl.name = "edge_f32";
+  sq.name = "edge_sched";
+  std::ofstream(dir / "edge_q32.h") << ExportCHeader(p, q32);
+  std::ofstream(dir / "edge_f32.h") << ExportCHeader(f, fl);
+  std::ofstream(dir / "edge_sched.h") << ExportCScheduleHeader(s, sq);
+  std::ofstream(dir / "main.c")
+      << "#include \"compensator/lagging_domain_core.h\"\n#include \"edge_q32.h\"\n"
+         "#include \"edge_f32.h\"\n#include \"edge_sched.h\"\n"
+         "int main(void) {\n  xmr_ld_q32 q;\n  xmr_ld_f32 m;\n  xmr_ld_sched_f32 s;\n"
+         "  int ok = xmr_ld_q32_init(&q, EDGE_Q32_N, edge_q32_phi, edge_q32_w_q31);\n"
+         "  ok += xmr_ld_f32_init(&m, EDGE_F32_N, edge_f32_phi, edge_f32_w, EDGE_F32_PERIOD);\n"
+         "  ok += xmr_ld_f32_set_modulation(&m, edge_f32_mod, EDGE_F32_MOD_CELLS);\n"
+         "  ok += xmr_ld_sched_f32_init(&s, EDGE_SCHED_N, EDGE_SCHED_K, edge_sched_s, "
+         "edge_sched_phi, edge_sched_w, EDGE_SCHED_PERIOD);\n"
+         "  return ok == 0 ? 1 : 0;\n}\n";
+  int compiled = 0;
+  for (const char* cc : {"gcc", "clang"}) {
+    if (std::system((std::string("command -v ") + cc + " >/dev/null 2>&1").c_str()) != 0) {
+      ADD_FAILURE() << cc << " is not installed (.ci/install-deps installs it)";
+      continue;
+    }
+    const std::string cmd =
+        std::string(cc) + " -std=c99 -Wall -Wextra -Werror -pedantic -fsyntax-only -I " +
+        XMR_SOURCE_DIR + " -I " + dir.string() + " " + (dir / "main.c").string() + " 2>&1";
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    ++compiled;
+  }
+  EXPECT_EQ(compiled, 2);
+  fs::remove_all(dir);
 }
 
 }  // namespace
