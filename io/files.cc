@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <csignal>
@@ -291,20 +292,83 @@ void CheckOutputPath(const std::string& path, bool overwrite) {
   }
 }
 
+namespace {
+
+// The process's umask, read without changing it (Linux: /proc/self/status; else the classic
+// set-and-restore, done once).
+mode_t CurrentUmask() {
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line))
+    if (line.rfind("Umask:", 0) == 0)
+      return static_cast<mode_t>(std::stoul(line.substr(6), nullptr, 8));
+  static const mode_t once = [] {
+    const mode_t m = umask(022);
+    umask(m);
+    return m;
+  }();
+  return once;
+}
+
+// A temporary name beside `path` that fits NAME_MAX: the file name, shortened when the suffix
+// ".tmp-XXXXXX" would make it longer than 255 bytes.
+std::string TempTemplate(const std::string& path) {
+  namespace fs = std::filesystem;
+  const fs::path p(path);
+  std::string name = p.filename().string();
+  const size_t suffix = std::strlen(".tmp-XXXXXX"), max_name = 255;
+  if (name.size() + suffix > max_name) name = "." + name.substr(0, max_name - suffix - 1);
+  return (p.has_parent_path() ? (p.parent_path() / name).string() : name) + ".tmp-XXXXXX";
+}
+
+// The finished file into place. Without overwrite, atomically only if the name is still free
+// (another writer may have taken it since CheckOutputPath): renameat2(RENAME_NOREPLACE), or a
+// hard link where the file system has no such rename.
+void MoveIntoPlace(const std::string& tmp, const std::string& path, bool overwrite) {
+  if (overwrite) {
+    std::error_code ec;
+    std::filesystem::rename(tmp, path, ec);
+    if (ec) throw IoError(path, "cannot rename the finished file into place: " + ec.message());
+    return;
+  }
+  auto taken = [&] {
+    return IoError(path,
+                   "exists now (written by another process while this one wrote); not "
+                   "overwritten (pass --force to replace it)");
+  };
+  if (renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, path.c_str(), RENAME_NOREPLACE) == 0) return;
+  if (errno == EEXIST) throw taken();
+  if (errno != EINVAL && errno != ENOSYS)
+    throw IoError(
+        path, std::string("cannot rename the finished file into place: ") + std::strerror(errno));
+  if (link(tmp.c_str(), path.c_str()) != 0) {
+    if (errno == EEXIST) throw taken();
+    throw IoError(path,
+                  std::string("cannot move the finished file into place: ") + std::strerror(errno));
+  }
+  std::remove(tmp.c_str());
+}
+
+}  // namespace
+
 void WriteAtomicallyToPath(const std::string& path, bool overwrite,
                            const std::function<void(const std::string&)>& write) {
   CheckOutputPath(path, overwrite);
-  std::string tmpl = path + ".tmp-XXXXXX";
+  std::string tmpl = TempTemplate(path);
   const int fd = mkstemp(tmpl.data());
   if (fd < 0) throw IoError(path, "cannot create a temporary file beside it");
-  fchmod(fd, 0644);  // mkstemp makes 0600; an output file is ordinary user data
+  // mkstemp makes 0600. An output is ordinary user data: 0666 less the umask, or, replacing a
+  // file (--force), that file's own mode.
+  struct stat old {};
+  const mode_t mode = overwrite && stat(path.c_str(), &old) == 0 && S_ISREG(old.st_mode)
+                          ? (old.st_mode & 07777)
+                          : (0666 & ~CurrentUmask());
+  fchmod(fd, mode);
   close(fd);
   const int slot = RegisterTemp(tmpl);  // removed on SIGINT/SIGTERM/SIGHUP
   try {
     write(tmpl);
-    std::error_code ec;
-    std::filesystem::rename(tmpl, path, ec);
-    if (ec) throw IoError(path, "cannot rename the finished file into place: " + ec.message());
+    MoveIntoPlace(tmpl, path, overwrite);
   } catch (...) {
     std::remove(tmpl.c_str());
     UnregisterTemp(slot);

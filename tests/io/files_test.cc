@@ -106,6 +106,62 @@ TEST_F(FileIo, RefusesToOverwriteSilently) {
             missing + ": cannot write: folder '" + (dir_ / "no").string() + "' does not exist");
 }
 
+// A name that another writer takes while this one writes (after the existence check, before
+// the final step) is not replaced without --force: the other's file stays, nothing is left.
+TEST_F(FileIo, ANameTakenWhileWritingIsNotReplaced) {
+  const auto p = (dir_ / "out.csv").string();
+  std::string err;
+  try {
+    WriteAtomically(p, false, [&](std::ostream& o) {
+      o << "mine";
+      std::ofstream(p) << "theirs";  // the other writer finishes first
+    });
+  } catch (const IoError& e) {
+    err = e.what();
+  }
+  EXPECT_NE(err.find("exists now"), std::string::npos) << err;
+  std::ifstream in(p);
+  std::string text;
+  std::getline(in, text);
+  EXPECT_EQ(text, "theirs");
+  size_t files = 0;
+  for (const auto& e : fs::directory_iterator(dir_)) files += e.is_regular_file() ? 1 : 0;
+  EXPECT_EQ(files, 1u);  // no temporary left
+  // With --force the name is replaced, as asked.
+  WriteAtomically(p, true, [](std::ostream& o) { o << "mine"; });
+  std::ifstream again(p);
+  std::getline(again, text);
+  EXPECT_EQ(text, "mine");
+}
+
+// Outputs honour the umask, and a file replaced with --force keeps its mode.
+TEST_F(FileIo, OutputsHonourTheUmaskAndAReplacedFilesMode) {
+  auto mode = [](const std::string& path) {
+    struct stat st {};
+    ::stat(path.c_str(), &st);
+    return st.st_mode & 07777;
+  };
+  const mode_t old = ::umask(077);
+  const auto a = (dir_ / "private.csv").string();
+  WriteAtomically(a, false, [](std::ostream& o) { o << "x"; });
+  EXPECT_EQ(mode(a), 0600u);
+  ::umask(022);
+  const auto b = (dir_ / "shared.csv").string();
+  WriteAtomically(b, false, [](std::ostream& o) { o << "x"; });
+  EXPECT_EQ(mode(b), 0644u);
+  ::chmod(a.c_str(), 0640);
+  WriteAtomically(a, true, [](std::ostream& o) { o << "y"; });
+  EXPECT_EQ(mode(a), 0640u);
+  ::umask(old);
+}
+
+// A legal name of 254 bytes is written: its temporary name fits NAME_MAX too.
+TEST_F(FileIo, ALongLegalNameIsWritten) {
+  const auto p = (dir_ / (std::string(250, 'n') + ".csv")).string();
+  EXPECT_NO_THROW(WriteAtomically(p, false, [](std::ostream& o) { o << "x"; }));
+  EXPECT_TRUE(fs::exists(p));
+}
+
 TEST_F(FileIo, DoublesRoundTrip) {
   for (double v : {0.1, 1.0 / 3.0, -2.5e-300, 359.99999999999994})
     EXPECT_EQ(std::stod(FormatDouble(v)), v);
