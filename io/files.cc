@@ -15,6 +15,8 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <string_view>
+#include <unordered_map>
 
 #include "common/errors.h"
 
@@ -210,6 +212,7 @@ CsvTable ReadCsv(const std::string& path, size_t max_rows, char delimiter) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec))
     throw std::invalid_argument(path + ": is a folder, expected a CSV file");
+  RequireRegularInput(path, "a CSV file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError(path, "cannot open for reading");
   return ParseCsv(in, path, max_rows, delimiter);
@@ -230,16 +233,18 @@ CsvTable ParseCsv(std::istream& in, const std::string& path, size_t max_rows, ch
       t.units.resize(cells.size());
       for (size_t i = 0; i < cells.size(); ++i) SplitUnit(&cells[i], &t.units[i]);
       t.header = cells;
+      std::unordered_map<std::string_view, size_t> first;  // linear in the header's size
+      first.reserve(cells.size());
       for (size_t i = 0; i < cells.size(); ++i) {
         if (cells[i].empty())
           throw std::invalid_argument(path + ":" + std::to_string(no) + ": header column " +
                                       std::to_string(i + 1) + " has no name");
-        for (size_t j = 0; j < i; ++j)
-          if (cells[j] == cells[i])
-            throw std::invalid_argument(path + ":" + std::to_string(no) + ": columns " +
-                                        std::to_string(j + 1) + " and " + std::to_string(i + 1) +
-                                        " are both named '" + Cut(cells[i]) +
-                                        "'; expected unique column names");
+        const auto [at, fresh] = first.emplace(t.header[i], i);
+        if (!fresh)
+          throw std::invalid_argument(path + ":" + std::to_string(no) + ": columns " +
+                                      std::to_string(at->second + 1) + " and " +
+                                      std::to_string(i + 1) + " are both named '" + Cut(cells[i]) +
+                                      "'; expected unique column names");
       }
       continue;
     }
@@ -261,6 +266,15 @@ CsvTable ParseCsv(std::istream& in, const std::string& path, size_t max_rows, ch
     throw std::invalid_argument(path + ": empty file; expected a header row and data rows");
   if (t.rows.empty()) throw std::invalid_argument(path + ": no data rows after the header");
   return t;
+}
+
+void RequireRegularInput(const std::string& path, const std::string& expected) {
+  struct stat st {};
+  if (stat(path.c_str(), &st) != 0 || S_ISREG(st.st_mode) || S_ISDIR(st.st_mode)) return;
+  throw std::invalid_argument(path +
+                              ": is not a regular file (a FIFO, device or socket); "
+                              "expected " +
+                              expected);
 }
 
 void CheckOutputPath(const std::string& path, bool overwrite) {

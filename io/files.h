@@ -55,6 +55,11 @@ std::string Echo(const std::string& text);
 // overwrite is set, and it is not read-only.
 void CheckOutputPath(const std::string& path, bool overwrite);
 
+// An input must be a regular file (or a folder, which each reader refuses in its own words): a
+// FIFO would block the read forever, a device or socket has no end. std::invalid_argument
+// naming the path and what was expected; a path that does not exist passes (its open fails).
+void RequireRegularInput(const std::string& path, const std::string& expected);
+
 // Writes through a temporary file in the same folder, then renames it over `path`; on any
 // failure the temporary file is removed and the exception propagates. Calls CheckOutputPath.
 void WriteAtomically(const std::string& path, bool overwrite,

@@ -515,6 +515,7 @@ void WriteLogHdf5(const std::string& path, bool overwrite, const std::string& se
 Hdf5Log ReadHdf5SegmentInThisProcess(const std::string& path, const std::string& segment) {
   try {
     H5::Exception::dontPrint();
+    RequireRegularInput(path, "an HDF5 file");
     if (!H5::H5File::isHdf5(path)) throw std::invalid_argument(path + ": not an HDF5 file");
     H5::H5File f(path, H5F_ACC_RDONLY);
     return ReadSegment(f, path, segment);

@@ -127,6 +127,7 @@ StoredParams ReadParamsJson(const std::string& path) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec))
     throw IoError(path, "is a folder; expected a parameters file (JSON)");
+  RequireRegularInput(path, "a parameters file (JSON)");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError(path, "cannot open for reading");
   std::string text(kMaxParamsBytes + 1, '\0');

@@ -169,6 +169,7 @@ sim::Scenario LoadScenario(const std::string& path) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec))
     throw IoError(path, "is a folder; expected a scenario file (YAML)");
+  RequireRegularInput(path, "a scenario file (YAML)");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError(path, "cannot open the scenario for reading");
   // Read at most one byte beyond the limit, so that /dev/zero or a wrong 10 GB file is refused

@@ -1063,6 +1063,11 @@ TEST_F(SimCli, BadScenariosGiveOneClearErrorAndNoFile) {
   std::ofstream(dir_ / "empty.csv") << "";
   bad("motion:\n  validation:\n    profile: csv\n    csv: empty.csv\n",
       P("empty.csv") + ": empty file");
+  // A trajectory that is a FIFO is refused before it is opened (it blocked forever).
+  ASSERT_EQ(::mkfifo(P("pipe.csv").c_str(), 0600), 0);
+  bad("motion:\n  validation:\n    profile: csv\n    csv: pipe.csv\n",
+      P("pipe.csv") + ": is not a regular file (a FIFO, device or socket); expected a CSV file");
+  fs::remove(P("pipe.csv"));
   bad("motion:\n  validation:\n    moves: 0\n", "key 'motion.validation.moves' = 0");
   bad("electronics:\n  gain: 500\n", "exceeds the ADC range");
   ExpectError("simulate " + Small() + " -o " + P("nowhere/out.h5"), "does not exist",

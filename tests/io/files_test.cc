@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "common/errors.h"
 
@@ -160,6 +161,38 @@ TEST_F(FileIo, ALongLegalNameIsWritten) {
   const auto p = (dir_ / (std::string(250, 'n') + ".csv")).string();
   EXPECT_NO_THROW(WriteAtomically(p, false, [](std::ostream& o) { o << "x"; }));
   EXPECT_TRUE(fs::exists(p));
+}
+
+// The duplicate-name check of a header is linear: a header of 150,000 names (under the 1 MB
+// line limit) parses, and a repeated name is found and both columns named.
+TEST_F(FileIo, AWideHeaderIsCheckedForDuplicatesOnce) {
+  std::string header, row;
+  for (int i = 0; i < 150000; ++i) {
+    header += (i ? "," : "") + std::to_string(i);
+    row += i ? ",1" : "1";
+  }
+  std::istringstream ok(header + "\n" + row + "\n");
+  EXPECT_EQ(ParseCsv(ok, "wide.csv", 10, ',').header.size(), 150000u);
+  std::istringstream dup(header + ",123456\n" + row + ",1\n");
+  EXPECT_NE(Message([&] {
+              ParseCsv(dup, "wide.csv", 10, ',');
+            }).find("columns 123457 and 150001 are both named '123456'"),
+            std::string::npos);
+}
+
+// A FIFO (or any non-regular file) given as an input is refused before it is opened: opening a
+// FIFO for reading would block until a writer came, forever in a batch job.
+TEST_F(FileIo, AFifoIsRefusedBeforeItIsOpened) {
+  const auto fifo = (dir_ / "pipe.csv").string();
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const std::string e = Message([&] { ReadCsv(fifo); });
+  EXPECT_EQ(e, fifo + ": is not a regular file (a FIFO, device or socket); expected a CSV file");
+  EXPECT_NE(Message([&] {
+              RequireRegularInput("/dev/zero", "a scenario file (YAML)");
+            }).find("/dev/zero: is not a regular file"),
+            std::string::npos);
+  EXPECT_NO_THROW(RequireRegularInput((dir_ / "missing.csv").string(), "a CSV file"));
+  EXPECT_NO_THROW(RequireRegularInput(Write("plain.csv", "x,y\n1,2\n"), "a CSV file"));
 }
 
 TEST_F(FileIo, DoublesRoundTrip) {
