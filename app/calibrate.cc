@@ -31,9 +31,18 @@ namespace {
 
 // The options of a calibrate command, checked (std::invalid_argument naming the option).
 cmp::CalibrationOptions OptionsOf(const CalibrateCommand& c) {
-  if (c.domains < 0)
-    throw std::invalid_argument("--domains " + std::to_string(c.domains) +
-                                "; expected N >= 1, or auto");
+  // The command line's ranges, here so that every caller (the Python module too) meets them.
+  auto range = [](const char* option, long long v, long long lo, long long hi, const char* zero) {
+    if (v < lo || v > hi)
+      throw std::invalid_argument(std::string(option) + " " + std::to_string(v) + "; expected " +
+                                  std::to_string(lo == 0 ? 1 : lo) + " to " + std::to_string(hi) +
+                                  (lo == 0 ? std::string(", or 0 = ") + zero : std::string()));
+  };
+  range("--domains", c.domains, 0, 4096, "auto");
+  range("--max-domains", c.max_domains, 0, 64, "--domains");
+  range("--filter", c.filter_window, 0, 100000, "off");
+  range("--modulation-order", c.modulation_order, 0, 16, "auto");
+  range("--common-mode-period", c.common_mode_periods, 0, 16, "auto");
   if (!(c.length >= 0)) throw std::invalid_argument("--length must be > 0, or omitted to detect L");
   cmp::CalibrationOptions o;
   o.num_domains = c.domains;
@@ -62,6 +71,12 @@ cmp::CalibrationOptions OptionsOf(const CalibrateCommand& c) {
 CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& sweep,
                                  const LogArrays* holdout) {
   std::ostringstream out;
+  // Bounded work, as for a file (--max-samples): arrays from Python meet the same limit.
+  for (const LogArrays* l : {&sweep, holdout})
+    if (l && static_cast<double>(l->x.size()) > c.format.max_samples)
+      throw std::invalid_argument(l->name + ": " + WholeNumber(static_cast<double>(l->x.size())) +
+                                  " samples; the limit is " + WholeNumber(c.format.max_samples) +
+                                  " (raise it with --max-samples)");
   fitting::ModelChoiceOptions mo;
   mo.calibration = OptionsOf(c);
   mo.mode = cmp::ParseMode(c.mode, mo.calibration.input);

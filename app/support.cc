@@ -31,8 +31,11 @@ double LogFormat::Period() const {
   else
     throw std::invalid_argument("--unit '" + Echo(unit) +
                                 "'; expected deg, rad, mm, um, m or none (any linear quantity)");
-  if (period < 0) return def;
-  if (!std::isfinite(period)) throw std::invalid_argument("--period must be finite and >= 0");
+  if (period == -1.0) return def;  // not given: the unit's
+  if (!std::isfinite(period) || period < 0)
+    throw std::invalid_argument("--period " + FormatDouble(period) +
+                                "; expected a finite period >= 0 (0 = no wrapping), or none for "
+                                "the unit's own");
   return period;
 }
 

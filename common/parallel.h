@@ -7,10 +7,19 @@
 #include <cstddef>
 #include <exception>
 #include <mutex>
+#include <stdexcept>
+#include <string>
+#include <system_error>
 #include <thread>
 #include <vector>
 
 namespace xmr {
+
+// A worker thread the system would not start: an error of the run (exit status 1), not of input.
+class ThreadStartError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 // body(begin, end) on `threads` contiguous ranges of [0, n) (fewer when n is small). The first
 // exception thrown by a body is rethrown after every thread has joined.
@@ -26,15 +35,23 @@ void ParallelFor(size_t n, int threads, F&& body) {
   std::mutex m;
   std::vector<std::thread> pool;
   pool.reserve(t);
-  for (size_t i = 0; i < t; ++i)
-    pool.emplace_back([&, i] {
-      try {
-        body(n * i / t, n * (i + 1) / t);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(m);
-        if (!error) error = std::current_exception();
-      }
-    });
+  for (size_t i = 0; i < t; ++i) {
+    try {
+      pool.emplace_back([&, i] {
+        try {
+          body(n * i / t, n * (i + 1) / t);
+        } catch (...) {
+          std::lock_guard<std::mutex> lock(m);
+          if (!error) error = std::current_exception();
+        }
+      });
+    } catch (const std::system_error& e) {  // the system refused a thread (limits, memory)
+      for (auto& th : pool) th.join();
+      throw ThreadStartError("cannot start thread " + std::to_string(i + 1) + " of " +
+                             std::to_string(t) + " (" + e.what() +
+                             "); expected fewer threads (-j, threads=) or higher process limits");
+    }
+  }
   for (auto& th : pool) th.join();
   if (error) std::rethrow_exception(error);
 }

@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -92,11 +93,12 @@ int OrderArg(const py::handle& v, const char* name) {
   if (py::isinstance<py::str>(v)) {
     if (v.cast<std::string>() == "auto") return 0;
   } else if (py::isinstance<py::int_>(v) && !py::isinstance<py::bool_>(v)) {
-    const long n = v.cast<long>();
-    if (n >= 1 && n <= 4096) return static_cast<int>(n);
+    // The range is the command line's, checked where both meet it (CalibrateLogs).
+    const long long n = v.cast<long long>();
+    if (n >= 1 && n <= std::numeric_limits<int>::max()) return static_cast<int>(n);
   }
   throw std::invalid_argument(std::string(name) + " = " + py::repr(v).cast<std::string>() +
-                              "; expected a whole number from 1, or 'auto'");
+                              "; expected a whole number >= 1, or 'auto'");
 }
 
 Params Calibrate(const py::handle& x, const py::handle& y, const py::handle& domains,
@@ -148,6 +150,17 @@ Params Calibrate(const py::handle& x, const py::handle& y, const py::handle& dom
   return Params::FromJson(r.params_json, source);
 }
 
+// threads=: 0 = every core; else 1 to 4 x the hardware threads, as the command line's -j.
+int ThreadsArg(int threads, const char* fn) {
+  const int hw = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (threads == 0) return hw;
+  if (threads < 1 || threads > 4 * hw)
+    throw std::invalid_argument(std::string(fn) + ": threads=" + std::to_string(threads) +
+                                "; expected 1 to " + std::to_string(4 * hw) +
+                                " (4 x the hardware threads), or 0 = every core");
+  return threads;
+}
+
 py::tuple Compensate(const Params& p, const py::handle& y, std::optional<std::string> mode,
                      bool wrap, int threads, const std::string& initial_state,
                      const py::handle& x) {
@@ -167,8 +180,7 @@ py::tuple Compensate(const Params& p, const py::handle& y, std::optional<std::st
         xmr::app::ResolveInitialState(initial_state, p.stored.params, m, xs.span, ys.span).state;
   }
   Array yc(static_cast<py::ssize_t>(ys.size())), eh(static_cast<py::ssize_t>(ys.size()));
-  const int t =
-      threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int t = ThreadsArg(threads, "compensate");
   size_t bad = 0;
   {
     py::gil_scoped_release release;  // the batch path on the numpy buffers, no copy
@@ -270,7 +282,7 @@ py::dict SegmentDict(const xmr::sim::SegmentData& d) {
 
 xmr::sim::Simulation SimulateScenario(const xmr::sim::Scenario& s, int threads) {
   xmr::sim::SimulateOptions o;
-  o.encoder.threads = threads;
+  o.encoder.threads = ThreadsArg(threads, "simulate");
   py::gil_scoped_release release;
   return xmr::sim::Simulate(s, o);
 }

@@ -26,6 +26,7 @@ xmr_add_test(compensator_test
   SOURCES compensator/play_operator_test.cc compensator/inverse_test.cc
           compensator/calibration_test.cc compensator/metrics_test.cc compensator/core_test.cc
           compensator/batch_test.cc compensator/export_c_test.cc compensator/schedule_test.cc
+          common/parallel_test.cc
   LIBS xmr::compensator xmr::compensator_batch xmr::common xmr_test_support)
 # export-c's headers are compiled, with the core, by gcc and clang in C99 (ExportC.* tests).
 target_compile_definitions(compensator_test PRIVATE XMR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

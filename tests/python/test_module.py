@@ -4,6 +4,7 @@ Run by ctest (Python.Module) with PYTHONPATH at the built module and XMRSIM at t
 """
 import json
 import os
+import re
 import subprocess
 
 import h5py
@@ -203,3 +204,29 @@ def test_the_new_options_of_calibrate_compensate_and_suitability(work, sim):
         xmrsim.compensate(p, val["y"], initial_state="sideways")
     s = xmrsim.suitability(cal["x"], cal["y"])
     assert s["model_family_limit"]["gain"] == pytest.approx(p.summary["self_check"]["gain"])
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"max_domains": 1000, "refine": True}, "--max-domains 1000; expected 1 to 64"),
+    ({"domains": 5000}, "--domains 5000; expected 1 to 4096"),
+    ({"modulation_order": 1000}, "--modulation-order 1000; expected 1 to 16"),
+    ({"filter": 10**6}, "--filter 1000000; expected 1 to 100000"),
+    ({"period": -360.0}, "--period -360; expected a finite period >= 0"),
+])
+def test_calibrate_applies_the_command_lines_limits(kwargs, message):
+    x = np.linspace(0.0, 10.0, 50)
+    with pytest.raises(ValueError, match=re.escape(message)):
+        xmrsim.calibrate(x, x, **kwargs)
+
+
+def test_threads_are_bounded_as_on_the_command_line():
+    p = xmrsim.Params.from_json(json.dumps({
+        "format": "xmrsim-lagging-domain", "version": "0.2.0", "unit": "deg", "period": 360.0,
+        "domains": 1, "phi": [1.0], "w": [0.1], "length": 2.0, "mode": "feed_output",
+        "model_input": "output"}))
+    y = np.linspace(0.0, 50.0, 100)
+    for bad in (-1, 1000000):
+        with pytest.raises(ValueError, match="threads="):
+            xmrsim.compensate(p, y, threads=bad)
+    assert np.array_equal(xmrsim.compensate(p, y, threads=0)[0],
+                          xmrsim.compensate(p, y, threads=1)[0])
