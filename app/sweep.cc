@@ -14,12 +14,117 @@
 #include "app/commands.h"
 #include "app/mpi_world.h"
 #include "app/support.h"
+#include "app/sweep_checkpoint.h"
 #include "common/errors.h"
 #include "common/format.h"
 #include "io/files.h"
 #include "io/scenario_yaml.h"
 
 namespace xmr::app {
+
+// One finished point as a line of a checkpoint (and of what a rank sends to rank 0): the index
+// and the five results as hexadecimal floats (exact), then the status (no comma or newline).
+constexpr int kPointResults = 7;
+std::string PointLine(size_t i, const sim::SweepPoint& p) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%zu,%a,%a,%a,%a,%a,%a,%a,", i, p.hme_before, p.hme_after, p.gain,
+                p.gain_nominal, p.gain_scheduled, p.min_amplitude_ratio, p.min_field_T);
+  std::string st = p.status;
+  for (auto& ch : st) {
+    const unsigned char u = static_cast<unsigned char>(ch);
+    if (ch == ',' || ch == '\n' || ch == '\r')
+      ch = ';';
+    else if (u < 0x20 || u == 0x7f)
+      ch = '?';  // one printable cell
+  }
+  return buf + st + "\n";
+}
+
+// Parses the lines of `text` into points (values from the axes); a last line without its newline
+// (a write cut short by a kill) is dropped. Throws std::invalid_argument naming where:line.
+void ParsePointLines(const std::string& text, const std::string& where, size_t first_line,
+                     const std::vector<sim::SweepAxis>& axes, size_t total,
+                     std::map<size_t, sim::SweepPoint>* points) {
+  size_t pos = 0, line = first_line;
+  while (pos < text.size()) {
+    const size_t nl = text.find('\n', pos);
+    if (nl == std::string::npos) break;  // a partial last line
+    const std::string l = text.substr(pos, nl - pos);
+    pos = nl + 1;
+    ++line;
+    if (l.empty()) continue;
+    size_t i = 0;
+    double v[kPointResults];
+    int used = 0;
+    char* end = nullptr;
+    const char* q = l.c_str();
+    const unsigned long long idx = std::strtoull(q, &end, 10);
+    bool ok = end != q && *end == ',';
+    q = end + 1;
+    for (int k = 0; ok && k < kPointResults; ++k) {
+      v[k] = std::strtod(q, &end);
+      ok = end != q && *end == ',';
+      q = end + 1;
+      ++used;
+    }
+    i = static_cast<size_t>(idx);
+    if (!ok || used != kPointResults || !(idx < total))
+      throw std::invalid_argument(where + ":" + std::to_string(line) + ": '" + io::Echo(l) +
+                                  "'; expected INDEX,HME_BEFORE,HME_AFTER,GAIN,GAIN_NOMINAL,"
+                                  "GAIN_SCHEDULED,MIN_AMPLITUDE_RATIO,MIN_FIELD_T,STATUS with "
+                                  "an index below " +
+                                  std::to_string(total));
+    sim::SweepPoint pt;
+    pt.values = sim::SweepPointValues(axes, i);
+    pt.hme_before = v[0];
+    pt.hme_after = v[1];
+    pt.gain = v[2];
+    pt.gain_nominal = v[3];
+    pt.gain_scheduled = v[4];
+    pt.min_amplitude_ratio = v[5];
+    pt.min_field_T = v[6];
+    pt.status = q;
+    bool clean = pt.status == "ok" || pt.status == "not_compensated" ||
+                 pt.status == "field_too_weak" || pt.status.rfind("error: ", 0) == 0;
+    for (unsigned char ch : pt.status) clean = clean && ch >= 0x20 && ch != 0x7f && ch != ',';
+    if (!clean)
+      throw std::invalid_argument(where + ":" + std::to_string(line) + ": status '" +
+                                  io::Echo(pt.status) +
+                                  "'; expected ok, not_compensated, field_too_weak or 'error: "
+                                  "...' without commas or control characters");
+    (*points)[i] = std::move(pt);
+  }
+}
+
+// FNV-1a of the sweep's definition: a checkpoint is resumed only by the same sweep.
+std::string DefinitionHash(const sim::Scenario& base, const std::vector<sim::SweepAxis>& axes) {
+  std::string text = io::ScenarioToYaml(base);
+  // What the scenario reads, by content: a trajectory file changed under the same name is
+  // another sweep.
+  char hex[40];
+  for (const sim::MotionSegment* m : {&base.calibration, &base.validation})
+    for (double v : m->trajectory_deg) {
+      std::snprintf(hex, sizeof hex, " %a", v);
+      text += hex;
+    }
+  for (const auto& a : axes) {
+    text += "\n" + a.key + (a.sampled ? " sampled" : " grid");
+    char buf[40];
+    for (double v : a.values) {
+      std::snprintf(buf, sizeof buf, " %a", v);
+      text += buf;
+    }
+  }
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char ch : text) {
+    h ^= ch;
+    h *= 1099511628211ull;
+  }
+  char out[24];
+  std::snprintf(out, sizeof out, "%016llx", static_cast<unsigned long long>(h));
+  return out;
+}
+
 using namespace xmr::io;
 
 namespace {
@@ -117,88 +222,6 @@ std::string PlotKeyName(std::string key) {
   for (auto& ch : key)
     if (ch == '.') ch = '_';
   return key;
-}
-
-// One finished point as a line of a checkpoint (and of what a rank sends to rank 0): the index
-// and the five results as hexadecimal floats (exact), then the status (no comma or newline).
-constexpr int kPointResults = 7;
-std::string PointLine(size_t i, const sim::SweepPoint& p) {
-  char buf[256];
-  std::snprintf(buf, sizeof buf, "%zu,%a,%a,%a,%a,%a,%a,%a,", i, p.hme_before, p.hme_after, p.gain,
-                p.gain_nominal, p.gain_scheduled, p.min_amplitude_ratio, p.min_field_T);
-  std::string st = p.status;
-  for (auto& ch : st)
-    if (ch == ',' || ch == '\n' || ch == '\r') ch = ';';
-  return buf + st + "\n";
-}
-
-// Parses the lines of `text` into points (values from the axes); a last line without its newline
-// (a write cut short by a kill) is dropped. Throws std::invalid_argument naming where:line.
-void ParsePointLines(const std::string& text, const std::string& where, size_t first_line,
-                     const std::vector<sim::SweepAxis>& axes, size_t total,
-                     std::map<size_t, sim::SweepPoint>* points) {
-  size_t pos = 0, line = first_line;
-  while (pos < text.size()) {
-    const size_t nl = text.find('\n', pos);
-    if (nl == std::string::npos) break;  // a partial last line
-    const std::string l = text.substr(pos, nl - pos);
-    pos = nl + 1;
-    ++line;
-    if (l.empty()) continue;
-    size_t i = 0;
-    double v[kPointResults];
-    int used = 0;
-    char* end = nullptr;
-    const char* q = l.c_str();
-    const unsigned long long idx = std::strtoull(q, &end, 10);
-    bool ok = end != q && *end == ',';
-    q = end + 1;
-    for (int k = 0; ok && k < kPointResults; ++k) {
-      v[k] = std::strtod(q, &end);
-      ok = end != q && *end == ',';
-      q = end + 1;
-      ++used;
-    }
-    i = static_cast<size_t>(idx);
-    if (!ok || used != kPointResults || !(idx < total))
-      throw std::invalid_argument(where + ":" + std::to_string(line) + ": '" + Echo(l) +
-                                  "'; expected INDEX,HME_BEFORE,HME_AFTER,GAIN,GAIN_NOMINAL,"
-                                  "GAIN_SCHEDULED,MIN_AMPLITUDE_RATIO,MIN_FIELD_T,STATUS with "
-                                  "an index below " +
-                                  std::to_string(total));
-    sim::SweepPoint pt;
-    pt.values = sim::SweepPointValues(axes, i);
-    pt.hme_before = v[0];
-    pt.hme_after = v[1];
-    pt.gain = v[2];
-    pt.gain_nominal = v[3];
-    pt.gain_scheduled = v[4];
-    pt.min_amplitude_ratio = v[5];
-    pt.min_field_T = v[6];
-    pt.status = q;
-    (*points)[i] = std::move(pt);
-  }
-}
-
-// FNV-1a of the sweep's definition: a checkpoint is resumed only by the same sweep.
-std::string DefinitionHash(const sim::Scenario& base, const std::vector<sim::SweepAxis>& axes) {
-  std::string text = ScenarioToYaml(base);
-  for (const auto& a : axes) {
-    text += "\n" + a.key + (a.sampled ? " sampled" : " grid");
-    char buf[40];
-    for (double v : a.values) {
-      std::snprintf(buf, sizeof buf, " %a", v);
-      text += buf;
-    }
-  }
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char ch : text) {
-    h ^= ch;
-    h *= 1099511628211ull;
-  }
-  char out[24];
-  std::snprintf(out, sizeof out, "%016llx", static_cast<unsigned long long>(h));
-  return out;
 }
 
 constexpr const char* kCheckpointPrefix = "sweep_checkpoint_";

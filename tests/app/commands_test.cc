@@ -12,6 +12,7 @@
 #include <random>
 #include <sstream>
 
+#include "app/sweep_checkpoint.h"
 #include "common/errors.h"
 #include "common/format.h"
 #include "compensator/calibration.h"
@@ -20,6 +21,7 @@
 #include "fitting/model_choice.h"
 #include "io/params_json.h"
 #include "sim/motion.h"
+#include "sim/scenario.h"
 #include "tests/support/example_log.h"
 #include "tests/support/fixtures.h"
 
@@ -429,6 +431,49 @@ TEST(Commands, ForeignHysteresisIsCompensatedOrRefusedNeverMadeWorse) {
     EXPECT_LE(after, before) << name;
     EXPECT_LE(whole_after, whole_before) << name;
   }
+}
+
+}  // namespace
+}  // namespace xmr::app
+
+namespace xmr::app {
+namespace {
+
+// A checkpoint line is one cell per field: a status with a comma or a control character (a
+// hand-edited or foreign checkpoint) is refused on --resume, naming the file and line, and a
+// status the sweep writes itself is made one printable cell first.
+TEST(SweepCheckpoint, AStatusIsOnePrintableCell) {
+  const std::vector<sim::SweepAxis> axes{{"scale.distance_mm", {1.0, 2.0}}};
+  sim::SweepPoint p;
+  p.status = "error: a, b\r\n\x1b[31m";
+  const std::string line = PointLine(1, p);
+  std::map<size_t, sim::SweepPoint> points;
+  ParsePointLines(line, "ckpt.csv", 1, axes, 2, &points);
+  ASSERT_EQ(points.count(1), 1u);
+  EXPECT_EQ(points[1].status, "error: a; b;;?[31m");
+  for (const std::string bad : {"ok,extra,cells", "ok\r", "oops"}) {
+    sim::SweepPoint q;
+    std::string l = PointLine(0, q);
+    l = l.substr(0, l.rfind(',') + 1) + bad + "\n";
+    try {
+      ParsePointLines(l, "ckpt.csv", 1, axes, 2, &points);
+      ADD_FAILURE() << "accepted status '" << bad << "'";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("ckpt.csv:2: status"), std::string::npos) << e.what();
+    }
+  }
+}
+
+// The definition hash covers what the sweep reads, by content: the same trajectory file name
+// with other samples is another sweep.
+TEST(SweepCheckpoint, TheDefinitionCoversTheTrajectorysContent) {
+  sim::Scenario a = sim::DefaultScenario();
+  a.validation.trajectory_deg = {0.0, 10.0, 20.0};
+  sim::Scenario b = a;
+  b.validation.trajectory_deg[2] = 20.5;
+  const std::vector<sim::SweepAxis> axes{{"scale.distance_mm", {1.0, 2.0}}};
+  EXPECT_NE(DefinitionHash(a, axes), DefinitionHash(b, axes));
+  EXPECT_EQ(DefinitionHash(a, axes), DefinitionHash(a, axes));
 }
 
 }  // namespace
