@@ -218,6 +218,30 @@ double FixedBytes(size_t films) {
   return 2.0 * BytesPerSample(films, true) * kHdf5ChunkRows + (1 << 20);
 }
 
+// A full disk (or a file-size limit) is found before HDF5 writes into it: HDF5 cannot recover
+// from a failed write (its objects stay half-closed, print their own errors and crash the
+// library's clean-up at exit). Throws IoError naming the file, what is needed and what is free.
+void CheckRoomFor(const std::string& path, const std::string& display, double need) {
+  double room = HUGE_VAL;
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  struct statvfs fs {};
+  if (statvfs(dir.empty() ? "." : dir.c_str(), &fs) == 0)
+    room = static_cast<double>(fs.f_bavail) * static_cast<double>(fs.f_frsize);
+  struct stat st {};
+  const double used = stat(path.c_str(), &st) == 0 ? static_cast<double>(st.st_size) : 0.0;
+  struct rlimit rl {};
+  if (getrlimit(RLIMIT_FSIZE, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY)
+    room = std::min(room, static_cast<double>(rl.rlim_cur) - used);
+  if (!(need <= room)) {
+    std::ostringstream m;
+    m.precision(3);
+    m << "not enough room to write: about " << need / 1e6 << " MB more needed, "
+      << std::max(0.0, room) / 1e6
+      << " MB free (disk full or a file-size limit); nothing written, an existing file is kept";
+    throw IoError(display, m.str());
+  }
+}
+
 }  // namespace
 
 bool Hdf5WriteFailed() { return g_hdf5_write_failed.load(); }
@@ -235,25 +259,8 @@ struct Hdf5DatasetWriter::Impl {
   // recover from a failed write (its objects stay half-closed and crash the library's clean-up
   // at exit). Throws IoError naming the file, what is needed and what is free.
   void CheckRoom() const {
-    const double need = remaining_samples * BytesPerSample(films, with_y_comp) + FixedBytes(films);
-    double room = HUGE_VAL;
-    const std::filesystem::path dir = std::filesystem::path(path).parent_path();
-    struct statvfs fs {};
-    if (statvfs(dir.empty() ? "." : dir.c_str(), &fs) == 0)
-      room = static_cast<double>(fs.f_bavail) * static_cast<double>(fs.f_frsize);
-    struct stat st {};
-    const double used = stat(path.c_str(), &st) == 0 ? static_cast<double>(st.st_size) : 0.0;
-    struct rlimit rl {};
-    if (getrlimit(RLIMIT_FSIZE, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY)
-      room = std::min(room, static_cast<double>(rl.rlim_cur) - used);
-    if (!(need <= room)) {
-      std::ostringstream m;
-      m.precision(3);
-      m << "not enough room to write: about " << need / 1e6 << " MB more needed, "
-        << std::max(0.0, room) / 1e6
-        << " MB free (disk full or a file-size limit); nothing written, an existing file is kept";
-      throw IoError(display, m.str());
-    }
+    CheckRoomFor(path, display,
+                 remaining_samples * BytesPerSample(films, with_y_comp) + FixedBytes(films));
   }
   void Wrote(size_t n) { remaining_samples = std::max(0.0, remaining_samples - n); }
 };
@@ -471,6 +478,11 @@ void WriteLogHdf5(const std::string& path, bool overwrite, const std::string& se
                   const std::vector<std::pair<std::string, std::string>>& units,
                   const std::string& description) {
   WriteAtomicallyToPath(path, overwrite, [&](const std::string& tmp) {
+    // The room it needs, before HDF5 writes: the columns, a last chunk each, the metadata.
+    double need = 1 << 20;
+    for (const auto& [name, data] : columns)
+      need += 8.0 * (static_cast<double>(data.size()) + kHdf5ChunkRows);
+    CheckRoomFor(tmp, path, need);
     try {
       H5::Exception::dontPrint();
       H5::FileCreatPropList fcpl;

@@ -263,6 +263,30 @@ TEST_F(Hostile, FullDiskKeepsTheOldFile) {
   EXPECT_TRUE(clean);
 }
 
+// compensate -o LOG.h5 checks for room before HDF5 writes, as simulate and run do: a file-size
+// limit keeps the old file and gives one line, no HDF5 error stack.
+TEST_F(Hostile, CompensateToHdf5ChecksForRoomFirst) {
+  std::string csv = "x,y\n";
+  for (int k = 0; k < 60000; ++k) {
+    const double x = std::fmod(0.05 * k, 360.0);
+    csv += std::to_string(x) + "," + std::to_string(x) + "\n";
+  }
+  Write("long.csv", csv);
+  const std::string params = Params("p.json", [](nlohmann::json&) {});
+  Write("old.h5", "the user's precious data");
+  const std::string cmd = "bash -c \"trap '' XFSZ; ulimit -f 512; exec " +
+                          std::string(XMRSIM_BINARY) + " compensate " + P("long.csv") +
+                          " --params " + params + " -o " + P("old.h5") + " --force\"";
+  const int status = std::system((cmd + " >" + P("o.txt") + " 2>" + P("e.txt")).c_str());
+  ASSERT_TRUE(WIFEXITED(status)) << status;
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  const std::string err = Slurp(dir_ / "e.txt");
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  EXPECT_NE(err.find("old.h5: not enough room to write"), std::string::npos) << err;
+  EXPECT_EQ(Slurp(dir_ / "old.h5"), "the user's precious data");
+  EXPECT_TRUE(NoTemporaryFiles(dir_));
+}
+
 // Class 9: messages that name the file and line, key or option.
 TEST_F(Hostile, MessagesNameWhatIsWrong) {
   // Excel's byte-order mark is dropped; duplicate columns are refused.
