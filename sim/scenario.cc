@@ -1,6 +1,8 @@
 #include "sim/scenario.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -8,6 +10,7 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 #include "common/constants.h"
 #include "common/format.h"
@@ -501,19 +504,42 @@ const Key* FindKey(const std::string& path) {
   return nullptr;
 }
 
+// Edit distance (insertions, deletions, substitutions and swaps of neighbours).
+size_t EditDistance(const std::string& a, const std::string& b) {
+  std::vector<std::vector<size_t>> d(a.size() + 1, std::vector<size_t>(b.size() + 1));
+  for (size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
+  for (size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
+  for (size_t i = 1; i <= a.size(); ++i)
+    for (size_t j = 1; j <= b.size(); ++j) {
+      d[i][j] = std::min(
+          {d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
+        d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+    }
+  return d[a.size()][b.size()];
+}
+
+std::string Leaf(const std::string& path) {
+  const size_t dot = path.rfind('.');
+  return dot == std::string::npos ? path : path.substr(dot + 1);
+}
+
 std::string Suggest(const std::string& path) {
-  // The known key sharing the longest prefix: "scale.distance_m" -> "scale.distance_mm".
+  // The nearest known key in every section: by the edit distance of the whole path, or of its
+  // last part against each key's ("film.distance_mm" -> "scale.distance_mm"); a typo of up to a
+  // third of the name (at least 1) is suggested. Ties go to the longer shared prefix.
+  if (path.size() > 200) return "";  // bounded work on hostile input
   const Key* best = nullptr;
-  size_t best_len = 0;
+  size_t best_d = SIZE_MAX, best_prefix = 0;
+  const std::string leaf = Leaf(path);
   for (const auto& k : Keys()) {
+    const size_t d = std::min(EditDistance(path, k.path), EditDistance(leaf, Leaf(k.path)));
     size_t n = 0;
     while (n < k.path.size() && n < path.size() && k.path[n] == path[n]) ++n;
-    if (n > best_len) {
-      best_len = n;
-      best = &k;
-    }
+    if (d < best_d || (d == best_d && n > best_prefix)) best = &k, best_d = d, best_prefix = n;
   }
-  return best && best_len >= 3 ? " (did you mean '" + best->path + "'?)" : "";
+  const size_t allowed = std::max<size_t>(1, leaf.size() / 3);
+  return best && best_d <= allowed ? " (did you mean '" + best->path + "'?)" : "";
 }
 
 void ValidateModules(const Scenario& s, const std::string& src) {

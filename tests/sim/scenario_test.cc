@@ -31,6 +31,19 @@ std::string Error(const std::string& yaml) {
   return "(no error)";
 }
 
+// Suggestions search every section, by the edit distance of the whole key or of its last part:
+// a key under the wrong section and a dropped character find their key; a name nothing is close
+// to gets no guess.
+TEST(Scenario, SuggestionsSearchEverySection) {
+  EXPECT_EQ(Error("film:\n  distance_mm: 1.0\n"),
+            "s.yaml:2: unknown key 'film.distance_mm' (did you mean 'scale.distance_mm'?)");
+  EXPECT_EQ(Error("film:\n  hardgrains: 8\n"),
+            "s.yaml:2: unknown key 'film.hardgrains' (did you mean 'film.hard_grains'?)");
+  EXPECT_EQ(Error("compensator:\n  domain: 4\n"),
+            "s.yaml:2: unknown key 'compensator.domain' (did you mean 'compensator.domains'?)");
+  EXPECT_EQ(Error("scale:\n  nope: 1\n"), "s.yaml:2: unknown key 'scale.nope'");
+}
+
 TEST(Scenario, BadInputNamesFileLineAndKey) {
   EXPECT_EQ(Error("scale:\n  distance_m: 0.5\n"),
             "s.yaml:2: unknown key 'scale.distance_m' (did you mean 'scale.distance_mm'?)");
