@@ -20,6 +20,25 @@
 
 namespace {
 
+// A message on one line: control characters (a newline or ESC from a file name, a unit or a CSV
+// cell) escaped, so that the one error line can neither break nor drive the terminal.
+std::string OneLine(const char* what) {
+  std::string out;
+  for (const char* p = what; *p; ++p) {
+    const unsigned char ch = static_cast<unsigned char>(*p);
+    if (ch >= 0x20 && ch != 0x7f) {
+      out += *p;
+    } else {
+      static const char* const hex = "0123456789abcdef";
+      out += ch == '\n'   ? std::string("\\n")
+             : ch == '\r' ? std::string("\\r")
+             : ch == '\t' ? std::string("\\t")
+                          : std::string("\\x") + hex[ch >> 4] + hex[ch & 15];
+    }
+  }
+  return out;
+}
+
 // A finite number within [lo, hi]; CLI11 puts the option's name before the message.
 CLI::Validator Finite(double lo, double hi) {
   return CLI::Validator(
@@ -324,7 +343,7 @@ int main(int argc, char** argv) {
     // input (2) instead of CLI11's own codes.
     std::string sub;
     for (const auto* cmd : app.get_subcommands()) sub = " " + cmd->get_name();
-    std::cerr << "xmrsim: error: " << e.what() << " (see xmrsim" << sub << " --help)\n";
+    std::cerr << "xmrsim: error: " << OneLine(e.what()) << " (see xmrsim" << sub << " --help)\n";
     return kExitBadInput;
   }
   xmr::io::RemoveTemporaryFilesOnSignals();
@@ -364,21 +383,21 @@ int main(int argc, char** argv) {
       return RunSweep(sw, text);
     }
   } catch (const xmr::NotCalibratable& e) {  // a readable log that no model can be fitted to
-    std::cerr << "xmrsim: error: " << e.what() << "\n";
+    std::cerr << "xmrsim: error: " << OneLine(e.what()) << "\n";
     return kExitNotCompensable;
   } catch (const std::invalid_argument& e) {  // bad input: a file's content, a key, an option
-    std::cerr << "xmrsim: error: " << e.what() << "\n";
+    std::cerr << "xmrsim: error: " << OneLine(e.what()) << "\n";
     return kExitBadInput;
   } catch (const std::bad_alloc&) {
     std::cerr << "xmrsim: error: out of memory: the input or scenario asks for more memory than "
                  "this machine has (see the limits in README.md)\n";
     return kExitRuntimeError;
   } catch (const std::length_error& e) {
-    std::cerr << "xmrsim: error: an input asks for an array too large to hold (" << e.what()
-              << "; see the limits in README.md)\n";
+    std::cerr << "xmrsim: error: an input asks for an array too large to hold ("
+              << OneLine(e.what()) << "; see the limits in README.md)\n";
     return kExitBadInput;
   } catch (const std::exception& e) {  // a file that cannot be read or written, a full disk
-    std::cerr << "xmrsim: error: " << e.what() << "\n";
+    std::cerr << "xmrsim: error: " << OneLine(e.what()) << "\n";
     if (MustEndWithoutCleanUp()) {  // HDF5's own clean-up at exit would crash (see there)
       std::cout.flush();
       std::cerr.flush();

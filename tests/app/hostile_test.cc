@@ -287,6 +287,17 @@ TEST_F(Hostile, CompensateToHdf5ChecksForRoomFirst) {
   EXPECT_TRUE(NoTemporaryFiles(dir_));
 }
 
+// Every error is one line: a newline or ESC in a file name (or a unit, a CSV cell) is escaped
+// in the message, not echoed raw.
+TEST_F(Hostile, ErrorsStayOnOneLineWhateverANameHolds) {
+  const std::string name = P("bad\nname\x1b[31m.csv");
+  const Result r = Run("hme '" + name + "'");
+  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_EQ(r.err.find('\x1b'), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("bad\\nname\\x1b[31m.csv"), std::string::npos) << r.err;
+}
+
 // Class 9: messages that name the file and line, key or option.
 TEST_F(Hostile, MessagesNameWhatIsWrong) {
   // Excel's byte-order mark is dropped; duplicate columns are refused.
