@@ -234,10 +234,18 @@ void Plot(const std::string& script, const std::vector<std::string>& args,
   posix_spawn_file_actions_adddup2(&fa, STDOUT_FILENO, STDERR_FILENO);
   pid_t pid = 0;
   int status = 0;
+  // A signal while the script runs ends it and removes its scratch folder (io/files.h): the
+  // files it may have written there, then the folder.
+  const int dir_slot = RegisterTempDir(tmpl);
+  std::vector<int> file_slots;
+  for (const auto& name : outputs)
+    file_slots.push_back(RegisterTempFile((fs::path(tmpl) / name).string()));
   const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&fa);
+  if (rc == 0) SetChildProcess(pid);
   const bool ok =
       rc == 0 && waitpid(pid, &status, 0) == pid && WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  SetChildProcess(0);
   if (!ok) std::cerr << "xmrsim: warning: plots not written (" << script << " failed)\n";
   for (const auto& name : outputs) {
     const fs::path from = fs::path(tmpl) / name, to = fs::path(out_dir) / name;
@@ -251,8 +259,10 @@ void Plot(const std::string& script, const std::vector<std::string>& args,
       std::cerr << "xmrsim: warning: plot not written: " << e.what() << "\n";
     }
   }
+  for (int slot : file_slots) UnregisterTempFile(slot);
   std::error_code ec;
   fs::remove_all(tmpl, ec);
+  UnregisterTempDir(dir_slot);
 }
 
 }  // namespace xmr::app

@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -117,9 +118,26 @@ void UnregisterTemp(int slot) {
   if (slot >= 0) g_temp_state[slot].store(0);
 }
 
+// Folders a command made and will remove if it fails (an output folder it created, a plot's
+// scratch folder), and the one child process it waits for: the same fixed, lock-free storage.
+char g_dir_path[kTempSlots][kTempPathMax];
+std::atomic<int> g_dir_state[kTempSlots];
+std::atomic<pid_t> g_child{0};
+
 extern "C" void RemoveTempsAndDie(int sig) {
+  // The child first (a plot script): ended and reaped, so that it writes nothing more.
+  const pid_t child = g_child.load();
+  if (child > 0) {
+    kill(child, SIGTERM);
+    int status = 0;
+    waitpid(child, &status, 0);
+  }
   for (int i = 0; i < kTempSlots; ++i)
     if (g_temp_state[i].load() == 2) unlink(g_temp_path[i]);
+  // Folders last, the latest first (a scratch folder inside an output folder); rmdir removes
+  // only an empty one, so nothing a user keeps is touched.
+  for (int i = kTempSlots; i-- > 0;)
+    if (g_dir_state[i].load() == 2) rmdir(g_dir_path[i]);
   std::signal(sig, SIG_DFL);
   std::raise(sig);
 }
@@ -132,6 +150,28 @@ std::string Cut(const std::string& t) {
 }  // namespace
 
 std::string Echo(const std::string& text) { return Cut(text); }
+
+int RegisterTempFile(const std::string& path) { return RegisterTemp(path); }
+void UnregisterTempFile(int slot) { UnregisterTemp(slot); }
+
+int RegisterTempDir(const std::string& path) {
+  if (path.size() >= kTempPathMax) return -1;
+  for (int i = 0; i < kTempSlots; ++i) {
+    int expect = 0;
+    if (g_dir_state[i].compare_exchange_strong(expect, 1)) {
+      std::memcpy(g_dir_path[i], path.c_str(), path.size() + 1);
+      g_dir_state[i].store(2);
+      return i;
+    }
+  }
+  return -1;
+}
+
+void UnregisterTempDir(int slot) {
+  if (slot >= 0) g_dir_state[slot].store(0);
+}
+
+void SetChildProcess(pid_t pid) { g_child.store(pid); }
 
 void RemoveTemporaryFilesOnSignals() {
   for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
@@ -146,9 +186,17 @@ OutputFolder::OutputFolder(const std::string& dir) : dir_(dir) {
   std::error_code ec;
   created_ = !std::filesystem::exists(dir, ec);
   PrepareOutputFolder(dir);
+  if (created_) slot_ = RegisterTempDir(dir);  // an interrupted command removes it if empty
+}
+
+void OutputFolder::Keep() {
+  kept_ = true;
+  UnregisterTempDir(slot_);
+  slot_ = -1;
 }
 
 OutputFolder::~OutputFolder() {
+  UnregisterTempDir(slot_);
   if (!created_ || kept_) return;
   std::error_code ec;
   if (std::filesystem::is_empty(dir_, ec)) std::filesystem::remove(dir_, ec);

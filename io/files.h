@@ -2,6 +2,8 @@
 // File I/O shared by the commands: CSV logs, atomic writes that never leave a half-written file,
 // and output-path checks that refuse to overwrite a user's data silently.
 
+#include <sys/types.h>
+
 #include <functional>
 #include <istream>
 #include <ostream>
@@ -78,12 +80,22 @@ class OutputFolder {
   ~OutputFolder();
   OutputFolder(const OutputFolder&) = delete;
   OutputFolder& operator=(const OutputFolder&) = delete;
-  void Keep() { kept_ = true; }
+  void Keep();
 
  private:
   std::string dir_;
   bool created_ = false, kept_ = false;
+  int slot_ = -1;
 };
+
+// For the signal handler (RemoveTemporaryFilesOnSignals): a temporary file or an empty folder to
+// remove, and the child process to end, if a signal ends the command. Slots are returned for
+// unregistering (-1: none free; that one is then not cleaned up).
+int RegisterTempFile(const std::string& path);
+void UnregisterTempFile(int slot);
+int RegisterTempDir(const std::string& path);
+void UnregisterTempDir(int slot);
+void SetChildProcess(pid_t pid);  // 0: none
 
 // Installs handlers for SIGINT, SIGTERM and SIGHUP that remove the temporary files of writes
 // in progress (WriteAtomically*), then end the process as the signal would. Call once (main).

@@ -298,6 +298,63 @@ TEST_F(Hostile, ErrorsStayOnOneLineWhateverANameHolds) {
   EXPECT_NE(r.err.find("bad\\nname\\x1b[31m.csv"), std::string::npos) << r.err;
 }
 
+// Starts `command` through the shell as its own process (exec, so the pid is xmrsim's).
+pid_t Start(const std::string& command) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    execl("/bin/sh", "sh", "-c", ("exec " + command).c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  return pid;
+}
+
+// Waits up to `seconds` for `path` to exist.
+bool AppearsWithin(const fs::path& path, double seconds) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (std::chrono::steady_clock::now() < end) {
+    if (fs::exists(path)) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return false;
+}
+
+// A signal while the plot script runs ends the script and removes its scratch folder; a signal
+// while a run simulates removes the output folder it created (empty once its temporary file
+// is gone).
+TEST_F(Hostile, ASignalEndsThePlotChildAndRemovesWhatTheCommandCreated) {
+  const fs::path tools = dir_ / "tools";
+  fs::create_directories(tools);
+  std::ofstream(tools / "plot_run.py")
+      << "import os, sys, time\nopen(os.path.join(sys.argv[-2], '..', 'child.pid'), 'w')"
+         ".write(str(os.getpid()))\ntime.sleep(120)\n";
+  const fs::path out = dir_ / "run";
+  const pid_t xmrsim =
+      Start("env XMRSIM_TOOLS_DIR=" + tools.string() + " " + std::string(XMRSIM_BINARY) +
+            " run -o " + out.string() + " >/dev/null 2>&1");
+  ASSERT_TRUE(AppearsWithin(out / "child.pid", 120)) << "the plot script never started";
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the pid written whole
+  const pid_t child = std::stoi(Slurp(out / "child.pid"));
+  kill(xmrsim, SIGTERM);
+  int status = 0;
+  ASSERT_EQ(waitpid(xmrsim, &status, 0), xmrsim);
+  EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGTERM) << status;
+  EXPECT_NE(kill(child, 0), 0) << "the plot script " << child << " still runs";
+  if (kill(child, 0) == 0) kill(child, SIGKILL);
+  for (const auto& e : fs::directory_iterator(out))
+    EXPECT_EQ(e.path().filename().string().find(".plots-"), std::string::npos) << e.path();
+  EXPECT_TRUE(fs::exists(out / "report.json"));  // what was finished stays
+
+  const fs::path fresh = dir_ / "fresh";
+  const pid_t run = Start(std::string(XMRSIM_BINARY) + " run " + XMR_SOURCE_DIR +
+                          "/scenarios/tmr_default.yaml -o " + fresh.string() + " >/dev/null 2>&1");
+  ASSERT_TRUE(AppearsWithin(fresh, 30));
+  kill(run, SIGTERM);
+  ASSERT_EQ(waitpid(run, &status, 0), run);
+  if (WIFSIGNALED(status)) {  // else it had finished already: nothing to check
+    EXPECT_FALSE(fs::exists(fresh)) << "the output folder the interrupted run created is left";
+  }
+}
+
 // Class 9: messages that name the file and line, key or option.
 TEST_F(Hostile, MessagesNameWhatIsWrong) {
   // Excel's byte-order mark is dropped; duplicate columns are refused.
