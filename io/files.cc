@@ -101,18 +101,22 @@ constexpr size_t kTempPathMax = 4096;
 char g_temp_path[kTempSlots][kTempPathMax];
 std::atomic<int> g_temp_state[kTempSlots];  // 0 free, 1 being filled, 2 live
 
-int RegisterTemp(const std::string& path) {
+// A free slot of (paths, state) claimed for `path`; -1 when none is free (more than 64 at once:
+// that one is not cleaned up on a signal) or the path is too long.
+int Claim(char (*paths)[kTempPathMax], std::atomic<int>* state, const std::string& path) {
   if (path.size() >= kTempPathMax) return -1;
   for (int i = 0; i < kTempSlots; ++i) {
     int expect = 0;
-    if (g_temp_state[i].compare_exchange_strong(expect, 1)) {
-      std::memcpy(g_temp_path[i], path.c_str(), path.size() + 1);
-      g_temp_state[i].store(2);
+    if (state[i].compare_exchange_strong(expect, 1)) {
+      std::memcpy(paths[i], path.c_str(), path.size() + 1);
+      state[i].store(2);
       return i;
     }
   }
-  return -1;  // more than 64 writers at once: that file is not cleaned up on a signal
+  return -1;
 }
+
+int RegisterTemp(const std::string& path) { return Claim(g_temp_path, g_temp_state, path); }
 
 void UnregisterTemp(int slot) {
   if (slot >= 0) g_temp_state[slot].store(0);
@@ -154,18 +158,7 @@ std::string Echo(const std::string& text) { return Cut(text); }
 int RegisterTempFile(const std::string& path) { return RegisterTemp(path); }
 void UnregisterTempFile(int slot) { UnregisterTemp(slot); }
 
-int RegisterTempDir(const std::string& path) {
-  if (path.size() >= kTempPathMax) return -1;
-  for (int i = 0; i < kTempSlots; ++i) {
-    int expect = 0;
-    if (g_dir_state[i].compare_exchange_strong(expect, 1)) {
-      std::memcpy(g_dir_path[i], path.c_str(), path.size() + 1);
-      g_dir_state[i].store(2);
-      return i;
-    }
-  }
-  return -1;
-}
+int RegisterTempDir(const std::string& path) { return Claim(g_dir_path, g_dir_state, path); }
 
 void UnregisterTempDir(int slot) {
   if (slot >= 0) g_dir_state[slot].store(0);

@@ -127,13 +127,8 @@ LogArrays HeldOut(const std::vector<double>& prefix, const std::vector<double>& 
   return a;
 }
 
-}  // namespace held_out
-
-// `calibrate` (and the Python module, which calls the same CalibrateLogs) hands out exactly what
-// the one entry point of the selection policy (fitting/model_choice.h) chooses on the same
-// sweep and held-out log, for the plain model with its veto and for the position model.
-TEST(Commands, CalibrateHandsOutWhatTheOneEntryPointChooses) {
-  using namespace held_out;
+// The calibration sweep of the truth, with its noise.
+LogArrays Sweep() {
   const std::vector<double> xs = sim::CalibrationSweep(400, 700, 400, 0.2);
   LogArrays sweep;
   sweep.name = "sweep";
@@ -143,6 +138,17 @@ TEST(Commands, CalibrateHandsOutWhatTheOneEntryPointChooses) {
     sweep.y.push_back(ys[k]);
   }
   sweep.where = [](size_t k) { return "sweep: sample " + std::to_string(k); };
+  return sweep;
+}
+
+}  // namespace held_out
+
+// `calibrate` (and the Python module, which calls the same CalibrateLogs) hands out exactly what
+// the one entry point of the selection policy (fitting/model_choice.h) chooses on the same
+// sweep and held-out log, for the plain model with its veto and for the position model.
+TEST(Commands, CalibrateHandsOutWhatTheOneEntryPointChooses) {
+  using namespace held_out;
+  const LogArrays sweep = Sweep();
   const LogArrays hold = HeldOut({}, sim::ValidationRun(1000, 2440, 0.2, 20, 40, 3), "hold.csv");
   for (const std::string model : {"plain", "position"}) {
     SCOPED_TRACE(model);
@@ -168,15 +174,7 @@ TEST(Commands, CalibrateHandsOutWhatTheOneEntryPointChooses) {
 
 TEST(Commands, HeldOutLogsThatStartMagnetizedAreRatedFromAWarmState) {
   using namespace held_out;
-  const std::vector<double> xs = sim::CalibrationSweep(400, 700, 400, 0.2);
-  LogArrays sweep;
-  sweep.name = "sweep";
-  const std::vector<double> ys = Noisy(testing::Forward(Truth(), xs), 7);
-  for (size_t k = 0; k < xs.size(); ++k) {
-    sweep.x.push_back(cmp::WrapPositive(xs[k], 360.0));
-    sweep.y.push_back(ys[k]);
-  }
-  sweep.where = [](size_t k) { return "sweep: sample " + std::to_string(k); };
+  const LogArrays sweep = Sweep();
   const std::vector<double> log = sim::ValidationRun(1000, 2440, 0.2, 20, 40, 3);
   const double x0 = log.front();
   std::vector<double> up, down, demag;
