@@ -267,6 +267,9 @@ std::map<size_t, sim::SweepPoint> ReadCheckpoints(const std::string& dir, const 
     std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     if (!in.good() && !in.eof()) throw xmr::IoError(f.string(), "cannot read the checkpoint");
     const std::string header = CheckpointHeader(hash);
+    // Empty, or its header cut short: a checkpoint that never held a point (its first write
+    // failed), nothing to resume from it.
+    if (header.rfind(text, 0) == 0) continue;
     if (text.rfind(header, 0) != 0)
       throw std::invalid_argument(
           f.string() +
@@ -456,34 +459,54 @@ int RunSweep(const SweepCommand& c, std::ostream& out) {
   std::string sent;  // this rank's points, as lines
   {
     std::FILE* f = nullptr;
-    if (!mine.empty()) {
-      const bool fresh = !fs::exists(ckpt);
-      f = std::fopen(ckpt.c_str(), "ab");
-      if (!f) throw xmr::IoError(ckpt, "cannot open the checkpoint for appending");
-      if (fresh) std::fputs(CheckpointHeader(hash).c_str(), f);
-      std::fflush(f);
+    bool fresh = false, appended = false;  // a point reached the checkpoint
+    // A sweep that fails before its first point reached a checkpoint it made leaves none (a
+    // full disk left a 0-byte one that neither a rerun nor --resume accepted); the output
+    // folder, then empty, goes too (OutputFolder).
+    auto drop_fresh = [&] {
+      if (f) std::fclose(f);
+      f = nullptr;
+      if (fresh && !appended) {
+        std::error_code ec;
+        fs::remove(ckpt, ec);
+      }
+    };
+    try {
+      if (!mine.empty()) {
+        fresh = !fs::exists(ckpt);
+        f = std::fopen(ckpt.c_str(), "ab");
+        if (!f) throw xmr::IoError(ckpt, "cannot open the checkpoint for appending");
+        if (fresh && (std::fputs(CheckpointHeader(hash).c_str(), f) < 0 || std::fflush(f) != 0))
+          throw xmr::IoError(ckpt, "cannot write the checkpoint (disk full?)");
+      }
+      const auto progress = world.rank() == 0 ? TerminalProgress("sweep", c.progress)
+                                              : std::function<void(size_t, size_t)>();
+      size_t finished = 0;
+      std::string write_error;
+      sim::RunSweepPoints(
+          base, axes, mine, c.threads,
+          [&](size_t i, const sim::SweepPoint& p) {
+            const std::string line = PointLine(i, p);
+            sent += line;
+            // Appended and flushed as each point finishes: a killed sweep loses at
+            // most the points in flight.
+            if (std::fputs(line.c_str(), f) < 0 || std::fflush(f) != 0)
+              write_error = "cannot append to the checkpoint (disk full?)";
+            else
+              appended = true;
+            ++finished;
+            if (progress) progress(finished, mine.size());
+          },
+          limits);
+      EndProgress(progress);
+      if (f && std::fclose(f) != 0 && write_error.empty())
+        write_error = "cannot close the checkpoint";
+      f = nullptr;
+      if (!write_error.empty()) throw xmr::IoError(ckpt, write_error);
+    } catch (...) {
+      drop_fresh();
+      throw;
     }
-    const auto progress = world.rank() == 0 ? TerminalProgress("sweep", c.progress)
-                                            : std::function<void(size_t, size_t)>();
-    size_t finished = 0;
-    std::string write_error;
-    sim::RunSweepPoints(
-        base, axes, mine, c.threads,
-        [&](size_t i, const sim::SweepPoint& p) {
-          const std::string line = PointLine(i, p);
-          sent += line;
-          // Appended and flushed as each point finishes: a killed sweep loses at
-          // most the points in flight.
-          if (std::fputs(line.c_str(), f) < 0 || std::fflush(f) != 0)
-            write_error = "cannot append to the checkpoint (disk full?)";
-          ++finished;
-          if (progress) progress(finished, mine.size());
-        },
-        limits);
-    EndProgress(progress);
-    if (f && std::fclose(f) != 0 && write_error.empty())
-      write_error = "cannot close the checkpoint";
-    if (!write_error.empty()) throw xmr::IoError(ckpt, write_error);
   }
   const size_t resumed = done.size();
   const std::vector<std::string> gathered = world.Gather(sent);

@@ -355,6 +355,30 @@ TEST_F(Hostile, ASignalEndsThePlotChildAndRemovesWhatTheCommandCreated) {
   }
 }
 
+// A sweep whose first checkpoint write fails (a full disk; a file-size limit of 0 here) leaves
+// neither a checkpoint nor the folder it made: a plain rerun then goes ahead. A 0-byte
+// checkpoint that an earlier version left is resumed as holding no point.
+TEST_F(Hostile, ASweepThatCannotWriteItsCheckpointLeavesNothing) {
+  const std::string sweep = std::string(XMRSIM_BINARY) + " sweep " + XMR_SOURCE_DIR +
+                            "/scenarios/amr_default.yaml --set scale.distance_mm=1.0:1.2:2 -q -o ";
+  // The limit on xmrsim alone: its error goes through a pipe to a writer outside the limit.
+  std::ofstream(P("full.sh")) << "trap '' XFSZ\n( ulimit -f 0; exec " << sweep << P("sw")
+                              << " ) 2>&1 >/dev/null | cat > " << P("e.txt")
+                              << "\nexit ${PIPESTATUS[0]}\n";
+  const int status = std::system(("bash " + P("full.sh")).c_str());
+  ASSERT_TRUE(WIFEXITED(status)) << status;
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  const std::string err = Slurp(dir_ / "e.txt");
+  EXPECT_NE(err.find("checkpoint"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(P("sw"))) << "the folder the failed sweep made is left";
+  EXPECT_EQ(std::system((sweep + P("sw") + " >/dev/null 2>&1").c_str()), 0);
+  EXPECT_TRUE(fs::exists(P("sw") + "/sweep.csv"));
+  fs::create_directories(P("old"));
+  std::ofstream(P("old") + "/sweep_checkpoint_0.csv");  // 0 bytes
+  EXPECT_EQ(std::system((sweep + P("old") + " --resume >/dev/null 2>&1").c_str()), 0);
+  EXPECT_TRUE(fs::exists(P("old") + "/sweep.csv"));
+}
+
 // Class 9: messages that name the file and line, key or option.
 TEST_F(Hostile, MessagesNameWhatIsWrong) {
   // Excel's byte-order mark is dropped; duplicate columns are refused.
