@@ -468,7 +468,7 @@ const std::vector<Key>& Keys() {
     k.push_back(IntOrAuto(
         "compensator.modulation_order", [](S& s) -> int& { return s.modulation_order; }, 1, 16));
     k.push_back(Int(
-        "compensator.filter", [](S& s) -> int& { return s.filter_window; }, 0, 100001));
+        "compensator.filter", [](S& s) -> int& { return s.filter_window; }, 0, 100000));
     k.push_back(Bool("compensator.refine", [](S& s) -> bool& { return s.refine; }));
     k.push_back(Int(
         "compensator.max_domains", [](S& s) -> int& { return s.max_domains; }, 1, 64));

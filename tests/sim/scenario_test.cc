@@ -44,6 +44,14 @@ TEST(Scenario, SuggestionsSearchEverySection) {
   EXPECT_EQ(Error("scale:\n  nope: 1\n"), "s.yaml:2: unknown key 'scale.nope'");
 }
 
+// The schema holds the calibration's own limits: compensator.filter 100001 is refused as the
+// key it is (status 2), not later as a failed calibration (status 1).
+TEST(Scenario, TheSchemaHoldsTheCalibrationsLimits) {
+  EXPECT_EQ(Error("compensator:\n  filter: 100001\n"),
+            "s.yaml:2: key 'compensator.filter' = 100001; expected a whole number from 0 to "
+            "100000");
+}
+
 TEST(Scenario, BadInputNamesFileLineAndKey) {
   EXPECT_EQ(Error("scale:\n  distance_m: 0.5\n"),
             "s.yaml:2: unknown key 'scale.distance_m' (did you mean 'scale.distance_mm'?)");
