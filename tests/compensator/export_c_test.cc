@@ -101,7 +101,8 @@ TEST(ExportC, EveryNumberIsCheckedInItsTargetTypeAfterRounding) {
   LaggingDomainParams w = testing::TypicalTruth();
   w.w = {0.9999999999, 0.0, 0.0, 0.0};
   e = Refusal([&] { ExportCHeader(w, q32); });
-  EXPECT_NE(e.find("does not fit Q31 after rounding (w 2^31 = 2147483648)"), std::string::npos) << e;
+  EXPECT_NE(e.find("does not fit Q31 after rounding (w 2^31 = 2147483648)"), std::string::npos)
+      << e;
   w.w[0] = 1.0 - std::ldexp(1.0, -31);  // the largest Q31 weight: written
   EXPECT_NE(ExportCHeader(w, q32).find("_w_q31[4] = {2147483647, "), std::string::npos);
 
@@ -117,7 +118,8 @@ TEST(ExportC, EveryNumberIsCheckedInItsTargetTypeAfterRounding) {
   s.sets[1].w = {0.9999999999, 0.0, 0.0, 0.0};
   e = Refusal([&] { ExportCScheduleHeader(s, q32); });
   EXPECT_NE(e.find("set 1"), std::string::npos) << e;
-  EXPECT_NE(e.find("does not fit Q31 after rounding (w 2^31 = 2147483648)"), std::string::npos) << e;
+  EXPECT_NE(e.find("does not fit Q31 after rounding (w 2^31 = 2147483648)"), std::string::npos)
+      << e;
 }
 
 // A name whose generated identifiers meet the core's (its include guard first of all) is
