@@ -1,4 +1,4 @@
-# amr_default's scale and bridges with realistic AMR elements (issue 15): permalloy strips
+# amr_default's scale and bridges with realistic AMR elements: permalloy strips
 # 20 um wide, 30 nm thick and 100 um long with semicircular ends, whose hysteresis comes from
 # the strips' own geometry instead of a free "hard fraction": the cells near an edge see a strong
 # local demagnetizing field, easy along the edge's tangent (the edge-domain quadrature,

@@ -9,7 +9,7 @@ scale:
   thickness_mm: 0.5
   distance_mm: 0.45
 film:
-  # The free layer of the junctions (issue 15): a disc 10 um across of 5 nm NiFe/CoFeB. An
+  # The free layer of the junctions: a disc 10 um across of 5 nm NiFe/CoFeB. An
   # angle sensor's free layer is round, so that it has no shape anisotropy of its own to pull
   # it off the field's direction. Its hysteresis is the rim's: the cells near the edge see a
   # strong local demagnetizing field, easy along the rim's tangent, which turns through every
