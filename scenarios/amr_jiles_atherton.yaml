@@ -13,6 +13,12 @@ scale:
   distance_mm: 1.3
 film:
   model: jiles_atherton
+  # A 1 mm x 2 mm element: the JA loop is the material's, without a strip's shape anisotropy.
+  width_um: 1000
+  length_um: 2000
+  ensemble: grains
+  ends: ignored
+  easy_axis_frame: strip
   jiles_atherton:
     ms_kA_per_m: 1600
     a_A_per_m: 1100

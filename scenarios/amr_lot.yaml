@@ -3,36 +3,35 @@
 #
 #   xmrsim sweep scenarios/amr_lot.yaml -j 2 -o lot --count 200 --seed 2018 \
 #     --sample 'scale.distance_mm=normal(1.3,0.15)' \
-#     --sample 'film.hard_fraction=lognormal(0.1,0.3)' \
-#     --sample 'film.hard_hk_median_mT=lognormal(20,0.15)' \
+#     --sample 'film.width_um=normal(20,0.3)' \
+#     --sample 'film.thickness_nm=normal(30,1)' \
+#     --sample 'film.hk_median_mT=lognormal(0.5,0.1)' \
+#     --sample 'film.hk_sigma=uniform(0.2,0.4)' \
+#     --sample 'film.easy_axis_mean_deg=normal(0,1)' \
 #     --sample 'scale.pitch_sigma_um=uniform(0,2)' \
 #     --sample 'electronics.offset_a_mV=normal(0,3)' \
 #     --sample 'electronics.offset_b_mV=normal(0,3)' \
 #     --sample 'electronics.gain_mismatch=normal(0,0.01)' \
 #     --sample 'electronics.phase_error_deg=normal(0,0.5)'
 #
-# The tolerances and why:
+# The tolerances are on physical quantities of the strips, the scale and the electronics; each is
+# an engineering assumption of a typical process, stated so that it can be replaced by a
+# measured one:
 #   scale.distance_mm            +-0.15 mm (1 sd): mounting of the read head over the scale
-#   film.hard_fraction           x/÷ 1.35 (lognormal): the film's share of hard (edge, pinning)
-#                                regions varies from wafer to wafer
-#   film.hard_hk_median_mT       x/÷ 1.16: their anisotropy with deposition conditions
+#   film.width_um                +-0.3 um (1 sd): the strips' line width after lithography and
+#                                etch (a 20 um line); the edges' demagnetizing field scales
+#                                with thickness / width
+#   film.thickness_nm            +-1 nm (1 sd, about 3%): sputter thickness uniformity across a
+#                                wafer
+#   film.hk_median_mT            x/÷ 1.1 (lognormal): the induced anisotropy of permalloy
+#                                (about 0.4-0.5 mT for sputtered Ni80Fe20) varies with the
+#                                deposition and anneal
+#   film.hk_sigma                0.2-0.4: the dispersion of H_K within the film
+#   film.easy_axis_mean_deg      +-1 deg (1 sd): the induced axis against the chip, set by the
+#                                field during deposition and anneal
 #   scale.pitch_sigma_um         0-2 um: the scale's pole pitch errors from magnetization
 #   electronics.offset_*_mV      3 mV: bridge offsets after the amplifier (gain 20)
 #   electronics.gain_mismatch    1%, phase_error_deg 0.5 deg: sine/cosine channel mismatch
 #                                (the ellipse correction removes most of it)
+# No free "hard fraction": the hysteresis follows from the strips' geometry (docs/film.md).
 name: amr_lot
-sensor: amr
-scale:
-  pole_length_mm: 2.0
-  thickness_mm: 1.0
-  remanence_T: 0.25
-  distance_mm: 1.3
-film:
-  grains: 16
-  hk_median_mT: 0.5
-  hard_fraction: 0.1
-  hard_grains: 1024
-  hard_hk_median_mT: 20
-  hard_hk_sigma: 0.7
-compensator:
-  domains: auto  # N chosen by the calibration sweep's fit residual, 1 to 16

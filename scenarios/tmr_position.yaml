@@ -17,6 +17,9 @@ film:
   ensemble: edge_quadrature
   hard_fraction: 0
   ends: rounded
+  # A disc has no strip directions: the induced axis in each cell's own frame, 3 strata.
+  easy_axis_frame: strip
+  axis_nodes: 3
   # 96 distance nodes, 32 tangents of the rim and one H_K stratum. With wall motion the rim's
   # reversals come at the tangents' angles, smoothed by the tangents' stagger from one distance
   # node to the next: doubling the distance nodes or the tangents moves HME by at most 2.6% and

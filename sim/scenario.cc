@@ -645,9 +645,12 @@ sensor::BridgeOptions Scenario::resolved_bridge() const {
 
 Scenario DefaultScenario() {
   // amr_default: a permalloy AMR strip bridge over a 2 mm pole scale (Br 0.25 T) at 1.3 mm.
-  // The film's bulk is soft (median H_K 0.5 mT) and follows the field; a hard fraction of 10%
-  // (edges, pinning sites; median H_K 20 mT, isotropic axes) is not saturated by the scale's
-  // field: the source of the hysteresis, which grows as the field weakens with distance.
+  // The elements are strips 20 um wide, 30 nm thick and 100 um long with semicircular ends,
+  // whose hysteresis comes from their own geometry: the cells near an edge see a strong local
+  // demagnetizing field, easy along the edge's tangent (the edge-domain quadrature,
+  // docs/film.md), and no free parameter sets how much of the film is hard. The induced axis
+  // is the chip's: set by one field across the wafer, each of the four strip directions meets
+  // it at its own angle.
   Scenario s;
   s.name = "amr_default";
   s.head.distance_m = 1.3 * 1e-3;  // as the key distance_mm: 1.3 converts it, to the bit
@@ -655,17 +658,19 @@ Scenario DefaultScenario() {
   s.film.hk_median_A_per_m = 0.5 * kMilliTesla;
   s.film.hk_sigma = 0.3;
   s.film.easy_axis_sigma_deg = 5;
-  // Wide elements: a narrow strip's shape anisotropy (Ms t / w) makes the hysteresis width
-  // vary over the period, which the Lagging-domain model cannot follow (try film.width_um: 50).
-  s.film.width_m = 1000e-6;
-  s.film.length_m = 2000e-6;
-  s.film.hard_fraction = 0.1;
-  s.film.hard_grains = 1024;
-  // Spent on the hysteretic window of the fields met (issue 15): at the same cost, doubling
-  // them moves HME by 2.7% at 1.3 mm (4.7% over the whole lognormal's strata).
-  s.film.hard_window = true;
-  s.film.hard_hk_median_A_per_m = 20 * kMilliTesla;
-  s.film.hard_hk_sigma = 0.7;
+  s.film.ensemble = sensor::Ensemble::kEdgeQuadrature;
+  s.film.ends = sensor::StripEnds::kRounded;
+  s.film.width_m = 20 * 1e-6;  // as the keys width_um, length_um, thickness_nm convert them
+  s.film.length_m = 100 * 1e-6;
+  s.film.thickness_m = 30 * 1e-9;
+  s.easy_axis_frame = EasyAxisFrame::kChip;
+  // The quadrature: 96 edge nodes x (2 H_K x 2 axis strata) on the sides, 96 x 16 tangents on
+  // the shared ends (doubling any count moves HME by about 3% at most over the working range;
+  // docs/film.md).
+  s.film.edge_nodes = 96;
+  s.film.hk_nodes = 2;
+  s.film.axis_nodes = 2;
+  s.film.end_nodes = 16;
   s.electronics.noise_density_V_per_sqrtHz = 20e-9;
   s.calibration = {6.0, 2.0, 0, 0, MotionProfile::kRandom, 3, "", {}};
   s.validation = {6.0, 2.0, 24, 200.0, MotionProfile::kRandom, 3, "", {}};

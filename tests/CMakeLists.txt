@@ -67,6 +67,11 @@ foreach(reader csv scenario params hdf5)
 endforeach()
 
 # docs/using_data.md: its Python (and, where installed, Octave) recipe runs on a fresh dataset.
+# The README's scenario table gives the golden results the Golden tests check.
+add_test(NAME Docs.ReadmeScenarioTableIsTheGoldens
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/scenario_table.py ${PROJECT_SOURCE_DIR}
+                 --check)
+set_tests_properties(Docs.ReadmeScenarioTableIsTheGoldens PROPERTIES TIMEOUT ${XMR_TEST_TIMEOUT})
 add_test(NAME Docs.UsingDataRecipes
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/docs/run_recipes.sh $<TARGET_FILE:xmrsim>
                  ${PROJECT_SOURCE_DIR}/docs/using_data.md)
@@ -84,7 +89,7 @@ set_tests_properties(Tools.StripCrossSectionClosedForms PROPERTIES SKIP_RETURN_C
 # The sensing-distance studies: from 0.2 mm past the working range's end, HME before never falls
 # by more than 3% from one point to the next and every point beyond is field_too_weak. The
 # grounded AMR film on a 0.1 mm grid; TMR on a coarser one (0.1 mm).
-foreach(study amr_edge_strip=0.2:3.2:31 tmr_default=0.2:1.0:9)
+foreach(study amr_default=0.2:3.2:31 tmr_default=0.2:1.0:9)
   string(REPLACE "=" ";" parts ${study})
   list(GET parts 0 scen)
   list(GET parts 1 grid)

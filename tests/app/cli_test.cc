@@ -16,6 +16,8 @@
 #include "io/files.h"
 #include "tests/app/cli_fixture.h"
 #include "tests/support/example_log.h"
+#include "tests/support/hard_fraction_film.h"
+#include "tests/support/paper_tables.h"
 
 namespace xmr::app {
 using namespace xmr::io;
@@ -206,7 +208,9 @@ TEST_F(Cli, NotCompensableWritesTheIdentityAndExitsThree) {
 TEST_F(Cli, HoldoutVetoesAModelThatMakesItWorse) {
   std::ofstream(dir_ / "w50.yaml") << "name: w50\nfilm:\n  ensemble: edge_quadrature\n"
                                       "  hard_fraction: 0\n  width_um: 50\n  thickness_nm: 20\n"
-                                      "  length_um: 100\nscale:\n  distance_mm: 0.2\n"
+                                      "  length_um: 100\n  ends: ignored\n  hk_nodes: 3\n"
+                                      "  axis_nodes: 3\n  easy_axis_frame: strip\n"
+                                      "scale:\n  distance_mm: 0.2\n"
                                       "compensator:\n  domains: 4\n";
   auto r = Run("simulate " + P("w50.yaml") + " -q -j 2 -o " + P("w50.h5"));
   ASSERT_EQ(r.code, 0) << r.err;
@@ -328,7 +332,10 @@ TEST_F(Cli, SuitabilityAndRun) {
   EXPECT_NE(r.out.find("gain = "), std::string::npos);
   EXPECT_NE(r.out.find("model-family limit: "), std::string::npos) << r.out;
   const auto j = nlohmann::json::parse(Slurp(dir_ / "job" / "report.json"));
-  EXPECT_GT(j["gain"].get<double>(), 0.8);
+  // The built-in default gains at least what the paper's AMR samples gain at its hysteresis,
+  // less one standard deviation of their scatter (Table A1: 0.53 +- 0.10 at 0.1 deg).
+  const auto paper = testing::PaperGainVersusHme(XMR_SOURCE_DIR, "amr");
+  EXPECT_GT(j["gain"].get<double>(), paper.At(j["hme_before"].get<double>()) - paper.sd);
   // The family fitted on the rated samples: a least-squares fit, so near the gain, not above it
   // by construction; on the built-in default the calibration comes within a point of it.
   EXPECT_NEAR(j["model_family_limit"]["gain"].get<double>(), j["gain"].get<double>(), 0.01);
@@ -473,7 +480,9 @@ class SimCli : public Cli {
   std::string Small(const std::string& extra = "") {
     const std::string p = P("small.yaml");
     std::ofstream(p)
-        << "name: small\nfilm:\n  grains: 8\n  hard_grains: 64\nmotion:\n  calibration:\n"
+        << "name: small\n"
+        << testing::HardFractionFilm({{"grains", "8"}, {"hard_grains", "64"}})
+        << "motion:\n  calibration:\n"
            "    span_periods: 2\n    step_deg: 4\n  validation:\n    span_periods: 2\n    "
            "step_deg: 4\n"
            "    moves: 6\n    min_move_deg: 120\n"

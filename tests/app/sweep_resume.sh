@@ -6,8 +6,9 @@ set -euo pipefail
 X=$1 SRC=$2 W=$3 MPIEXEC=${4:-}
 rm -rf "$W"
 mkdir -p "$W"
-ARGS=(sweep "$SRC/scenarios/amr_default.yaml" --set film.hard_grains=1024
-      --set scale.distance_mm=0.6:1.6:4 --sample film.hard_fraction='normal(0.1,0.02)' --count 3
+# amr_default's strips on a coarse quadrature (a fifth of the cells), their H_K sampled.
+ARGS=(sweep "$SRC/scenarios/amr_default.yaml" --set film.edge_nodes=32 --set film.end_nodes=8
+      --set scale.distance_mm=1.2:2.4:4 --sample film.hk_median_mT='lognormal(0.5,0.1)' --count 3
       -q --plot-format svg)
 fail() { echo "FAIL: $*" >&2; exit 1; }
 

@@ -16,15 +16,17 @@
 #include "sensor/decoder.h"
 #include "sensor/stoner_wohlfarth.h"
 #include "sim/pipeline.h"
+#include "tests/support/hard_fraction_film.h"
 
 namespace xmr::sim {
 namespace {
 
-// amr_default with fewer hard grains (300: partial SIMD lanes and grain blocks) and a shorter run.
+// amr_default's scale and motion on the hard-fraction film of grains, with fewer hard grains
+// (300: partial SIMD lanes and grain blocks) and a shorter run.
 Scenario Small(const std::string& extra = "") {
-  return io::ParseScenario(
-      "name: small\nfilm:\n  hard_grains: 300\nmotion:\n  validation:\n    moves: 6\n" + extra,
-      "small.yaml");
+  return io::ParseScenario("name: small\n" + testing::HardFractionFilm({{"hard_grains", "300"}}) +
+                               "motion:\n  validation:\n    moves: 6\n" + extra,
+                           "small.yaml");
 }
 
 void ExpectSameBits(const SegmentData& a, const SegmentData& b, const char* what) {
@@ -149,9 +151,11 @@ TEST(Encoder, FastSolverGivesTheReferenceSolversDataset) {
 
 TEST(Encoder, LlgStatesStreamAsWell) {
   const Scenario s = io::ParseScenario(
-      "film:\n  grains: 4\n  hard_grains: 8\n  damping: 0.5\n  solver: llg\nmotion:\n  "
-      "speed_mm_per_s: 100\n  calibration:\n    span_periods: 1\n    step_deg: 6\n  "
-      "validation:\n    span_periods: 1\n    step_deg: 6\n    moves: 2\n    min_move_deg: 30\n",
+      testing::HardFractionFilm(
+          {{"grains", "4"}, {"hard_grains", "8"}, {"damping", "0.5"}, {"solver", "llg"}}) +
+          "motion:\n  "
+          "speed_mm_per_s: 100\n  calibration:\n    span_periods: 1\n    step_deg: 6\n  "
+          "validation:\n    span_periods: 1\n    step_deg: 6\n    moves: 2\n    min_move_deg: 30\n",
       "llg.yaml");
   const Simulation sim = Simulate(s);
   const Simulation hand = StepByHand(s, false);
@@ -167,11 +171,11 @@ TEST(Encoder, LlgStatesStreamAsWell) {
 TEST(Encoder, PositionLayoutReadsTheScaleAQuarterPeriodApart) {
   for (const char* sensor : {"amr", "tmr"}) {
     auto run = [&](const char* layout) {
-      Scenario s =
-          io::ParseScenario(std::string("sensor: ") + sensor +
-                                "\nfilm:\n  hard_grains: 128\nbridge:\n  layout: " + layout + "\n" +
-                                (std::string(sensor) == "tmr" ? "electronics:\n  gain: 1\n" : ""),
-                            "layout.yaml");
+      Scenario s = io::ParseScenario(
+          std::string("sensor: ") + sensor + "\n" +
+              testing::HardFractionFilm({{"hard_grains", "128"}}) + "bridge:\n  layout: " + layout +
+              "\n" + (std::string(sensor) == "tmr" ? "electronics:\n  gain: 1\n" : ""),
+          "layout.yaml");
       return Simulate(s);
     };
     const Simulation a = run("orientation"), b = run("position");
@@ -231,7 +235,8 @@ struct Loop {
 Loop JilesAthertonLoop(const std::string& extra_ja_keys, double ms = 1.6e6) {
   const Scenario s = io::ParseScenario(
       "field_source: linear\nlinear:\n  amplitude_mT: 7.539822368615503\n"
-      "film:\n  model: jiles_atherton\n  jiles_atherton:\n    ms_kA_per_m: 1600\n"
+      "film:\n  ensemble: grains\n  ends: ignored\n  easy_axis_frame: strip\n  width_um: 1000\n"
+      "  length_um: 2000\n  model: jiles_atherton\n  jiles_atherton:\n    ms_kA_per_m: 1600\n"
       "    a_A_per_m: 1100\n    k_A_per_m: 400\n    c: 0.2\n    alpha: 0.0016\n" +
           extra_ja_keys +
           "motion:\n  calibration:\n    span_periods: 1\n    step_deg: 0.15\n  validation:\n"
@@ -322,7 +327,8 @@ TEST(Encoder, StepSourceRingsDownAtTheLarmorAndKittelFrequencies) {
   // A cube (N = 1/3 each: the demagnetizing field is along m) of one grain without anisotropy.
   const Scenario cube = io::ParseScenario(
       common(30) +
-          "film:\n  solver: llg\n  grains: 1\n  hard_fraction: 0\n  hk_median_mT: 0\n"
+          "film:\n  ensemble: grains\n  ends: ignored\n  solver: llg\n  grains: 1\n"
+          "  hard_fraction: 0\n  hk_median_mT: 0\n  easy_axis_frame: strip\n"
           "  length_um: 1\n  width_um: 1\n  thickness_nm: 1000\n",
       "cube.yaml");
   const double h = 10e-3 / 1.25663706212e-6, alpha = cube.film.damping;
@@ -331,7 +337,8 @@ TEST(Encoder, StepSourceRingsDownAtTheLarmorAndKittelFrequencies) {
   // A thin square film: Kittel's f = gamma/(2 pi) sqrt((H + (Ny - Nx) Ms)(H + (Nz - Nx) Ms)).
   const Scenario film = io::ParseScenario(
       common(2) +
-          "film:\n  solver: llg\n  grains: 1\n  hard_fraction: 0\n  hk_median_mT: 0\n"
+          "film:\n  ensemble: grains\n  ends: ignored\n  solver: llg\n  grains: 1\n"
+          "  hard_fraction: 0\n  hk_median_mT: 0\n  easy_axis_frame: strip\n"
           "  length_um: 1000\n  width_um: 1000\n  thickness_nm: 30\n  damping: 0.001\n",
       "film.yaml");
   const sensor::SwFilm f1(film.film);
@@ -359,7 +366,8 @@ const RunReport& EdgeRun(double d_mm, const std::string& ends, int edge_nodes, i
   if (auto it = cache.find(key); it != cache.end()) return it->second;
   Scenario s = io::ParseScenario(
       "film:\n  ensemble: edge_quadrature\n  hard_fraction: 0\n  width_um: 20\n"
-      "  thickness_nm: 30\n  length_um: 100\ncompensator:\n  domains: 4\n",
+      "  thickness_nm: 30\n  length_um: 100\n  easy_axis_frame: strip\n  hk_nodes: 3\n"
+      "  axis_nodes: 3\ncompensator:\n  domains: 4\n",
       "edge.yaml");
   s.film.edge_nodes = edge_nodes;
   s.film.end_nodes = end_nodes;
@@ -402,7 +410,7 @@ TEST(Encoder, ChipFrameEasyAxisShowsAsTheFirstHarmonicOfTheDecodedAngle) {
   auto first_harmonic = [](const char* frame) {
     Scenario s = io::ParseScenario(
         std::string("field_source: rotating\nrotating:\n  field_mT: 10\n"
-                    "film:\n  ensemble: edge_quadrature\n  hard_fraction: 0\n"
+                    "film:\n  ensemble: edge_quadrature\n  hard_fraction: 0\n  ends: ignored\n"
                     "  width_um: 1000\n  thickness_nm: 1\n  hk_nodes: 1\n  axis_nodes: 1\n"
                     "  easy_axis_sigma_deg: 0\n  easy_axis_frame: ") +
             frame + "\nelectronics:\n  noise_nV_per_sqrtHz: 0\n",
@@ -442,18 +450,19 @@ TEST(Encoder, ChipFrameEasyAxisShowsAsTheFirstHarmonicOfTheDecodedAngle) {
 // with its hard fraction) they change nothing, since no cell there is held along the strip.
 // Measured on amr_edge_strip: 0.459 against 0.070 deg at 1.0 mm (docs/film.md).
 TEST(Encoder, BarberPolesRevealTheStripsPinnedEdgeCells) {
-  auto hme = [](const char* film, bool barber) {
-    Scenario s = io::ParseScenario(
-        std::string("field_source: rotating\nrotating:\n  field_mT: 20\nfilm:\n") + film +
-            "bridge:\n  barber_poles: " + (barber ? "true" : "false") +
-            "\nelectronics:\n  noise_nV_per_sqrtHz: 0\n  adc_bits: 32\n",
-        "barber.yaml");
+  auto hme = [](const std::string& film, bool barber) {
+    Scenario s =
+        io::ParseScenario("field_source: rotating\nrotating:\n  field_mT: 20\nfilm:\n" + film +
+                              "bridge:\n  barber_poles: " + (barber ? "true" : "false") +
+                              "\nelectronics:\n  noise_nV_per_sqrtHz: 0\n  adc_bits: 32\n",
+                          "barber.yaml");
     return HmeBefore(Simulate(s)).hme;
   };
   const char* strip =
       "  ensemble: edge_quadrature\n  hard_fraction: 0\n  edge_nodes: 32\n  hk_nodes: 1\n"
-      "  axis_nodes: 1\n  width_um: 20\n  thickness_nm: 30\n  length_um: 100\n";
-  const char* grains = "  hard_grains: 256\n";
+      "  axis_nodes: 1\n  width_um: 20\n  thickness_nm: 30\n  length_um: 100\n  ends: ignored\n"
+      "  easy_axis_frame: strip\n";
+  const std::string grains = testing::HardFractionFilm({{"hard_grains", "256"}}).substr(6);
   const double strip_plain = hme(strip, false), strip_barber = hme(strip, true);
   const double grains_plain = hme(grains, false), grains_barber = hme(grains, true);
   std::printf(
@@ -506,7 +515,8 @@ TEST(Encoder, NeighbouringStripsOfAMeanderLowerTheShapeFieldAndDelayTheHysteresi
   for (double gap : {0.0, 2.0}) {
     Scenario s = io::ParseScenario(
         "film:\n  ensemble: edge_quadrature\n  hard_fraction: 0\n  ends: rounded\n"
-        "  width_um: 20\n  thickness_nm: 30\n  length_um: 100\n  array_gap_um: " +
+        "  width_um: 20\n  thickness_nm: 30\n  length_um: 100\n  easy_axis_frame: strip\n"
+        "  hk_nodes: 3\n  axis_nodes: 3\n  array_gap_um: " +
             std::to_string(gap) + "\nscale:\n  distance_mm: 2.4\ncompensator:\n  domains: 4\n",
         "meander.yaml");
     ASSERT_EQ(s.film.array_gap_m, gap * 1e-6);
@@ -531,7 +541,8 @@ TEST(Encoder, NeighbouringStripsOfAMeanderLowerTheShapeFieldAndDelayTheHysteresi
 TEST(Pipeline, HeldOutMotionVetoesAModelThatItsOwnSweepWouldPass) {
   Scenario s = io::ParseScenario(
       "film:\n  ensemble: edge_quadrature\n  hard_fraction: 0\n  width_um: 50\n"
-      "  thickness_nm: 20\n  length_um: 100\nscale:\n  distance_mm: 0.2\n"
+      "  thickness_nm: 20\n  length_um: 100\n  ends: ignored\n  easy_axis_frame: strip\n"
+      "  hk_nodes: 3\n  axis_nodes: 3\nscale:\n  distance_mm: 0.2\n"
       "compensator:\n  domains: 4\n",
       "edge_w50.yaml");
   SimulateOptions o;
@@ -624,8 +635,8 @@ TEST(Encoder, WallMotionCutsTheWindowCellsLagAndSweepsThePinnedRim) {
   };
   const std::string amr =
       "film:\n  ensemble: edge_quadrature\n  hard_fraction: 0\n  ends: rounded\n"
-      "  width_um: 20\n  thickness_nm: 30\n  length_um: 100\nscale:\n  distance_mm: 2.4\n"
-      "compensator:\n  domains: 4\n";
+      "  width_um: 20\n  thickness_nm: 30\n  length_um: 100\n  easy_axis_frame: strip\n"
+      "  hk_nodes: 3\n  axis_nodes: 3\nscale:\n  distance_mm: 2.4\ncompensator:\n  domains: 4\n";
   const RunReport sw = run(amr), walls = run(amr + "film:\n  wall_propagation_mT: 0.056\n");
   std::printf("[ measured ] AMR strips at 2.4 mm: HME %.4f deg without walls, %.4f with\n",
               sw.before.hme, walls.before.hme);
@@ -654,7 +665,8 @@ TEST(Encoder, WallMotionCutsTheWindowCellsLagAndSweepsThePinnedRim) {
   for (const char* other : {"film:\n  solver: llg\n", "film:\n  model: jiles_atherton\n",
                             "film:\n  coupling_mT: 0.1\n"}) {
     try {
-      io::ParseScenario(std::string("film:\n  wall_propagation_mT: 0.1\n") + other, "w.yaml");
+      io::ParseScenario(testing::HardFractionFilm({{"wall_propagation_mT", "0.1"}}) + other,
+                        "w.yaml");
       ADD_FAILURE() << other << " accepted";
     } catch (const std::invalid_argument& e) {
       EXPECT_NE(std::string(e.what()).find("wall_propagation_mT"), std::string::npos) << e.what();
@@ -676,7 +688,8 @@ TEST(Encoder, ChipFrameStripsShareTheirEndCells) {
   const Scenario s = io::ParseScenario(
       "film:\n  ensemble: edge_quadrature\n  hard_fraction: 0\n  ends: rounded\n"
       "  width_um: 20\n  thickness_nm: 30\n  length_um: 100\n  edge_nodes: 24\n"
-      "  end_nodes: 8\n  easy_axis_frame: chip\nscale:\n  distance_mm: 2.4\n",
+      "  end_nodes: 8\n  easy_axis_frame: chip\n  hk_nodes: 3\n  axis_nodes: 3\n"
+      "scale:\n  distance_mm: 2.4\n",
       "shared.yaml");
   const EncoderModel shared(s), own(s, false);
   ASSERT_TRUE(shared.shares_end_cells());

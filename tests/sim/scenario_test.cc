@@ -17,6 +17,7 @@
 #include "sim/motion.h"
 #include "sim/pipeline.h"
 #include "tests/support/amr_sensor.h"
+#include "tests/support/hard_fraction_film.h"
 
 namespace xmr::sim {
 using namespace xmr::io;
@@ -119,10 +120,12 @@ std::string Slurp(const std::string& p) {
 }
 
 TEST(Simulation, SameScenarioAndSeedGiveABitIdenticalFile) {
-  const Scenario s = ParseScenario(
-      "film:\n  grains: 8\nmotion:\n  calibration:\n    span_periods: 1\n    step_deg: 6\n"
-      "  validation:\n    span_periods: 1\n    step_deg: 6\n    moves: 3\n    min_move_deg: 30\n",
-      "small.yaml");
+  const Scenario s =
+      ParseScenario(testing::HardFractionFilm({{"grains", "8"}}) +
+                        "motion:\n  calibration:\n    span_periods: 1\n    step_deg: 6\n"
+                        "  validation:\n    span_periods: 1\n    step_deg: 6\n    moves: 3\n    "
+                        "min_move_deg: 30\n",
+                    "small.yaml");
   const auto dir =
       std::filesystem::temp_directory_path() / ("xmr_h5_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
@@ -196,8 +199,9 @@ namespace {
 
 // One period of sweep that covers the whole period (turn at 0): the film and field checks below
 // need every field angle, and the linear source its whole amplitude range.
-const char* kSmall =
-    "film:\n  grains: 4\n  hard_grains: 16\n  damping: 0.5\nmotion:\n  speed_mm_per_s: 100\n  "
+const std::string kSmall =
+    testing::HardFractionFilm({{"grains", "4"}, {"hard_grains", "16"}, {"damping", "0.5"}}) +
+    "motion:\n  speed_mm_per_s: 100\n  "
     "calibration:\n    span_periods: 1\n    turn_deg: 0\n"
     "    step_deg: 6\n  validation:\n    span_periods: 1\n    step_deg: 6\n    moves: 2\n    "
     "min_move_deg: 30\n";
@@ -279,8 +283,14 @@ TEST(Scenario, ShippedAmrDefaultIsTheTypicalAmrSensor) {
   const auto sensor = testing::TypicalAmrSensor();
   EXPECT_EQ(file.scale.pole_length_m, sensor.scale.pole_length_m);
   EXPECT_EQ(file.head.distance_m, sensor.head.distance_m);
-  EXPECT_EQ(file.film.hard_grains, sensor.film.hard_grains);
+  EXPECT_EQ(file.film.ensemble, sensor.film.ensemble);
+  EXPECT_EQ(file.film.width_m, sensor.film.width_m);
   EXPECT_EQ(sensor.scale.pole_length_m, 2e-3);
+  // The grounded film: 20 um x 30 nm x 100 um strips with rounded ends, no hard fraction.
+  EXPECT_EQ(sensor.film.ensemble, sensor::Ensemble::kEdgeQuadrature);
+  EXPECT_EQ(sensor.film.ends, sensor::StripEnds::kRounded);
+  EXPECT_EQ(sensor.film.hard_fraction, 0.0);
+  EXPECT_EQ(io::ScenarioToYaml(DefaultScenario()).find("hard_fraction: 0.1"), std::string::npos);
 }
 
 }  // namespace

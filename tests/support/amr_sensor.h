@@ -14,7 +14,7 @@ namespace xmr::testing {
 struct AmrSensor {
   scale::MultipoleScaleOptions scale;  // 2 mm poles, Br 0.25 T
   scale::ReadHeadOptions head;         // at 1.3 mm
-  sensor::FilmOptions film;            // permalloy strip with its hard fraction
+  sensor::FilmOptions film;            // permalloy strips, the edge-domain quadrature
   sensor::BridgeOptions bridge;        // two AMR Wheatstone bridges
 };
 
