@@ -88,8 +88,8 @@ set_tests_properties(Tools.StripCrossSectionClosedForms PROPERTIES SKIP_RETURN_C
 
 # The sensing-distance studies: from 0.2 mm past the working range's end, HME before never falls
 # by more than 3% from one point to the next and every point beyond is field_too_weak. The
-# grounded AMR film on a 0.1 mm grid; TMR on a coarser one (0.1 mm).
-foreach(study amr_default=0.2:3.2:31 tmr_default=0.2:1.0:9)
+# grounded AMR film on a 0.1 mm grid, TMR on a 0.05 mm one; sweep's summary line names the end.
+foreach(study amr_default=0.2:3.2:31 tmr_default=0.2:1.0:17)
   string(REPLACE "=" ";" parts ${study})
   list(GET parts 0 scen)
   list(GET parts 1 grid)

@@ -3,7 +3,8 @@
 scenario with compensator.schedule (its sweep.csv has gain_nominal and gain_scheduled): the
 model calibrated at each point's own distance (in situ), the nominal model (calibrated once at
 compensator.schedule.nominal_mm), and the schedule; the type calibration's distances marked.
-HME before compensation on a second axis.
+HME before compensation on a second axis. Prints the same numbers as a Markdown table (the one
+docs/compensator.md shows).
 
 usage: plot_schedule.py SWEEP.csv SWEEP_SCENARIO.yaml OUT_DIR [FORMAT]   (png, svg or pdf)
 """
@@ -76,6 +77,16 @@ def main(csv_path, yaml_path, out_dir, fmt="png"):
     a.set_title(f"type calibration at {sets} distances (dotted), {lo:g}-{hi:g} mm", fontsize=10)
     fig.tight_layout(rect=(0, 0.1, 1, 1))
     fig.savefig(f"{out_dir}/schedule_gain.{fmt}", dpi=120)
+    set_at = [lo + (hi - lo) * i / (sets - 1) for i in range(sets)] if sets > 1 else []
+    print(f"| distance [mm] | HME before [deg] | calibrated there | nominal ({nominal:g} mm) "
+          "| scheduled |")
+    print("|---|---|---|---|---|")
+    for xi, r in zip(x, rows):
+        where = " (set)" if any(abs(xi - d) < 1e-9 for d in set_at) else (
+            " (outside)" if not lo - 1e-9 <= xi <= hi + 1e-9 else "")
+        print(f"| {xi:g}{where} | {float(r['hme_before']):.3g} | "
+              + " | ".join(f"{100 * float(r[c]):.1f}%" for c in ("gain", "gain_nominal",
+                                                                 "gain_scheduled")) + " |")
 
 
 if __name__ == "__main__":

@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """A sensing-distance sweep from 0.2 mm past the working range's end: HME before never falls by
 more than 3% from one point to the next inside the range, the range ends once (every point
-beyond is field_too_weak, never an error or a rated point), and the grid reaches beyond it.
+beyond is field_too_weak, never an error or a rated point), the grid reaches beyond it, and
+sweep's working-range summary line names the last point inside and the first flagged.
 
 usage: distance_sweep_check.py XMRSIM SCENARIO.yaml START:STOP:COUNT
 """
@@ -14,8 +15,9 @@ import tempfile
 xmrsim, scenario, grid = sys.argv[1:4]
 with tempfile.TemporaryDirectory() as d:
     out = os.path.join(d, "sweep")
-    subprocess.run([xmrsim, "sweep", scenario, "--set", f"scale.distance_mm={grid}", "-j", "2",
-                    "-q", "-o", out], check=True, stdout=subprocess.DEVNULL)
+    printed = subprocess.run([xmrsim, "sweep", scenario, "--set", f"scale.distance_mm={grid}",
+                              "-j", "2", "-q", "-o", out], check=True, capture_output=True,
+                             text=True)
     rows = sorted(csv.DictReader(open(os.path.join(out, "sweep.csv"))),
                   key=lambda r: float(r["scale.distance_mm"]))
 failures = []
@@ -30,6 +32,14 @@ if not beyond:
 if inside and beyond and float(beyond[0]["scale.distance_mm"]) < float(inside[-1]["scale.distance_mm"]):
     failures.append(f"flagged at {beyond[0]['scale.distance_mm']} mm but rated again at "
                     f"{inside[-1]['scale.distance_mm']} mm: the range does not end once")
+summary = [l for l in (printed.stdout + printed.stderr).splitlines()
+           if l.startswith("working range along scale.distance_mm:")]
+if inside and beyond:
+    want = (f"inside up to {inside[-1]['scale.distance_mm']} ", 
+            f"flagged from {beyond[0]['scale.distance_mm']} ")
+    if len(summary) != 1 or not all(w in summary[0] for w in want):
+        failures.append(f"the summary line {summary!r} does not name {want[0].strip()!r} and "
+                        f"{want[1].strip()!r}")
 worst = (0.0, None)
 for a, b in zip(inside, inside[1:]):
     fall = 1.0 - float(b["hme_before"]) / float(a["hme_before"])

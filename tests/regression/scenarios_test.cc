@@ -150,7 +150,7 @@ TEST(Physics, TmrWithThePositionModelGainsAtLeastSeventyFivePercent) {
 // The paper's suitability test (the spread of the up-down difference over the period) tells
 // where the constant-width Lagging-domain model falls short and the position model pays. On the
 // AMR strips the four strip directions meet the chip's induced axis at their own angles, so the
-// hysteresis width varies over the period (measured spread 28%); the TMR disc's rim reverses
+// hysteresis width varies over the period (measured spread 18.6%); the TMR disc's rim reverses
 // at asin(H_p / H) past its hard axis, the same at every angle (6.7%). The position model then
 // adds more to the AMR sensor's gain (measured 69.6 -> 83.2%) than to the TMR's (84.0 -> 88.7%).
 // Unlike the paper's samples (AMR gaining more than TMR), the plain model gains less on these

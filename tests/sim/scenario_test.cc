@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <thread>
 
@@ -291,6 +292,65 @@ TEST(Scenario, ShippedAmrDefaultIsTheTypicalAmrSensor) {
   EXPECT_EQ(sensor.film.ends, sensor::StripEnds::kRounded);
   EXPECT_EQ(sensor.film.hard_fraction, 0.0);
   EXPECT_EQ(io::ScenarioToYaml(DefaultScenario()).find("hard_fraction: 0.1"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace xmr::sim
+
+namespace xmr::sim {
+namespace {
+
+// scenarios/README.md's table gives each key's default: the built-in default's value, to the
+// three significant digits it prints (a key absent from the table fails too). A row may list
+// several keys (`a.b`, `.c` for a sibling) with their defaults in the same order.
+TEST(Scenario, TheReadmesDefaultsAreTheBuiltInDefault) {
+  std::ifstream in(std::string(XMR_SOURCE_DIR) + "/scenarios/README.md");
+  ASSERT_TRUE(in.good());
+  std::map<std::string, std::string> documented;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("| `", 0) != 0) continue;
+    std::vector<std::string> cells;
+    std::stringstream ss(line.substr(1));
+    for (std::string c; std::getline(ss, c, '|');) cells.push_back(c);
+    if (cells.size() < 4) continue;
+    std::vector<std::string> keys, defaults;
+    std::string parent;
+    for (size_t at = cells[0].find('`'); at != std::string::npos;
+         at = cells[0].find('`', cells[0].find('`', at + 1) + 1)) {
+      const size_t end = cells[0].find('`', at + 1);
+      std::string k = cells[0].substr(at + 1, end - at - 1);
+      if (!k.empty() && k[0] == '.') k = parent + k;
+      parent = k.substr(0, k.rfind('.'));
+      keys.push_back(k);
+    }
+    std::stringstream ds(cells[2]);
+    for (std::string d; std::getline(ds, d, ',');) {
+      d.erase(0, d.find_first_not_of(' '));
+      defaults.push_back(d.substr(0, d.find(' ')));
+    }
+    if (keys.size() != defaults.size()) continue;  // a row whose defaults are prose
+    for (size_t i = 0; i < keys.size(); ++i) documented[keys[i]] = defaults[i];
+  }
+  int checked = 0;
+  for (const auto& [key, value] : ScenarioKeyValues(DefaultScenario())) {
+    const auto it = documented.find(key);
+    if (it == documented.end()) continue;
+    ++checked;
+    const std::string& doc = it->second;
+    if (doc == "-" || doc == "auto") continue;
+    char* end = nullptr;
+    const double d = std::strtod(doc.c_str(), &end);
+    if (end != doc.c_str() && *end == '\0') {
+      const double v = std::stod(value);
+      EXPECT_NEAR(d, v, 0.005 * std::abs(v) + 1e-12) << key << ": README " << doc << ", built in "
+                                                      << value;
+    } else {
+      std::string v = value;
+      if (v.size() >= 2 && v.front() == '\'') v = v.substr(1, v.size() - 2);
+      EXPECT_EQ(doc, v) << key;
+    }
+  }
+  EXPECT_GT(checked, 80);
 }
 
 }  // namespace
