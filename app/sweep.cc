@@ -1,5 +1,6 @@
 #include "sim/sweep.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -397,6 +398,8 @@ int RunSweep(const SweepCommand& c, std::ostream& out) {
   const std::string csv = (fs::path(c.output_dir) / "sweep.csv").string();
   const std::string resolved = (fs::path(c.output_dir) / "sweep_scenario.yaml").string();
   const std::string report = (fs::path(c.output_dir) / "report.json").string();
+  // A grid (some --set axis) is drawn against its key; a lot without one only as a lot.
+  const bool grid = std::any_of(axes.begin(), axes.end(), [](const auto& a) { return !a.sampled; });
   const std::string plot = "hme_vs_" + PlotKeyName(axes.front().key) + "." + c.plot_format;
   const std::string lot_plot = "lot_gain_vs_hme." + c.plot_format;
   const bool scheduled = base.schedule.sets > 0;
@@ -410,7 +413,7 @@ int RunSweep(const SweepCommand& c, std::ostream& out) {
       folder = std::make_unique<OutputFolder>(c.output_dir);  // removed if made here and failed
       CheckOutputPath(csv, c.force);
       CheckOutputPath(resolved, c.force);
-      CheckOutputPath((fs::path(c.output_dir) / plot).string(), c.force);
+      if (grid) CheckOutputPath((fs::path(c.output_dir) / plot).string(), c.force);
       if (lot) {
         CheckOutputPath(report, c.force);
         CheckOutputPath((fs::path(c.output_dir) / lot_plot).string(), c.force);
@@ -547,7 +550,7 @@ int RunSweep(const SweepCommand& c, std::ostream& out) {
     fs::remove(f, ec);
   }
   folder->Keep();
-  Plot("plot_sweep.py", {csv, resolved}, c.output_dir, {plot}, c.force, c.plot_format);
+  if (grid) Plot("plot_sweep.py", {csv, resolved}, c.output_dir, {plot}, c.force, c.plot_format);
   if (scheduled)  // the gains of the schedule, the nominal model and each distance's own
     Plot("plot_schedule.py", {csv, resolved}, c.output_dir, {schedule_plot}, c.force,
          c.plot_format);

@@ -1041,6 +1041,13 @@ TEST_F(SimCli, SweepIsIdenticalForAnyThreadCount) {
   EXPECT_LE(rho, 1.0);
   // A grid without samples writes no lot report.
   EXPECT_FALSE(fs::exists(dir_ / "s1" / "report.json"));
+  // A lot without a grid is drawn as a lot only: no plot against a key, no warning.
+  auto pure = Run("sweep " + sc + " --sample 'film.hard_fraction=uniform(0.05,0.15)' --count 2 " +
+                  "--quiet -o " + P("l4"));
+  ASSERT_EQ(pure.code, 0) << pure.err;
+  EXPECT_EQ(pure.err.find("plots not written"), std::string::npos) << pure.err;
+  for (const auto& e : fs::directory_iterator(dir_ / "l4"))
+    EXPECT_NE(e.path().filename().string().rfind("hme_vs_", 0), 0u) << e.path();
   ExpectError("sweep " + sc + " --sample 'film.hard_fraction=uniform(0,1)' -o " + P("l3"),
               "--sample needs --count", P("l3"));
   ExpectError("sweep " + sc + " --sample 'film.hard_fraction=gauss(0,1)' --count 2 -o " + P("l3"),
