@@ -1,7 +1,7 @@
 // End to end (simulate, calibrate, compensate, HME) on one core, in seconds and samples per
-// second: amr_default (the built-in default), tmr_default, rotating_amr (the largest shipped
-// run in grain-steps, with amr_default) and amr_edge_strip (the edge-domain film that is not the
-// default yet, its cost one reason); the simulation alone with 1 and 2 grain threads; the
+// second: amr_default (the built-in default: the AMR strips' edge-domain film), tmr_default,
+// rotating_amr (the same film in a uniform rotating field) and amr_edge_strip (amr_default with
+// the position model); the simulation alone with 1 and 2 grain threads; the
 // ratios of the reference solver's end to end to the fast one and of amr_edge_strip's strips
 // each solving their own end cells to sharing them, timed back to back in the same run; and
 // the sweep's scaling from 1 to 2 threads on the same 4-point grid.
@@ -15,6 +15,7 @@
 
 #include "app/commands.h"
 #include "io/scenario_yaml.h"
+#include "sim/encoder.h"
 #include "sim/pipeline.h"
 #include "sim/scenario.h"
 
@@ -108,7 +109,7 @@ void BM_Sweep(benchmark::State& state) {
   const fs::path dir = fs::temp_directory_path() / "xmr_sweep_bench";
   fs::create_directories(dir);
   const std::string scenario = (dir / "s.yaml").string();
-  { std::ofstream(scenario) << "name: bench\nfilm:\n  hard_grains: 512\n"; }
+  { std::ofstream(scenario) << "name: bench\n"; }
   for (auto _ : state) {
     SweepCommand c;
     c.scenario = scenario;
@@ -129,23 +130,29 @@ void BM_Sweep(benchmark::State& state) {
 // per grain-sample (the Jiles-Atherton film is one magnetization vector per film).
 double g_qs_us_per_sample = 0, g_qs_us_per_grain_sample = 0;  // the baseline of this run
 void BM_FilmModel(benchmark::State& state) {
-  static const char* kLabels[] = {"stoner_wohlfarth quasi_static (amr_default, 1040 grains)",
-                                  "stoner_wohlfarth llg (amr_default with 16 + 16 grains)",
+  static const char* kLabels[] = {"stoner_wohlfarth quasi_static (amr_default's strips)",
+                                  "stoner_wohlfarth llg (a film of 16 + 16 grains)",
                                   "jiles_atherton isotropic (amr_jiles_atherton, Ku = 0)",
                                   "jiles_atherton anisotropic (amr_jiles_atherton)",
                                   "stoner_wohlfarth llg, every grain-sample integrated "
                                   "(film.llg_adiabatic_ratio 0)",
                                   "stoner_wohlfarth quasi_static with wall motion (amr_default, "
                                   "film.wall_propagation_mT 0.056)"};
-  static const double kGrains[] = {1040, 32, 1, 1, 32, 1040};  // magnetization vectors per film
   const int which = static_cast<int>(state.range(0));
   Scenario s = which <= 1 || which >= 4
                    ? DefaultScenario()
                    : xmr::io::LoadScenario(std::string(XMR_SOURCE_DIR) +
                                            "/scenarios/amr_jiles_atherton.yaml");
-  if (which == 1 || which == 4) {
-    SetScenarioValue(&s, "film.hard_grains", 16);
-    SetScenarioValue(&s, "film.grains", 16);
+  if (which == 1 || which == 4) {  // LLG integrates drawn grains: a wide film with a hard share
+    for (const auto& [key, value] : {std::pair<const char*, const char*>{"ensemble", "grains"},
+                                     {"ends", "ignored"},
+                                     {"easy_axis_frame", "strip"},
+                                     {"width_um", "1000"},
+                                     {"length_um", "2000"},
+                                     {"hard_fraction", "0.1"},
+                                     {"hard_grains", "16"},
+                                     {"grains", "16"}})
+      SetScenarioKey(&s, std::string("film.") + key, value, "pipeline_bench");
     s.solver = FilmSolver::kLlg;
     if (which == 4) s.llg_adiabatic_ratio = 0;  // the baseline of the adiabatic shortcut
   }
@@ -164,7 +171,12 @@ void BM_FilmModel(benchmark::State& state) {
     benchmark::DoNotOptimize(sim.validation.y_deg.data());
   }
   const double per_sample = 1e6 * seconds / static_cast<double>(state.iterations() * samples);
-  const double per_grain = per_sample / kGrains[which];
+  // Magnetization vectors per sample: the grains of every film (a Jiles-Atherton film is one).
+  const double vectors = s.film_model == FilmModel::kJilesAtherton
+                             ? static_cast<double>(EncoderModel(s).films())
+                             : static_cast<double>(EncoderModel(s).grains());
+  state.counters["vectors"] = vectors;
+  const double per_grain = per_sample / vectors;
   if (which == 0) {
     g_qs_us_per_sample = per_sample;
     g_qs_us_per_grain_sample = per_grain;
