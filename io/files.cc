@@ -324,26 +324,24 @@ void CheckOutputPath(const std::string& path, bool overwrite) {
   const fs::path p(path);
   std::error_code ec;
   const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
+  // A place that cannot be written is a runtime failure (status 1), as a full disk is; a path
+  // that names a folder, or an existing output without --force, is bad input (status 2).
   if (!fs::is_directory(dir, ec))
-    throw std::invalid_argument(path + ": cannot write: folder '" + dir.string() +
-                                "' does not exist");
+    throw IoError(path, "cannot write: folder '" + dir.string() + "' does not exist");
   if (access(dir.c_str(), W_OK) != 0)
-    throw std::invalid_argument(path + ": cannot write: folder '" + dir.string() +
-                                "' is not writable");
+    throw IoError(path, "cannot write: folder '" + dir.string() + "' is not writable");
   struct stat st {};
   if (stat(path.c_str(), &st) == 0) {
     if (S_ISDIR(st.st_mode))
       throw std::invalid_argument(path + ": is a folder; expected a file path to write");
     if (!S_ISREG(st.st_mode))
-      throw std::invalid_argument(path +
-                                  ": exists and is not a regular file (a device, FIFO or "
-                                  "socket); not replaced, even with --force");
-    if ((st.st_mode & 0222) == 0)
-      throw std::invalid_argument(path + ": exists and is read-only; not overwritten");
+      throw IoError(path,
+                    "exists and is not a regular file (a device, FIFO or socket); not replaced, "
+                    "even with --force");
+    if ((st.st_mode & 0222) == 0) throw IoError(path, "exists and is read-only; not overwritten");
     if (!overwrite)
       throw std::invalid_argument(path + ": exists; not overwritten (pass --force to replace it)");
-    if (access(path.c_str(), W_OK) != 0)
-      throw std::invalid_argument(path + ": exists and is not writable");
+    if (access(path.c_str(), W_OK) != 0) throw IoError(path, "exists and is not writable");
   }
 }
 

@@ -11,10 +11,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <string>
 #include <thread>
 
@@ -414,6 +416,67 @@ TEST_F(Hostile, MessagesNameWhatIsWrong) {
   ExpectError(
       "calibrate " + P("cal.csv") + " --refine --holdout " + P("short.csv") + " -o " + P("p.json"),
       "short.csv (--holdout)", P("p.json"));
+}
+
+}  // namespace
+}  // namespace xmr::app
+
+namespace xmr::app {
+namespace {
+
+using cli_testing::Cli;
+
+// The README's table of exit statuses: every status it lists, and an example of each row run
+// here with the status the table gives it.
+class ExitStatus : public Cli {};
+
+TEST_F(ExitStatus, EveryRowOfTheReadmesTable) {
+  std::ifstream readme(std::string(XMR_SOURCE_DIR) + "/README.md");
+  std::set<int> documented;
+  for (std::string line; std::getline(readme, line);)
+    if (line.size() > 4 && line.rfind("| ", 0) == 0 && std::isdigit(line[2]) && line[3] == ' ' &&
+        line.find("| `xmrsim") != std::string::npos)
+      documented.insert(line[2] - '0');
+  EXPECT_EQ(documented, (std::set<int>{0, 1, 2, 3}));
+  // Fixtures: a parameters file, a log without y, a monotonic log, an existing output.
+  ASSERT_EQ(Run("calibrate " + P("cal.csv") + " -o " + P("p.json")).code, 0);
+  std::ofstream(dir_ / "no_y.csv") << "time_s,x\n0,1\n1,2\n";
+  {
+    std::ofstream m(dir_ / "monotonic.csv");
+    m << "x,y\n";
+    for (int k = 0; k <= 720; ++k) m << k << "," << k + 0.1 << "\n";
+  }
+  std::ofstream(dir_ / "existing.json") << "{}";
+  std::ofstream(dir_ / "a_file") << "x";
+  const std::string p = P("p.json");
+  const std::vector<std::pair<int, std::string>> rows = {
+      {0, "hme " + P("val.csv")},
+      {0, "run --json"},
+      {1, "hme " + P("missing.csv")},
+      {1, "calibrate " + P("cal.csv") + " -o " + P("no/such/folder/p.json")},
+      {1, "compensate " + P("val.csv") + " --params " + p + " -o " + P("no/such/c.csv")},
+      {1, "export-c " + p + " -o " + P("no/such/p.h")},
+      {1, "run -o " + P("a_file") + "/job"},
+      {1, "simulate " + std::string(XMR_SOURCE_DIR) + "/scenarios/amr_default.yaml -o " +
+              P("no/such/d.h5")},
+      {2, "run -j 0"},
+      {2, "run --set compensator.filter=100001"},
+      {2, "hme " + P("no_y.csv")},
+      {2, "calibrate " + P("cal.csv") + " -o " + P("existing.json")},
+      {3, "calibrate " + P("monotonic.csv") + " -o " + P("m.json")},
+  };
+  std::set<int> exercised;
+  for (const auto& [status, args] : rows) {
+    const Result r = Run(args);
+    EXPECT_EQ(r.code, status) << "xmrsim " << args << "\n" << r.err;
+    if (status != 0) {
+      EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << ": " << r.err;
+      EXPECT_EQ(r.err.rfind("xmrsim: ", 0), 0u) << args << ": " << r.err;
+    }
+    exercised.insert(status);
+  }
+  EXPECT_EQ(exercised, documented);
+  EXPECT_EQ(Slurp(dir_ / "existing.json"), "{}");  // not overwritten
 }
 
 }  // namespace

@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "compensator/schedule.h"
+#include "tests/fuzz/header_check.h"
 #include "tests/support/fixtures.h"
 
 namespace xmr::compensator {
@@ -191,6 +192,45 @@ TEST(ExportC, BoundaryHeadersCompileWithGccAndClang) {
   }
   EXPECT_EQ(compiled, 2);
   fs::remove_all(dir);
+}
+
+// The params fuzzer's C front end (tests/fuzz/header_check.h) passes what gcc and clang compile
+// above, and fails each class of wrong header export-c once wrote: a Q31 literal of 2^31, a
+// non-finite float, the core's own include guard, an unclosed comment, a count that is not the
+// array's, Q15 weights beyond the core's sum.
+TEST(ExportC, TheFuzzersHeaderCheckPassesGoodHeadersAndFailsEachWrongOne) {
+  LaggingDomainParams p = testing::TypicalTruth();
+  p.phi.back() = 2147483647.0 * 360.0 / 4294967296.0;
+  p.w = {1.0 - std::ldexp(1.0, -31), 0.0, 0.0, 0.0};
+  ExportCOptions q32, q16, fl;
+  q32.format = CFormat::kQ32;
+  q16.format = CFormat::kQ16;
+  const std::string hq = ExportCHeader(p, q32);
+  const std::string hf = ExportCHeader(testing::TypicalTruth(), fl);
+  const std::string h16 = ExportCHeader(testing::TypicalTruth(), q16);
+  EXPECT_EQ(xmr::testing::CheckGeneratedHeader(hq), "");
+  EXPECT_EQ(xmr::testing::CheckGeneratedHeader(hf), "");
+  EXPECT_EQ(xmr::testing::CheckGeneratedHeader(h16), "");
+  auto edit = [](std::string h, const std::string& from, const std::string& to) {
+    const size_t at = h.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return at == std::string::npos ? h : h.replace(at, from.size(), to);
+  };
+  const std::string w31 = std::to_string(2147483647);  // the largest Q31 weight, as written
+  ASSERT_NE(hq.find(w31), std::string::npos) << hq;
+  EXPECT_NE(xmr::testing::CheckGeneratedHeader(edit(hq, w31, "2147483648")), "");
+  const size_t brace = hf.find("_phi[4] = {");
+  ASSERT_NE(brace, std::string::npos) << hf;
+  const std::string first = hf.substr(brace + 11, hf.find(',', brace) - brace - 11);
+  EXPECT_NE(xmr::testing::CheckGeneratedHeader(edit(hf, first, "inf.0f")), "");
+  EXPECT_NE(xmr::testing::CheckGeneratedHeader(edit(hf, first, "1f")), "");
+  EXPECT_NE(xmr::testing::CheckGeneratedHeader(
+                edit(hf, "XMR_LD_PARAMS_H_", "XMR_LAGGING_DOMAIN_CORE_H_")),
+            "");
+  EXPECT_NE(xmr::testing::CheckGeneratedHeader(edit(hf, "*/", "")), "");
+  EXPECT_NE(xmr::testing::CheckGeneratedHeader(edit(hf, "_phi[4]", "_phi[5]")), "");
+  EXPECT_NE(xmr::testing::CheckGeneratedHeader(edit(h16, "_w_q15[4] = {", "_w_q15[4] = {70000")),
+            "");
 }
 
 }  // namespace

@@ -1,9 +1,13 @@
 // libFuzzer target: the parameters reader (io::ParseParamsJson) and what the commands do with
 // a model it accepts: the firmware headers in all three formats, the exact inverse, and
-// compensation of a short signal, whose every output must be finite.
+// compensation of a short signal, whose every output must be finite. Every header is read by
+// tests/fuzz/header_check.h, a C front end for the headers' subset of C99: a literal that does
+// not fit its type, a non-finite float, a lag outside the core's half period or a name that meets
+// the core's aborts, so the fuzzer finds such headers by itself.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
 #include <string>
@@ -13,8 +17,18 @@
 #include "compensator/lagging_domain.h"
 #include "compensator/schedule.h"
 #include "io/params_json.h"
+#include "tests/fuzz/header_check.h"
 
 namespace cmp = xmr::compensator;
+
+namespace {
+void CheckHeader(const std::string& header) {
+  const std::string wrong = xmr::testing::CheckGeneratedHeader(header);
+  if (wrong.empty()) return;
+  std::fprintf(stderr, "export-c wrote a wrong header: %s\n", wrong.c_str());
+  std::abort();
+}
+}  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
@@ -29,7 +43,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       cmp::ExportCOptions o;
       o.format = f;
       try {  // resampling refuses more than kMaxSets sets
-        (void)cmp::ExportCScheduleHeader(p.schedule->Resampled(2), o, 2, 0.0);
+        CheckHeader(cmp::ExportCScheduleHeader(p.schedule->Resampled(2), o, 2, 0.0));
       } catch (const std::invalid_argument&) {
       }
     }
@@ -56,12 +70,15 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     o.source = p.source;
     o.unit = p.unit;
     try {
-      (void)cmp::ExportCHeader(p.params, o);
+      CheckHeader(cmp::ExportCHeader(p.params, o));
     } catch (const std::invalid_argument&) {
     }
   }
   try {
-    (void)cmp::InverseOf(p.params);
+    const cmp::LaggingDomainParams inv = cmp::InverseOf(p.params);
+    cmp::ExportCOptions o;
+    o.mode = cmp::CompensationMode::kInverse;
+    CheckHeader(cmp::ExportCHeader(inv, o));
   } catch (const std::invalid_argument&) {
   }
   std::vector<double> y(64), yc(64);

@@ -34,6 +34,8 @@ class FileIo : public ::testing::Test {
       f();
     } catch (const std::invalid_argument& e) {
       return e.what();
+    } catch (const IoError& e) {  // a place that cannot be written (status 1)
+      return std::string("IoError: ") + e.what();
     }
     return "(no error)";
   }
@@ -99,12 +101,13 @@ TEST_F(FileIo, RefusesToOverwriteSilently) {
   EXPECT_NO_THROW(CheckOutputPath(p, true));
   ::chmod(p.c_str(), 0444);
   EXPECT_EQ(Message([&] { CheckOutputPath(p, true); }),
-            p + ": exists and is read-only; not overwritten");
+            "IoError: " + p + ": exists and is read-only; not overwritten");
   EXPECT_EQ(Message([&] { CheckOutputPath(dir_.string(), true); }),
             dir_.string() + ": is a folder; expected a file path to write");
   const auto missing = (dir_ / "no" / "such.csv").string();
   EXPECT_EQ(Message([&] { CheckOutputPath(missing, false); }),
-            missing + ": cannot write: folder '" + (dir_ / "no").string() + "' does not exist");
+            "IoError: " + missing + ": cannot write: folder '" + (dir_ / "no").string() +
+                "' does not exist");
 }
 
 // A name that another writer takes while this one writes (after the existence check, before
