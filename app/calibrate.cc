@@ -259,7 +259,8 @@ int RunCalibrateSchedule(const CalibrateCommand& c, std::ostream& json_out) {
       s.in.value = sim::QuantilesOf(t->Numeric(c.schedule)).median;
       s.unit = t->Unit(c.schedule);
     }
-    s.sweep = LogArrays{s.in.path, t->Numeric(c.format.x_column), t->Numeric(c.format.y_column),
+    s.sweep = LogArrays{s.in.path, LogColumn(*t, c.format.x_column, c.format),
+                        LogColumn(*t, c.format.y_column, c.format),
                         [t](size_t i) { return LineOf(*t, i); }};
     sets.push_back(std::move(s));
   }
@@ -378,13 +379,15 @@ int RunCalibrate(const CalibrateCommand& command, std::ostream& json_out) {
   OptionsOf(c);                                          // the options' faults before any file's
   CheckOutputPath(c.output, c.force);
   const CsvTable t = LoadTable(c.input, "calibration", c.format);
-  LogArrays sweep{c.input, t.Numeric(c.format.x_column), t.Numeric(c.format.y_column),
+  LogArrays sweep{c.input, LogColumn(t, c.format.x_column, c.format),
+                  LogColumn(t, c.format.y_column, c.format),
                   [&t](size_t k) { return LineOf(t, k); }};
   std::optional<CsvTable> h;
   std::optional<LogArrays> hold;
   if (!c.holdout.empty()) {
     h = LoadTable(c.holdout, "validation", c.format);
-    hold = LogArrays{c.holdout, h->Numeric(c.format.x_column), h->Numeric(c.format.y_column),
+    hold = LogArrays{c.holdout, LogColumn(*h, c.format.x_column, c.format),
+                     LogColumn(*h, c.format.y_column, c.format),
                      [&h](size_t k) { return LineOf(*h, k); }};
   }
   const CalibrationOutcome r = CalibrateLogs(c, sweep, hold ? &*hold : nullptr);

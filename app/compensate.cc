@@ -100,7 +100,7 @@ int RunCompensate(const CompensateCommand& c, std::ostream& out) {
                                   "'; pass --force to replace it with this model's");
     keep[i] = false;
   }
-  const auto y = t.Numeric(c.format.y_column);
+  const auto y = LogColumn(t, c.format.y_column, c.format);
   if (c.threads < 0) throw std::invalid_argument("--threads must be >= 0 (0 = every core)");
   if (c.threads > 0) CheckThreads(c.threads, "compensate");
   const int threads = c.threads > 0

@@ -35,8 +35,17 @@ int RunExportC(const ExportCCommand& c, std::ostream& out) {
   if (sp.schedule) {  // the core interpolates linearly: a geometric schedule is resampled
     const bool geometric = sp.schedule->interpolation == cmp::ScheduleInterpolation::kGeometric;
     double err = 0;
-    const cmp::ScheduledParams lin =
-        geometric ? sp.schedule->Resampled(c.resample, &err) : *sp.schedule;
+    cmp::ScheduledParams lin;
+    try {
+      lin = geometric ? sp.schedule->Resampled(c.resample, &err) : *sp.schedule;
+    } catch (const std::invalid_argument& e) {  // too many sets for the core
+      throw std::invalid_argument(
+          c.params + ": its geometric schedule of " + std::to_string(sp.schedule->num_sets()) +
+          " sets, resampled into linear ones at --resample " + std::to_string(c.resample) +
+          " per interval: " + e.what() +
+          " (the core's XMR_LD_MAX_SETS); expected fewer sets per interval (--resample 1 keeps "
+          "the calibrated sets) or fewer calibrated sets");
+    }
     CheckOutputPath(c.output, c.force);
     const std::string header = cmp::ExportCScheduleHeader(lin, o, geometric ? c.resample : 1, err);
     WriteAtomically(c.output, c.force, [&](std::ostream& os) { os << header; });

@@ -15,7 +15,7 @@ using namespace xmr::io;
 int RunHme(const HmeCommand& c, std::ostream& out) {
   const double period = c.format.Period();
   const CsvTable t = LoadTable(c.input, "validation", c.format);
-  const auto x = t.Numeric(c.format.x_column);
+  const auto x = LogColumn(t, c.format.x_column, c.format);
   std::vector<std::string> cols;
   if (!c.column.empty())
     cols.push_back(c.column);

@@ -50,7 +50,8 @@ int RunSuitability(const SuitabilityCommand& c, std::ostream& out) {
   o.settle_length = c.settle_length;
   o.max_relative_spread = c.max_relative_spread;
   const CsvTable t = LoadTable(c.input, "calibration", c.format);
-  const auto x = t.Numeric(c.format.x_column), y = t.Numeric(c.format.y_column);
+  const auto x = LogColumn(t, c.format.x_column, c.format),
+             y = LogColumn(t, c.format.y_column, c.format);
   const auto r = cmp::Suitability(x, y, o);
   if (!r.valid) throw std::invalid_argument(c.input + ": " + r.message);
   json j = SuitabilityJson(r, c.format.unit);

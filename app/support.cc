@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <iomanip>
@@ -45,6 +46,29 @@ char LogFormat::Delimiter() const {
     throw std::invalid_argument("--delimiter '" + Echo(delimiter) +
                                 "'; expected one character such as , ; or tab");
   return delimiter[0];
+}
+
+std::vector<double> LogColumn(const CsvTable& t, const std::string& column, const LogFormat& f) {
+  std::vector<double> v = t.Numeric(column);
+  const double period = f.Period();
+  if (period <= 0 || v.size() < 8) return v;
+  // The typical step between samples against the period: an encoder log steps by a small share
+  // of it. A log in degrees read as radians steps by about 57 times as much; one read with the
+  // wrong period alike.
+  std::vector<double> steps;
+  steps.reserve(v.size() - 1);
+  for (size_t k = 1; k < v.size(); ++k)
+    steps.push_back(std::abs(std::remainder(v[k] - v[k - 1], period)));
+  std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
+  const double median = steps[steps.size() / 2];
+  if (median > 0.25 * period)
+    throw std::invalid_argument(
+        t.path + ": column '" + column + "' steps by " + FormatDouble(median) + " " + f.unit +
+        " between samples (median), " + FormatDouble(std::round(1000.0 * median / period) / 10.0) +
+        "% of the period " + FormatDouble(period) + " " + f.unit +
+        "; expected steps well below a quarter of the period: is the log in another unit than " +
+        f.unit + "? (--unit, --period)");
+  return v;
 }
 
 std::string LineOf(const CsvTable& t, size_t idx) {

@@ -23,6 +23,9 @@ namespace xmr::app {
 using io::CsvTable;
 
 // "file:line" of row `idx` of a table, or the file alone.
+// A numeric column of a log in the unit of `f`, refused naming the file when its median step
+// between samples exceeds a quarter of the period (a log in another unit than --unit).
+std::vector<double> LogColumn(const io::CsvTable& t, const std::string& column, const LogFormat& f);
 std::string LineOf(const CsvTable& t, size_t idx);
 // A log as a table: a CSV file, or one segment of a simulator HDF5 dataset (columns time,
 // position, x, y, and y_comp when the dataset was compensated).

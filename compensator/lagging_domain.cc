@@ -1,6 +1,7 @@
 #include "compensator/lagging_domain.h"
 
 #include <cmath>
+#include <iomanip>
 #include <limits>
 #include <random>
 #include <sstream>
@@ -134,6 +135,15 @@ LaggingDomainParams InverseOf(const LaggingDomainParams& f) {
     for (size_t j = 0; j < i; ++j) r += f.w[j] * (f.phi[i] - f.phi[j]);
     inv.phi[i] = r;
     inv.w[i] = f.w[i] / (s[i + 1] * s[i]);
+  }
+  // Weights that sum to nearly 1 have an inverse whose weights are huge: refused as the inverse's
+  // own fault, quoting the forward model's sum that caused it.
+  if (!inv.IsValid(&why)) {
+    std::ostringstream m;
+    m << std::setprecision(10) << "InverseOf: the exact inverse of this model (total weight "
+      << f.total_weight() << ") is not a usable model: " << why
+      << "; expected a total weight further below 1, or mode feed_output";
+    throw std::invalid_argument(m.str());
   }
   return inv;
 }

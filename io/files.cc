@@ -11,6 +11,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -220,6 +221,16 @@ std::vector<double> CsvTable::Numeric(const std::string& name) const {
     const char* e = b + t.size();
     if (!t.empty() && *b == '+') ++b;
     auto res = std::from_chars(b, e, d);
+    if (!t.empty() && res.ec == std::errc::result_out_of_range && res.ptr == e) {
+      // A number, but not one a double holds: say which end it passed.
+      const bool tiny = std::abs(std::strtod(std::string(b, e).c_str(), nullptr)) < 1.0;
+      throw std::invalid_argument(
+          path + ":" + std::to_string(line[r]) + ": column '" + name + "': '" + Cut(t) + "' is " +
+          (tiny ? "a number too small for a double (below 4.9e-324 in magnitude); expected 0 or "
+                  "a value a double holds"
+                : "a number too large for a double (above 1.8e308 in magnitude); expected a "
+                  "finite value"));
+    }
     if (t.empty() || res.ec != std::errc() || res.ptr != e) {
       throw std::invalid_argument(path + ":" + std::to_string(line[r]) + ": column '" + name +
                                   "': '" + Cut(t) +

@@ -241,6 +241,19 @@ StoredParams ParseParamsJson(const std::string& text, const std::string& path) {
             throw std::invalid_argument("missing key '" + at + "." + name + "'");
           return e[name];
         };
+        for (const auto& [name, value] : e.items()) {  // a key the set cannot hold is no model
+          (void)value;
+          if (name == "modulation" || name == "modulation_order")
+            throw std::invalid_argument("key '" + at + "." + name +
+                                        "': a schedule's sets are plain models; a position model "
+                                        "(modulation) cannot be scheduled; expected only value, "
+                                        "phi, w, length, source and calibration");
+          if (name != "value" && name != "phi" && name != "w" && name != "length" &&
+              name != "source" && name != "calibration")
+            throw std::invalid_argument("unknown key '" + at + "." + Echo(name) +
+                                        "'; expected value, phi, w, length, source and "
+                                        "calibration");
+        }
         s.values.push_back(number_of((at + ".value").c_str(), key("value")));
         cmp::LaggingDomainParams set;
         set.phi = numbers_of((at + ".phi").c_str(), key("phi"));
@@ -290,6 +303,13 @@ StoredParams ParseParamsJson(const std::string& text, const std::string& path) {
   }
   std::string why;
   if (!p.params.IsValid(&why)) throw std::invalid_argument(path + ": " + why);
+  if (p.mode == cmp::CompensationMode::kInverse) {  // the model that runs is the exact inverse
+    try {
+      (void)cmp::InverseOf(p.params);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(path + ": mode inverse: " + e.what());
+    }
+  }
   for (double length : p.schedule ? p.set_lengths : std::vector<double>{p.length})
     if (!std::isfinite(length) || length < 0)
       throw std::invalid_argument(path + ": key 'length' = " + FormatDouble(length) +

@@ -481,3 +481,59 @@ TEST_F(ExitStatus, EveryRowOfTheReadmesTable) {
 
 }  // namespace
 }  // namespace xmr::app
+
+namespace xmr::app {
+namespace {
+
+// Message classes: each names the file it comes from and what would be accepted.
+TEST_F(Hostile, MessagesNameTheFileAndWhatWouldBeAccepted) {
+  // An inverse-mode model whose weights sum to nearly 1: its exact inverse is no model, and the
+  // message says so, with the forward model's sum, not only the inverse's 1e8.
+  const std::string inv = Params("inv.json", [](nlohmann::json& j) {
+    j["mode"] = "inverse";
+    j["w"] = {0.33333333, 0.33333333, 0.33333333};
+  });
+  ExpectError("compensate " + P("val.csv") + " --params " + inv + " -o " + P("c.csv"),
+              inv +
+                  ": mode inverse: InverseOf: the exact inverse of this model (total weight "
+                  "0.99999999)",
+              P("c.csv"));
+  ExpectError("export-c " + inv + " -o " + P("inv.h"), inv + ": mode inverse:", P("inv.h"));
+  // A schedule whose sets hold a position model's modulation: refused naming the key.
+  const std::string base = std::string(XMR_SOURCE_DIR) + "/tests/firmware/params_schedule.json";
+  nlohmann::json s = nlohmann::json::parse(Slurp(base));
+  s["schedule"]["sets"][1]["modulation"] = {{"order", 2}};
+  Write("mod.json", s.dump());
+  ExpectError("export-c " + P("mod.json") + " -o " + P("mod.h"),
+              P("mod.json") +
+                  ": key 'schedule.sets[1].modulation': a schedule's sets are plain "
+                  "models",
+              P("mod.h"));
+  // 64 geometric sets resampled at 4 per interval: too many for the core, with the hint.
+  nlohmann::json big = nlohmann::json::parse(Slurp(base));
+  nlohmann::json sets = nlohmann::json::array();
+  for (int k = 0; k < 64; ++k) {
+    nlohmann::json e = big["schedule"]["sets"][k % 3];
+    e["value"] = 0.01 + 0.001 * k;
+    sets.push_back(e);
+  }
+  big["schedule"]["sets"] = sets;
+  Write("s64.json", big.dump());
+  ExpectError("export-c " + P("s64.json") + " -o " + P("s64.h"),
+              P("s64.json") + ": its geometric schedule of 64 sets", P("s64.h"));
+  EXPECT_NE(Run("export-c " + P("s64.json") + " -o " + P("s64.h")).err.find("--resample 1"),
+            std::string::npos);
+  EXPECT_EQ(Run("export-c " + P("s64.json") + " --resample 1 -o " + P("s64.h")).code, 0);
+  // A log in degrees (2 deg steps) read as radians: its steps are a third of the period.
+  std::vector<double> x, y;
+  for (int k = 0; k <= 1080; k += 2) x.push_back(k), y.push_back(k + 0.05);
+  for (int k = 1078; k >= 0; k -= 2) x.push_back(k), y.push_back(k - 0.05);
+  WriteLog("deg.csv", x, y);
+  ExpectError("hme " + P("deg.csv") + " --unit rad", "is the log in another unit than rad?", "");
+  ExpectError("calibrate " + P("deg.csv") + " --unit rad -o " + P("r.json"),
+              P("deg.csv") + ": column 'x' steps by", P("r.json"));
+  EXPECT_EQ(Run("hme " + P("deg.csv")).code, 0);  // in its own unit it reads
+}
+
+}  // namespace
+}  // namespace xmr::app

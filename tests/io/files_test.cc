@@ -61,6 +61,16 @@ TEST_F(FileIo, ErrorsNameFileLineAndColumn) {
             n + ":2: column 'y': 'nan' is not finite; expected a finite decimal value");
   EXPECT_EQ(Message([&] { ReadCsv(p).Numeric("z"); }),
             p + ": missing column 'z' (columns found: x, y)");
+  // A number beyond a double's range is called what it is, at either end; a subnormal is read.
+  const auto u = Write("under.csv", "x,y\n1,1e-400\n2,-1E+400\n3,4e-320\n");
+  EXPECT_EQ(Message([&] { ReadCsv(u).Numeric("y"); }),
+            u + ":2: column 'y': '1e-400' is a number too small for a double (below 4.9e-324 in "
+                "magnitude); expected 0 or a value a double holds");
+  const auto o = Write("over.csv", "x,y\n2,-1E+400\n");
+  EXPECT_EQ(Message([&] { ReadCsv(o).Numeric("y"); }),
+            o + ":2: column 'y': '-1E+400' is a number too large for a double (above 1.8e308 in "
+                "magnitude); expected a finite value");
+  EXPECT_EQ(ReadCsv(Write("sub.csv", "x,y\n3,4e-320\n")).Numeric("y")[0], 4e-320);
   const auto e = Write("empty.csv", "");
   EXPECT_EQ(Message([&] { ReadCsv(e); }), e + ": empty file; expected a header row and data rows");
   const auto r = Write("ragged.csv", "x,y\n1,2,3\n");
