@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "compensator/metrics.h"
+
 namespace xmr::app {
 
 // Exit statuses (one `xmrsim: error:` line for 1 and 2): 0 ok; 1 a runtime failure (a file
@@ -160,6 +162,9 @@ int RunCalibrate(const CalibrateCommand& c, std::ostream& out);
 int RunCompensate(const CompensateCommand& c, std::ostream& out);
 int RunHme(const HmeCommand& c, std::ostream& out);
 int RunSuitability(const SuitabilityCommand& c, std::ostream& out);
+// The test's options from the command's, each checked as the command line checks it (--unit,
+// --period, --settle 0..1e12, --max-spread 1e-9..1e6); the Python module calls it too.
+compensator::SuitabilityOptions SuitabilityOptionsOf(const SuitabilityCommand& c);
 int RunExportC(const ExportCCommand& c, std::ostream& out);
 int RunScenario(const RunCommand& c, std::ostream& out);
 int RunSimulate(const SimulateCommand& c, std::ostream& out);

@@ -44,11 +44,22 @@ json FamilyLimitOnSweepJson(std::span<const double> x, std::span<const double> y
           {"rated", "fitted on this sweep and rated on it where the pre-turn branch has settled"}};
 }
 
-int RunSuitability(const SuitabilityCommand& c, std::ostream& out) {
+cmp::SuitabilityOptions SuitabilityOptionsOf(const SuitabilityCommand& c) {
   cmp::SuitabilityOptions o;
   o.period = c.format.Period();
+  if (!(c.settle_length >= 0 && c.settle_length <= 1e12))
+    throw std::invalid_argument("--settle " + FormatDouble(c.settle_length) +
+                                "; expected a finite travel of 0 to 1e12 in --unit (0 = detected)");
+  if (!(c.max_relative_spread >= 1e-9 && c.max_relative_spread <= 1e6))
+    throw std::invalid_argument("--max-spread " + FormatDouble(c.max_relative_spread) +
+                                "; expected a finite ratio of 1e-9 to 1e6");
   o.settle_length = c.settle_length;
   o.max_relative_spread = c.max_relative_spread;
+  return o;
+}
+
+int RunSuitability(const SuitabilityCommand& c, std::ostream& out) {
+  const cmp::SuitabilityOptions o = SuitabilityOptionsOf(c);
   const CsvTable t = LoadTable(c.input, "calibration", c.format);
   const auto x = LogColumn(t, c.format.x_column, c.format),
              y = LogColumn(t, c.format.y_column, c.format);

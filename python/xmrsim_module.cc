@@ -208,18 +208,20 @@ py::object Hme(const py::handle& x, const py::handle& y, double period,
   return FromJson(xmr::app::HmeJson(r));
 }
 
-py::object Suitability(const py::handle& x, const py::handle& y, double period,
+py::object Suitability(const py::handle& x, const py::handle& y, std::optional<double> period,
                        double settle_length, double max_relative_spread, const std::string& unit) {
   const auto xs = View(x, "x"), ys = View(y, "y");
   SameLength(xs, ys);
-  cmp::SuitabilityOptions o;
-  o.period = period;
-  o.settle_length = settle_length;
-  o.max_relative_spread = max_relative_spread;
+  xmr::app::SuitabilityCommand c;  // checked as `xmrsim suitability` checks its options
+  c.format.unit = unit;
+  c.format.period = period ? *period : -1.0;  // None: the unit's own
+  c.settle_length = settle_length;
+  c.max_relative_spread = max_relative_spread;
+  const cmp::SuitabilityOptions o = xmr::app::SuitabilityOptionsOf(c);
   const auto r = cmp::Suitability(xs.span, ys.span, o);
   if (!r.valid) throw std::invalid_argument(r.message);
   nlohmann::json j = xmr::app::SuitabilityJson(r, unit);
-  j["model_family_limit"] = xmr::app::FamilyLimitOnSweepJson(xs.span, ys.span, period);
+  j["model_family_limit"] = xmr::app::FamilyLimitOnSweepJson(xs.span, ys.span, o.period);
   return FromJson(j);
 }
 
@@ -375,9 +377,10 @@ PYBIND11_MODULE(xmrsim, m) {
         "the hysteresis impact of a log, as `xmrsim hme --json`: the passes compared at every "
         "sample position both directions cover (grid_step > 0: on a regular grid instead)");
   m.def("suitability", &Suitability, py::arg("x"), py::arg("y"), py::kw_only(),
-        py::arg("period") = 360.0, py::arg("settle_length") = 0.0,
+        py::arg("period") = py::none(), py::arg("settle_length") = 0.0,
         py::arg("max_relative_spread") = 0.25, py::arg("unit") = "deg",
-        "the paper's suitability test, as `xmrsim suitability --json`");
+        "the paper's suitability test, as `xmrsim suitability --json` (period None: the "
+        "unit's own, 360 deg or 2 pi rad)");
 
   py::class_<xmr::sim::Scenario>(m, "Scenario", "a resolved scenario")
       .def("to_yaml", [](const xmr::sim::Scenario& s) { return xmr::io::ScenarioToYaml(s); })

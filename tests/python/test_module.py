@@ -219,6 +219,19 @@ def test_calibrate_applies_the_command_lines_limits(kwargs, message):
         xmrsim.calibrate(x, x, **kwargs)
 
 
+@pytest.mark.parametrize("kwargs, message", [
+    ({"unit": "parsec"}, "--unit 'parsec'; expected deg, rad, mm, um, m or none"),
+    ({"settle_length": float("nan")}, "--settle nan; expected a finite travel of 0 to 1e12"),
+    ({"settle_length": -1.0}, "--settle -1; expected a finite travel of 0 to 1e12"),
+    ({"max_relative_spread": 0.0}, "--max-spread 0; expected a finite ratio of 1e-9 to 1e6"),
+    ({"period": -360.0}, "--period -360; expected a finite period >= 0"),
+])
+def test_suitability_checks_its_options_as_the_command_line_does(kwargs, message):
+    x = np.linspace(0.0, 10.0, 50)
+    with pytest.raises(ValueError, match=re.escape(message)):
+        xmrsim.suitability(x, x, **kwargs)
+
+
 def test_threads_are_bounded_as_on_the_command_line():
     p = xmrsim.Params.from_json(json.dumps({
         "format": "xmrsim-lagging-domain", "version": "0.2.0", "unit": "deg", "period": 360.0,
