@@ -78,6 +78,29 @@ Column MakeColumn(H5::Group& g, const char* name, hsize_t cols, const char* unit
   return c;
 }
 
+// A coordinate variable for a second axis (xarray, netCDF tools): a small dataset of labels made
+// a dimension scale of that name and attached to dimension 1 of each dataset in `to`.
+void LabelAxis(H5::Group& g, const char* name, const std::vector<std::string>& labels,
+               const char* description, std::initializer_list<const H5::DataSet*> to) {
+  const hsize_t n = labels.size();
+  H5::DataSpace space(1, &n);
+  H5::DSetCreatPropList dcpl;
+  H5Pset_obj_track_times(dcpl.getId(), false);
+  H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
+  type.setCset(H5T_CSET_UTF8);
+  H5::DataSet ds = g.createDataSet(name, type, space, dcpl);
+  std::vector<const char*> text;
+  for (const auto& l : labels) text.push_back(l.c_str());
+  ds.write(text.data(), type);
+  StringAttr(ds, "description", description);
+  if (H5DSset_scale(ds.getId(), name) < 0)
+    throw H5::DataSetIException("H5DSset_scale",
+                                std::string("cannot make '") + name + "' a dimension scale");
+  for (const H5::DataSet* d : to)
+    if (H5DSattach_scale(d->getId(), ds.getId(), 1) < 0)
+      throw H5::DataSetIException("H5DSattach_scale", std::string("cannot attach '") + name + "'");
+}
+
 struct SegmentColumns {
   H5::Group group;
   Column time, position, x, y, y_comp, field, magnetization, amplitude, saturation, signals,
@@ -142,6 +165,16 @@ void OpenSegment(H5::H5File& f, const char* name, const char* what,
     if (c->ds.getId() > 0 && H5Iis_valid(c->ds.getId()) > 0 &&
         H5DSattach_scale(c->ds.getId(), s->time.ds.getId(), 0) < 0)
       throw H5::DataSetIException("H5DSattach_scale", "cannot attach the time scale");
+  // The second axes, labelled, so that every dataset's dimensions are named.
+  LabelAxis(g, "component", {"x", "y", "z"},
+            "field component (film frame: x along, y across, z up)", {&s->field.ds});
+  LabelAxis(g, "channel", {"A", "B"}, "bridge channel (A: cos, B: sin)", {&s->signals.ds});
+  std::vector<std::string> film_labels;
+  for (size_t i = 0; i < films.size(); ++i) film_labels.push_back("film " + std::to_string(i));
+  LabelAxis(g, "film", film_labels,
+            "the film of each column (attribute films of "
+            "magnetization_angle describes them)",
+            {&s->magnetization.ds});
 }
 
 std::vector<double> ReadVector(H5::Group& g, const std::string& name, const std::string& path) {
