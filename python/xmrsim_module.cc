@@ -43,19 +43,25 @@ struct View {
   py::array holder;
   std::span<const double> span;
   View(const py::handle& obj, const char* name) {
-    if (!py::isinstance<py::array>(obj))
-      throw std::invalid_argument(std::string(name) + ": expected a numpy array of float64, got " +
-                                  std::string(py::str(py::type::of(obj).attr("__name__"))));
-    holder = py::reinterpret_borrow<py::array>(obj);
-    if (!holder.dtype().is(py::dtype::of<double>()))
-      throw std::invalid_argument(std::string(name) + ": expected dtype float64, got " +
-                                  std::string(py::str(holder.dtype())) +
-                                  " (convert with numpy.asarray(" + name + ", dtype=float))");
-    if (holder.ndim() != 1)
+    // As numpy libraries take arrays: anything numpy.asarray reads (lists, pandas Series, any
+    // real dtype), converted to contiguous float64; complex, text, objects and booleans are no
+    // angles (TypeError), nor is an array of another shape (ValueError).
+    const py::module_ np = py::module_::import("numpy");
+    py::array a;
+    try {
+      a = np.attr("asarray")(obj);
+    } catch (const py::error_already_set& e) {
+      throw py::type_error(std::string(name) + ": not an array of numbers (" + e.what() + ")");
+    }
+    const char kind = a.dtype().kind();
+    if (kind != 'f' && kind != 'i' && kind != 'u')
+      throw py::type_error(std::string(name) + ": dtype " + std::string(py::str(a.dtype())) +
+                           (kind == 'c' ? " (complex)" : "") +
+                           "; expected real numbers (a float or integer dtype)");
+    if (a.ndim() != 1)
       throw std::invalid_argument(std::string(name) + ": expected a 1-D array, got " +
-                                  std::to_string(holder.ndim()) + " dimensions");
-    if (holder.strides(0) != static_cast<py::ssize_t>(sizeof(double)) && holder.shape(0) > 1)
-      holder = py::module_::import("numpy").attr("ascontiguousarray")(holder);
+                                  std::to_string(a.ndim()) + " dimensions");
+    holder = np.attr("ascontiguousarray")(a, py::arg("dtype") = "float64");
     span = {static_cast<const double*>(holder.data()), static_cast<size_t>(holder.shape(0))};
   }
   size_t size() const { return span.size(); }

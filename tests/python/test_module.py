@@ -124,18 +124,40 @@ def test_streaming_encoder_steps():
     assert [again.step(k * 2.0, k * 1e-3) for k in range(1, 50)] == ys
 
 
-@pytest.mark.parametrize("bad, message", [
-    (np.arange(10), "expected dtype float64, got int64"),
-    (np.zeros((3, 3)), "expected a 1-D array, got 2 dimensions"),
-    ([1.0, 2.0], "expected a numpy array of float64, got list"),
+@pytest.mark.parametrize("bad, error, message", [
+    (np.zeros((3, 3)), ValueError, "y: expected a 1-D array, got 2 dimensions"),
+    (np.zeros(4, dtype=complex), TypeError, "y: dtype complex128 (complex); expected real numbers"),
+    (np.array(["a", "b"]), TypeError, "y: dtype <U1; expected real numbers"),
+    ([1.0, "x"], TypeError, "y: dtype <U32; expected real numbers"),
+    (np.array([True, False]), TypeError, "y: dtype bool; expected real numbers"),
 ])
-def test_bad_arrays_raise_clear_value_errors(bad, message):
+def test_bad_arrays_raise_clear_errors_naming_the_argument(bad, error, message):
     p = xmrsim.Params.from_json(json.dumps({
         "format": "xmrsim-lagging-domain", "version": "0.2.0", "unit": "deg", "period": 360.0,
         "domains": 1, "phi": [1.0], "w": [0.1], "length": 2.0, "mode": "feed_output",
         "model_input": "output"}))
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(error, match=re.escape(message)):
         xmrsim.compensate(p, bad)
+
+
+def test_lists_series_float32_and_ints_give_the_float64_results():
+    p = xmrsim.Params.from_json(json.dumps({
+        "format": "xmrsim-lagging-domain", "version": "0.2.0", "unit": "deg", "period": 360.0,
+        "domains": 1, "phi": [1.0], "w": [0.1], "length": 2.0, "mode": "feed_output",
+        "model_input": "output"}))
+    y = np.concatenate([np.arange(0, 200, 2), np.arange(200, 0, -2)]).astype(float)
+    x = y + 0.5
+    want_c = xmrsim.compensate(p, y)[0]
+    want_h = xmrsim.hme(x, y)
+    forms = [list(y), y.astype(np.float32), y.astype(np.int64), y.astype(np.int32)]
+    try:
+        import pandas
+        forms.append(pandas.Series(y))
+    except ImportError:
+        pass
+    for form in forms:
+        assert np.array_equal(xmrsim.compensate(p, form)[0], want_c), type(form)
+        assert xmrsim.hme(list(x), form) == want_h, type(form)
 
 
 def test_a_strided_column_is_taken_as_its_values():
