@@ -109,10 +109,11 @@ int OrderArg(const py::handle& v, const char* name) {
 
 Params Calibrate(const py::handle& x, const py::handle& y, const py::handle& domains,
                  std::optional<double> length, const std::string& method, const std::string& model,
-                 const std::string& model_input, const std::string& mode, double period,
-                 const std::string& unit, int common_mode_period, double min_self_check_gain,
-                 const py::handle& modulation_order, std::optional<py::tuple> holdout, bool refine,
-                 int max_domains, int filter, const std::string& source) {
+                 const std::string& model_input, const std::string& mode,
+                 std::optional<double> period, const std::string& unit, int common_mode_period,
+                 double min_self_check_gain, const py::handle& modulation_order,
+                 std::optional<py::tuple> holdout, bool refine, int max_domains, int filter,
+                 const std::string& source) {
   xmr::app::CalibrateCommand c;
   c.input = source;
   c.domains = OrderArg(domains, "domains");
@@ -121,7 +122,7 @@ Params Calibrate(const py::handle& x, const py::handle& y, const py::handle& dom
   c.model = model;
   c.model_input = model_input;
   c.mode = mode;
-  c.format.period = period;
+  c.format.period = period ? *period : -1.0;  // None: the unit's own (360 deg, 2 pi rad)
   c.format.unit = unit;
   c.common_mode_periods = common_mode_period;
   c.min_self_check_gain = min_self_check_gain;
@@ -131,11 +132,16 @@ Params Calibrate(const py::handle& x, const py::handle& y, const py::handle& dom
   c.filter_window = filter;
   const auto xs = View(x, "x"), ys = View(y, "y");
   SameLength(xs, ys);
-  auto at = [](const char* n) {
-    return [n](size_t k) { return std::string(n) + "[" + std::to_string(k) + "]"; };
+  // A sample's place, as the command line's file:line; a message about the whole log (no
+  // sample: an index past the end) names the log.
+  auto at = [](const std::string& n, size_t size, const std::string& log) {
+    return [n, size, log](size_t k) { return k < size ? n + "[" + std::to_string(k) + "]" : log; };
   };
   const xmr::app::LogArrays sweep{
-      source, {xs.span.begin(), xs.span.end()}, {ys.span.begin(), ys.span.end()}, at("y")};
+      source,
+      {xs.span.begin(), xs.span.end()},
+      {ys.span.begin(), ys.span.end()},
+      at("y", ys.size(), source == "python" ? "calibrate(x, y)" : source)};
   std::optional<xmr::app::LogArrays> hold;
   if (holdout) {
     if (holdout->size() != 2)
@@ -146,7 +152,7 @@ Params Calibrate(const py::handle& x, const py::handle& y, const py::handle& dom
     hold = xmr::app::LogArrays{"holdout",
                                {hx.span.begin(), hx.span.end()},
                                {hy.span.begin(), hy.span.end()},
-                               at("holdout y")};
+                               at("holdout y", hy.size(), "holdout (x, y)")};
   }
   xmr::app::CalibrationOutcome r;
   {
@@ -364,7 +370,7 @@ PYBIND11_MODULE(xmrsim, m) {
   m.def("calibrate", &Calibrate, py::arg("x"), py::arg("y"), py::kw_only(),
         py::arg("domains") = "auto", py::arg("length") = py::none(),
         py::arg("method") = "whole_sweep", py::arg("model") = "plain", py::arg("input") = "output",
-        py::arg("mode") = "auto", py::arg("period") = 360.0, py::arg("unit") = "deg",
+        py::arg("mode") = "auto", py::arg("period") = py::none(), py::arg("unit") = "deg",
         py::arg("common_mode_period") = 0, py::arg("min_self_check_gain") = 0.15,
         py::arg("modulation_order") = 2, py::arg("holdout") = py::none(), py::arg("refine") = false,
         py::arg("max_domains") = 0, py::arg("filter") = 0, py::arg("source") = "python",

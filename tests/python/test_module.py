@@ -14,7 +14,7 @@ import pytest
 import xmrsim
 
 XMRSIM = os.environ["XMRSIM"]
-SCENARIO = "name: py\nfilm:\n  hard_grains: 256\nmotion:\n  validation:\n    moves: 8\n"
+SCENARIO = "name: py\nfilm:\n  edge_nodes: 48\nmotion:\n  validation:\n    moves: 8\n"
 
 
 def cli(*args, cwd):
@@ -138,6 +138,23 @@ def test_bad_arrays_raise_clear_errors_naming_the_argument(bad, error, message):
         "model_input": "output"}))
     with pytest.raises(error, match=re.escape(message)):
         xmrsim.compensate(p, bad)
+
+
+def test_a_log_in_radians_calibrates_with_the_units_period(sim):
+    cal = sim["calibration"]
+    p = xmrsim.calibrate(np.deg2rad(cal["x"]), np.deg2rad(cal["y"]), unit="rad")
+    q = xmrsim.calibrate(cal["x"], cal["y"])
+    assert p.period == pytest.approx(2 * np.pi)
+    assert p.summary["self_check"]["gain"] == pytest.approx(q.summary["self_check"]["gain"],
+                                                            abs=1e-9)
+
+
+def test_a_message_about_the_whole_log_names_it_not_an_index():
+    x = np.linspace(0.0, 700.0, 300)
+    with pytest.raises(ValueError) as e:
+        xmrsim.calibrate(x, x + 0.1)
+    assert str(e.value).startswith("calibrate(x, y): calibration failed: no turning point"), e.value
+    assert "[18446744073709551615]" not in str(e.value)
 
 
 def test_lists_series_float32_and_ints_give_the_float64_results():
