@@ -20,6 +20,8 @@
 #include "app/commands.h"
 #include "app/support.h"
 #include "common/errors.h"
+#include "common/format.h"
+#include "common/version.h"
 #include "compensator/batch/batch.h"
 #include "compensator/lagging_domain.h"
 #include "compensator/metrics.h"
@@ -323,10 +325,54 @@ PYBIND11_MODULE(xmrsim, m) {
       "SI units otherwise; arrays are 1-D float64.";
   py::register_exception<xmr::IoError>(m, "FileError", PyExc_OSError);
 
+  m.attr("__version__") = xmr::kVersion;  // as `xmrsim --version`
   py::class_<Params>(m, "Params", "Calibrated Lagging-domain parameters and their summary")
+      .def(py::init([](const py::handle& phi, const py::handle& w, double period,
+                       const std::string& unit, double length) {
+             // A plain model from its lags and weights, as a parameters file would hold it.
+             const auto ph = View(phi, "phi"), wv = View(w, "w");
+             if (ph.size() != wv.size())
+               throw std::invalid_argument("phi and w: " + std::to_string(ph.size()) + " and " +
+                                           std::to_string(wv.size()) +
+                                           " values; expected one weight per lag");
+             const json j = {{"format", "xmrsim-lagging-domain"},
+                             {"version", xmr::kVersion},
+                             {"unit", unit},
+                             {"period", period},
+                             {"domains", ph.size()},
+                             {"phi", std::vector<double>(ph.span.begin(), ph.span.end())},
+                             {"w", std::vector<double>(wv.span.begin(), wv.span.end())},
+                             {"length", length},
+                             {"mode", "feed_output"},
+                             {"model_input", "output"}};
+             return Params::FromJson(j.dump(2), "Params(phi, w)");
+           }),
+           py::arg("phi"), py::arg("w"), py::kw_only(), py::arg("period") = 360.0,
+           py::arg("unit") = "deg", py::arg("length") = 0.0,
+           "a plain Lagging-domain model: lags phi and weights w [unit], the period [unit]")
       .def_static(
-          "from_json", [](const std::string& t) { return Params::FromJson(t, "<json>"); },
-          py::arg("text"), "parameters from the text of a calibrate -o file")
+          "from_json",
+          [](const py::object& source) {
+            // A path (str or os.PathLike), a file object, or the text itself.
+            if (py::hasattr(source, "read")) {
+              const py::object text = source.attr("read")();
+              const std::string t = py::isinstance<py::bytes>(text)
+                                        ? text.cast<std::string>()
+                                        : py::str(text).cast<std::string>();
+              return Params::FromJson(t, "<file>");
+            }
+            const std::string s = py::str(py::module_::import("os").attr("fspath")(source));
+            if (s.find('{') == std::string::npos) {  // a path
+              const std::string t = py::module_::import("pathlib")
+                                        .attr("Path")(s)
+                                        .attr("read_text")()
+                                        .cast<std::string>();
+              return Params::FromJson(t, s);
+            }
+            return Params::FromJson(s, "<json>");
+          },
+          py::arg("source"),
+          "parameters from a calibrate -o file: its path, an open file, or its text")
       .def(
           "to_json", [](const Params& p) { return p.json_text; },
           "the text calibrate -o writes for the same inputs")
@@ -362,10 +408,29 @@ PYBIND11_MODULE(xmrsim, m) {
             return q;
           },
           "the exact inverse model (Params.mode = inverse); ValueError if it has none")
-      .def("__repr__", [](const Params& p) {
-        return "<xmrsim.Params N=" + std::to_string(p.stored.params.num_domains()) +
-               " L=" + std::to_string(p.stored.length) + " " + p.stored.unit + ">";
-      });
+      .def("__repr__",
+           [](const Params& p) -> std::string {
+             std::string phi, w;
+             for (size_t i = 0; i < p.stored.params.phi.size(); ++i) {
+               phi += (i ? ", " : "") + xmr::FormatDouble(p.stored.params.phi[i]);
+               w += (i ? ", " : "") + xmr::FormatDouble(p.stored.params.w[i]);
+             }
+             return "xmrsim.Params(phi=[" + phi + "], w=[" + w +
+                    "], period=" + xmr::FormatDouble(p.stored.params.period) + ", unit='" +
+                    p.stored.unit + "', length=" + xmr::FormatDouble(p.stored.length) + ")" +
+                    (p.stored.params.modulation.empty() ? "" : "  # with a position model");
+           })
+      .def("__eq__",
+           [](const Params& a, const py::object& other) {
+             return py::isinstance<Params>(other) && a.json_text == other.cast<Params>().json_text;
+           })
+      .def("__hash__", [](const Params& p) { return std::hash<std::string>()(p.json_text); })
+      .def(py::pickle([](const Params& p) { return py::make_tuple(p.json_text); },
+                      [](const py::tuple& t) {
+                        if (t.size() != 1)
+                          throw std::invalid_argument("Params: a pickled state of 1 item");
+                        return Params::FromJson(t[0].cast<std::string>(), "<pickle>");
+                      }));
 
   m.def("calibrate", &Calibrate, py::arg("x"), py::arg("y"), py::kw_only(),
         py::arg("domains") = "auto", py::arg("length") = py::none(),

@@ -3,6 +3,7 @@
 Run by ctest (Python.Module) with PYTHONPATH at the built module and XMRSIM at the binary.
 """
 import json
+import pickle
 import os
 import re
 import subprocess
@@ -282,3 +283,30 @@ def test_threads_are_bounded_as_on_the_command_line():
             xmrsim.compensate(p, y, threads=bad)
     assert np.array_equal(xmrsim.compensate(p, y, threads=0)[0],
                           xmrsim.compensate(p, y, threads=1)[0])
+
+
+def test_version_is_the_command_lines(work):
+    r = cli("--version", cwd=work)
+    assert r.stdout.split()[1] == xmrsim.__version__
+
+
+def test_params_pickle_compare_and_read_from_a_path_or_a_file(work, sim):
+    cal, val = sim["calibration"], sim["validation"]
+    plain = xmrsim.calibrate(cal["x"], cal["y"], domains=4)
+    position = xmrsim.calibrate(cal["x"], cal["y"], domains=4, model="position",
+                                holdout=(val["x"], val["y"]))
+    for p in (plain, position):
+        assert pickle.loads(pickle.dumps(p)) == p
+    assert plain != position and plain != "plain"
+    path = work / "pickled.json"
+    path.write_text(plain.to_json())
+    assert xmrsim.Params.from_json(path) == plain
+    assert xmrsim.Params.from_json(str(path)) == plain
+    with open(path) as f:
+        assert xmrsim.Params.from_json(f) == plain
+    assert xmrsim.Params.from_json(plain.to_json()) == plain
+    made = xmrsim.Params([1.0, 2.5], [0.05, 0.04], period=360.0)
+    assert made.domains == 2 and list(made.w) == [0.05, 0.04]
+    assert repr(made) == "xmrsim.Params(phi=[1, 2.5], w=[0.05, 0.04], period=360, unit='deg', length=0)"
+    with pytest.raises(ValueError, match="phi and w: 2 and 1 values"):
+        xmrsim.Params([1.0, 2.5], [0.05])
