@@ -273,6 +273,8 @@ py::dict SegmentDict(const xmr::sim::SegmentData& d) {
   col("y", d.y_deg, "deg");
   col("amplitude_ratio", d.amplitude_ratio, "1");
   col("film_saturation", d.film_saturation, "1");
+  col("field_channel", d.field_channel_T, "T");  // as the HDF5 file's datasets
+  col("distance", d.distance_m, "m");
   const size_t n = d.x_deg.size(), films = static_cast<size_t>(d.films);
   py::array_t<double> field({static_cast<py::ssize_t>(n), py::ssize_t{3}});
   py::array_t<double> signals({static_cast<py::ssize_t>(n), py::ssize_t{2}});

@@ -46,6 +46,9 @@ def test_simulate_matches_the_hdf5_dataset(work, sim):
                 assert arr.shape == ds.shape, (seg, name)
                 assert sim[seg]["units"][name] == ds.attrs["units"], (seg, name)
                 assert np.array_equal(arr, ds[...]), (seg, name)  # bit for bit
+            # and every per-sample dataset of the file is there (the label axes are not data)
+            labels = {"component", "channel", "film"}
+            assert set(f[seg].keys()) - labels <= set(sim[seg].keys()), seg
 
 
 def test_calibrate_gives_the_clis_parameter_file(work, sim):
