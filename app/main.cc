@@ -3,6 +3,7 @@
 #include <sys/resource.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -101,6 +102,51 @@ void AddFormat(CLI::App* app, xmr::app::LogFormat* f, bool with_x = true) {
 }
 
 }  // namespace
+
+// "did you mean": for a first word that is no command, the nearest command; for an option the
+// command does not know, the nearest of its options (a typo of up to a third of the name).
+// Returns (the message, when it replaces CLI11's; the suggestion to append).
+std::pair<std::string, std::string> Suggestion(const CLI::App& app, const CLI::App& in, int argc,
+                                               char** argv) {
+  auto nearest = [](const std::string& typed, const std::vector<std::string>& known) {
+    std::string best;
+    size_t best_d = SIZE_MAX;
+    for (const auto& k : known) {
+      const size_t d = xmr::EditDistance(typed, k);
+      if (d < best_d) best = k, best_d = d;
+    }
+    return best_d <= std::max<size_t>(1, typed.size() / 3) ? best : std::string();
+  };
+  if (in.get_name() == app.get_name()) {  // no command was recognized
+    std::vector<std::string> commands;
+    for (const auto* c : app.get_subcommands({})) commands.push_back(c->get_name());
+    for (int i = 1; i < argc; ++i) {
+      const std::string word = argv[i];
+      if (word.empty() || word[0] == '-') continue;
+      const std::string what = "unknown command '" + OneLine(word.substr(0, 64).c_str()) + "'";
+      if (word == "version" || word == "help")
+        return {what, " (did you mean 'xmrsim --" + word + "'?)"};
+      const std::string best = word.size() <= 64 ? nearest(word, commands) : "";
+      if (!best.empty()) return {what, " (did you mean 'xmrsim " + best + "'?)"};
+      std::string list;
+      for (const auto& c : commands) list += (list.empty() ? "" : ", ") + c;
+      return {what, "; expected one of " + list};
+    }
+    return {"", ""};
+  }
+  std::vector<std::string> options;
+  for (const auto* o : in.get_options())
+    for (const auto& n : o->get_lnames()) options.push_back("--" + n);
+  for (int i = 1; i < argc; ++i) {
+    std::string word = argv[i];
+    if (word.rfind("--", 0) != 0) continue;
+    word = word.substr(0, word.find('='));
+    if (std::find(options.begin(), options.end(), word) != options.end()) continue;
+    const std::string best = word.size() <= 64 ? nearest(word, options) : "";
+    if (!best.empty()) return {"", " (did you mean '" + best + "'?)"};
+  }
+  return {"", ""};
+}
 
 int main(int argc, char** argv) {
   using namespace xmr::app;
@@ -340,10 +386,14 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     // One line in the project's form (CLI11 names the option), and the one exit status of bad
-    // input (2) instead of CLI11's own codes.
+    // input (2) instead of CLI11's own codes; a typo of a command or an option gets the nearest
+    // known name.
     std::string sub;
-    for (const auto* cmd : app.get_subcommands()) sub = " " + cmd->get_name();
-    std::cerr << "xmrsim: error: " << OneLine(e.what()) << " (see xmrsim" << sub << " --help)\n";
+    const CLI::App* in = &app;
+    for (const auto* cmd : app.get_subcommands()) sub = " " + cmd->get_name(), in = cmd;
+    const auto [what, hint] = Suggestion(app, *in, argc, argv);
+    std::cerr << "xmrsim: error: " << (what.empty() ? OneLine(e.what()) : what) << hint
+              << " (see xmrsim" << sub << " --help)\n";
     return kExitBadInput;
   }
   xmr::io::RemoveTemporaryFilesOnSignals();

@@ -1125,3 +1125,29 @@ TEST_F(Cli, CalibrateRefineWithAndWithoutHoldout) {
 
 }  // namespace
 }  // namespace xmr::app
+
+namespace xmr::app {
+namespace {
+
+// A typo of a command or an option gets the nearest known name, in the one error line.
+TEST_F(Cli, TyposOfCommandsAndOptionsGetTheNearestName) {
+  const std::pair<std::string, std::string> cases[] = {
+      {"calibrat " + P("cal.csv"), "unknown command 'calibrat' (did you mean 'xmrsim calibrate'?)"},
+      {"version", "unknown command 'version' (did you mean 'xmrsim --version'?)"},
+      {"frobnicate", "unknown command 'frobnicate'; expected one of calibrate, compensate"},
+      {"run --jsn", "--jsn (did you mean '--json'?)"},
+      {"hme " + P("val.csv") + " --grid-stpe 1", "(did you mean '--grid-step'?)"},
+      {"calibrate " + P("cal.csv") + " --holdot " + P("val.csv") + " -o " + P("p.json"),
+       "(did you mean '--holdout'?)"},
+  };
+  for (const auto& [args, expect] : cases) {
+    const Result r = Run(args);
+    EXPECT_EQ(r.code, 2) << args;
+    EXPECT_NE(r.err.find(expect), std::string::npos) << args << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "p.json"));
+}
+
+}  // namespace
+}  // namespace xmr::app
