@@ -93,9 +93,11 @@ struct SuitabilityCommand {
 
 struct ExportCCommand {
   std::string params, output;
-  std::string format = "float";        // float | q32 | q16
-  std::string name = "xmr_ld_params";  // prefix of the arrays; its upper case prefixes the macros
-  int resample = 4;                    // a geometric schedule: linear sets per interval
+  std::string format = "float";  // float | q32 | q16
+  // Prefix of the arrays (its upper case prefixes the macros); "" = per format, so that two
+  // formats' headers do not collide in one firmware: xmr_ld_params, xmr_ld_params_q32, _q16.
+  std::string name;
+  int resample = 4;  // a geometric schedule: linear sets per interval
   bool force = false;
 };
 

@@ -24,7 +24,9 @@ int RunExportC(const ExportCCommand& c, std::ostream& out) {
                                 std::to_string(cmp::ScheduledParams::kMaxSets));
   cmp::ExportCOptions o;
   o.format = cmp::ParseCFormat(c.format);
-  o.name = c.name;
+  o.name = !c.name.empty()                    ? c.name
+           : o.format == cmp::CFormat::kFloat ? std::string("xmr_ld_params")
+                                              : "xmr_ld_params_" + c.format;
   o.generator = std::string("xmrsim ") + kVersion;
   o.params_file = std::filesystem::path(c.params).filename().string();
   o.source = sp.source;

@@ -303,8 +303,9 @@ int main(int argc, char** argv) {
   x->add_option("--format", ex.format, "float, q32 (binary angles, period 2^32) or q16")
       ->check(CLI::IsMember({"float", "q32", "q16"}))
       ->capture_default_str();
-  x->add_option("--name", ex.name, "C prefix of the arrays (macros in upper case)")
-      ->capture_default_str();
+  x->add_option("--name", ex.name,
+                "C prefix of the arrays, macros in upper case (default: xmr_ld_params for float, "
+                "xmr_ld_params_q32 and xmr_ld_params_q16 for the fixed-point formats)");
   x->add_option("--resample", ex.resample,
                 "a geometric schedule: linear sets per calibrated interval for the firmware")
       ->check(CLI::Range(1, 64))

@@ -1151,3 +1151,38 @@ TEST_F(Cli, TyposOfCommandsAndOptionsGetTheNearestName) {
 
 }  // namespace
 }  // namespace xmr::app
+
+namespace xmr::app {
+namespace {
+
+// export-c's default prefixes differ per format, so the three headers of one model compile side
+// by side in one firmware unit, with the core.
+TEST_F(Cli, ExportCDefaultPrefixesDoNotCollideAcrossFormats) {
+  ASSERT_EQ(Run("calibrate " + P("cal.csv") + " -o " + P("p.json")).code, 0);
+  for (const char* f : {"float", "q32", "q16"})
+    ASSERT_EQ(
+        Run("export-c " + P("p.json") + " --format " + f + " -o " + P(std::string("m_") + f + ".h"))
+            .code,
+        0)
+        << f;
+  EXPECT_NE(Slurp(dir_ / "m_q32.h").find("xmr_ld_params_q32_phi"), std::string::npos);
+  EXPECT_NE(Slurp(dir_ / "m_q16.h").find("XMR_LD_PARAMS_Q16_N"), std::string::npos);
+  std::ofstream(dir_ / "unit.c")
+      << "#include \"compensator/lagging_domain_core.h\"\n"
+         "#include \"m_float.h\"\n#include \"m_q32.h\"\n#include \"m_q16.h\"\n"
+         "int main(void) {\n  xmr_ld_f32 a;\n  xmr_ld_q32 b;\n"
+         "  xmr_ld_q16 c;\n"
+         "  return xmr_ld_f32_init(&a, XMR_LD_PARAMS_N, xmr_ld_params_phi, "
+         "xmr_ld_params_w, XMR_LD_PARAMS_PERIOD) + "
+         "xmr_ld_q32_init(&b, XMR_LD_PARAMS_Q32_N, "
+         "xmr_ld_params_q32_phi, xmr_ld_params_q32_w_q31) + "
+         "xmr_ld_q16_init(&c, XMR_LD_PARAMS_Q16_N, "
+         "xmr_ld_params_q16_phi, xmr_ld_params_q16_w_q15);\n}\n";
+  const std::string cmd = "gcc -std=c99 -Wall -Wextra -Werror -pedantic -fsyntax-only -iquote " +
+                          dir_.string() + " -I " + std::string(XMR_SOURCE_DIR) + " " + P("unit.c") +
+                          " 2>&1";
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+}
+
+}  // namespace
+}  // namespace xmr::app
