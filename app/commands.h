@@ -70,7 +70,7 @@ struct CompensateCommand {
   bool wrap = false;             // y_comp within [0, period) even when y is unwrapped
   bool units_in_header = false;  // "y_comp [deg]" (input columns keep theirs either way)
   LogFormat format;
-  int threads = 0;                             // 0 = every core
+  int threads = 1;                             // as every command's -j; 0 = every core
   size_t batch_min_samples = size_t{1} << 16;  // the blocked path from here on (same bits)
   std::string initial_state = "auto";          // auto | neutral | up | down
 };

@@ -261,7 +261,8 @@ int main(int argc, char** argv) {
                 "log's x; else neutral), neutral, up or down (arrived moving up / down)")
       ->capture_default_str();
   p->add_option("-j,--threads", comp.threads,
-                "threads of the batch path for long logs (0 = every core; same result for any)")
+                "threads of the batch path for long logs (default 1, as every command; 0 = every "
+                "core; the same result for any)")
       ->check(CLI::Range(0, 4096))
       ->capture_default_str();
   AddFormat(p, &comp.format, false);
