@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
@@ -94,12 +95,17 @@ void Walk(sim::Scenario& s, const YAML::Node& node, const std::string& prefix,
   if (!node.IsMap())
     throw std::invalid_argument(Where(src, node) + ": expected a map of keys" +
                                 (prefix.empty() ? "" : " under '" + prefix + "'"));
+  std::map<std::string, int> seen;  // key -> its line: a key given twice is refused
   for (const auto& kv : node) {
     if (!kv.first.IsScalar())
       throw std::invalid_argument(Where(src, kv.first) + ": expected a key name" +
                                   (prefix.empty() ? "" : " under '" + prefix + "'"));
     const std::string key = kv.first.Scalar();
     const std::string path = prefix.empty() ? key : prefix + "." + key;
+    if (const auto [at, fresh] = seen.emplace(key, kv.first.Mark().line + 1); !fresh)
+      throw std::invalid_argument(Where(src, kv.first) + ": key '" + path +
+                                  "' given twice (first at line " + std::to_string(at->second) +
+                                  "); expected each key once (the later would silently win)");
     const YAML::Node& v = kv.second;
     if (v.IsMap()) {
       // A group of keys ("scale:"); anything else, even an empty map, is an unknown key.

@@ -637,7 +637,11 @@ TEST(Encoder, WallMotionCutsTheWindowCellsLagAndSweepsThePinnedRim) {
       "film:\n  ensemble: edge_quadrature\n  hard_fraction: 0\n  ends: rounded\n"
       "  width_um: 20\n  thickness_nm: 30\n  length_um: 100\n  easy_axis_frame: strip\n"
       "  hk_nodes: 3\n  axis_nodes: 3\nscale:\n  distance_mm: 2.4\ncompensator:\n  domains: 4\n";
-  const RunReport sw = run(amr), walls = run(amr + "film:\n  wall_propagation_mT: 0.056\n");
+  // The film block with a propagation field (a key given once: a second film block is refused).
+  auto with_walls = [](std::string yaml, const std::string& mT) {
+    return yaml.insert(yaml.find("film:\n") + 6, "  wall_propagation_mT: " + mT + "\n");
+  };
+  const RunReport sw = run(amr), walls = run(with_walls(amr, "0.056"));
   std::printf("[ measured ] AMR strips at 2.4 mm: HME %.4f deg without walls, %.4f with\n",
               sw.before.hme, walls.before.hme);
   EXPECT_LT(walls.before.hme, 0.3 * sw.before.hme);
@@ -649,7 +653,7 @@ TEST(Encoder, WallMotionCutsTheWindowCellsLagAndSweepsThePinnedRim) {
   const RunReport disc = run(tmr);
   double last = 0;
   for (double hp : {0.2, 0.35, 0.5}) {
-    const RunReport r = run(tmr + "film:\n  wall_propagation_mT: " + std::to_string(hp) + "\n");
+    const RunReport r = run(with_walls(tmr, std::to_string(hp)));
     std::printf(
         "[ measured ] TMR disc at 0.75 mm, H_p %.2f mT: HME %.3f deg (%.3f without "
         "walls), vector length %.3f (%.3f), gain %.1f %%, %s\n",
@@ -662,10 +666,12 @@ TEST(Encoder, WallMotionCutsTheWindowCellsLagAndSweepsThePinnedRim) {
   }
   EXPECT_GT(last, 1.5 * disc.before.hme);
   // A rule of the quasi-static Stoner-Wohlfarth film: refused elsewhere, naming the key.
-  for (const char* other : {"film:\n  solver: llg\n", "film:\n  model: jiles_atherton\n",
-                            "film:\n  coupling_mT: 0.1\n"}) {
+  for (const char* other : {"solver", "model", "coupling_mT"}) {
+    const char* value = std::string(other) == "solver"  ? "llg"
+                        : std::string(other) == "model" ? "jiles_atherton"
+                                                        : "0.1";
     try {
-      io::ParseScenario(testing::HardFractionFilm({{"wall_propagation_mT", "0.1"}}) + other,
+      io::ParseScenario(testing::HardFractionFilm({{"wall_propagation_mT", "0.1"}, {other, value}}),
                         "w.yaml");
       ADD_FAILURE() << other << " accepted";
     } catch (const std::invalid_argument& e) {

@@ -39,6 +39,13 @@ std::string Error(const std::string& yaml) {
 TEST(Scenario, SuggestionsSearchEverySection) {
   EXPECT_EQ(Error("film:\n  distance_mm: 1.0\n"),
             "s.yaml:2: unknown key 'film.distance_mm' (did you mean 'scale.distance_mm'?)");
+  // A key given twice, at any level, is refused with both lines: YAML would let the later win.
+  EXPECT_EQ(Error("scale:\n  distance_mm: 1\nfilm:\n  width_um: 20\nscale:\n  distance_mm: 2\n"),
+            "s.yaml:5: key 'scale' given twice (first at line 1); expected each key once (the "
+            "later would silently win)");
+  EXPECT_EQ(Error("film:\n  width_um: 20\n  width_um: 30\n"),
+            "s.yaml:3: key 'film.width_um' given twice (first at line 2); expected each key once "
+            "(the later would silently win)");
   EXPECT_EQ(Error("film:\n  hardgrains: 8\n"),
             "s.yaml:2: unknown key 'film.hardgrains' (did you mean 'film.hard_grains'?)");
   EXPECT_EQ(Error("compensator:\n  domain: 4\n"),
@@ -342,8 +349,8 @@ TEST(Scenario, TheReadmesDefaultsAreTheBuiltInDefault) {
     const double d = std::strtod(doc.c_str(), &end);
     if (end != doc.c_str() && *end == '\0') {
       const double v = std::stod(value);
-      EXPECT_NEAR(d, v, 0.005 * std::abs(v) + 1e-12) << key << ": README " << doc << ", built in "
-                                                      << value;
+      EXPECT_NEAR(d, v, 0.005 * std::abs(v) + 1e-12)
+          << key << ": README " << doc << ", built in " << value;
     } else {
       std::string v = value;
       if (v.size() >= 2 && v.front() == '\'') v = v.substr(1, v.size() - 2);
