@@ -517,13 +517,20 @@ std::string Suggest(const std::string& path) {
   const Key* best = nullptr;
   size_t best_d = SIZE_MAX, best_prefix = 0;
   const std::string leaf = Leaf(path);
+  const size_t allowed = std::max<size_t>(1, leaf.size() / 3);
+  auto apart = [](size_t a, size_t b) { return a > b ? a - b : b - a; };
   for (const auto& k : Keys()) {
-    const size_t d = std::min(EditDistance(path, k.path), EditDistance(leaf, Leaf(k.path)));
+    // The distance is at least the difference of the lengths: a key that cannot come within
+    // `allowed` either way is skipped (a fuzzed file of unknown keys spent most of its time here).
+    const std::string key_leaf = Leaf(k.path);
+    if (apart(path.size(), k.path.size()) > allowed &&
+        apart(leaf.size(), key_leaf.size()) > allowed)
+      continue;
+    const size_t d = std::min(EditDistance(path, k.path), EditDistance(leaf, key_leaf));
     size_t n = 0;
     while (n < k.path.size() && n < path.size() && k.path[n] == path[n]) ++n;
     if (d < best_d || (d == best_d && n > best_prefix)) best = &k, best_d = d, best_prefix = n;
   }
-  const size_t allowed = std::max<size_t>(1, leaf.size() / 3);
   return best && best_d <= allowed ? " (did you mean '" + best->path + "'?)" : "";
 }
 
