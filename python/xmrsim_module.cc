@@ -446,7 +446,7 @@ PYBIND11_MODULE(xmrsim, m) {
         "model (one that makes the held-out log worse is refused: the identity, compensable "
         "False)");
   m.def("compensate", &Compensate, py::arg("params"), py::arg("y"), py::kw_only(),
-        py::arg("mode") = py::none(), py::arg("wrap") = false, py::arg("threads") = 0,
+        py::arg("mode") = py::none(), py::arg("wrap") = false, py::arg("threads") = 1,
         py::arg("initial_state") = "auto", py::arg("x") = py::none(),
         "(y_comp, e_hat) as `xmrsim compensate` (the batch path for long arrays, no copy); "
         "initial_state: 'auto' (inferred from the first motion when the reference x is given, "
