@@ -280,6 +280,18 @@ CsvTable ParseCsv(std::istream& in, const std::string& path, size_t max_rows, ch
     if (no == 1 && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);  // Excel's BOM
     const std::string s = Trim(line);
     if (s.empty() || s[0] == '#') continue;
+    if (t.header.empty()) {  // a file of another kind, named as what it is
+      const char* kind = nullptr;
+      if (s.compare(0, 4, "\x89HDF") == 0)
+        kind = "an HDF5 file (name it .h5 or .hdf5 to read it as one)";
+      else if (s[0] == '{' || s[0] == '[')
+        kind = "JSON (a report or parameters file?)";
+      else if (s.find(delimiter) == std::string::npos && s.find(": ") != std::string::npos)
+        kind = "YAML or another 'key: value' text (a scenario?)";
+      if (kind != nullptr)
+        throw std::invalid_argument(path + ":" + std::to_string(no) + ": this is " + kind +
+                                    ", not a CSV log; expected a header row such as x,y");
+    }
     auto cells = SplitCsvLine(line, delimiter, path, no);
     if (t.header.empty()) {
       t.units.resize(cells.size());

@@ -61,6 +61,18 @@ TEST_F(FileIo, ErrorsNameFileLineAndColumn) {
             n + ":2: column 'y': 'nan' is not finite; expected a finite decimal value");
   EXPECT_EQ(Message([&] { ReadCsv(p).Numeric("z"); }),
             p + ": missing column 'z' (columns found: x, y)");
+  // A file of another kind given as a log is named as what it is.
+  const auto js = Write("report.csv", "{\n  \"gain\": 0.7\n}\n");
+  EXPECT_EQ(Message([&] { ReadCsv(js); }),
+            js + ":1: this is JSON (a report or parameters file?), not a CSV log; expected a "
+                 "header row such as x,y");
+  const auto ym = Write("scenario.csv", "# a scenario\nname: x\nscale:\n  distance_mm: 1\n");
+  EXPECT_EQ(Message([&] { ReadCsv(ym); }),
+            ym + ":2: this is YAML or another 'key: value' text (a scenario?), not a CSV log; "
+                 "expected a header row such as x,y");
+  const auto h5 = Write("data.csv", std::string("\x89HDF\r\n\x1a\n", 8) + "rest");
+  EXPECT_NE(Message([&] { ReadCsv(h5); }).find("this is an HDF5 file (name it .h5"),
+            std::string::npos);
   // A number beyond a double's range is called what it is, at either end; a subnormal is read.
   const auto u = Write("under.csv", "x,y\n1,1e-400\n2,-1E+400\n3,4e-320\n");
   EXPECT_EQ(Message([&] { ReadCsv(u).Numeric("y"); }),
