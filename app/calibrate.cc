@@ -240,7 +240,7 @@ int RunCalibrateSchedule(const CalibrateCommand& c, std::ostream& json_out) {
         std::to_string(cmp::ScheduledParams::kMaxSets) + ", one per set (FILE or FILE@VALUE)");
   const cmp::ScheduleInterpolation interp =
       cmp::ParseScheduleInterpolation(c.schedule_interpolation);
-  CheckOutputPath(c.output, c.force);
+  if (!c.output.empty()) CheckOutputPath(c.output, c.force);
   struct Set {
     SetInput in;
     std::string unit;
@@ -351,10 +351,10 @@ int RunCalibrateSchedule(const CalibrateCommand& c, std::ostream& json_out) {
   pj["schedule"]["cross_check"] = cross;
   for (size_t j = 0; j < k; ++j) pj["schedule"]["sets"][j]["calibration"] = sets[j].calibration;
   const std::string text = pj.dump(2) + "\n";
-  WriteAtomically(c.output, c.force, [&](std::ostream& os) { os << text; });
+  if (!c.output.empty()) WriteAtomically(c.output, c.force, [&](std::ostream& os) { os << text; });
   if (c.json) json_out << text;
-  out << report.str() << "wrote " << c.output << " (scheduled over " << c.schedule << ", " << k
-      << " sets, " << cmp::ToString(interp) << " interpolation)\n";
+  out << report.str() << (c.output.empty() ? "" : "wrote " + c.output + " ") << "(scheduled over "
+      << c.schedule << ", " << k << " sets, " << cmp::ToString(interp) << " interpolation)\n";
   if (refused == k) {
     std::cerr << "xmrsim: no set is compensable: the schedule is the identity model\n";
     return kExitNotCompensable;
@@ -370,6 +370,10 @@ int RunCalibrateSchedule(const CalibrateCommand& c, std::ostream& json_out) {
 int RunCalibrate(const CalibrateCommand& command, std::ostream& json_out) {
   CalibrateCommand c = command;
   if (!c.inputs.empty()) c.input = c.inputs.front();
+  if (c.output.empty() && !c.json)  // somewhere for the parameters to go
+    throw std::invalid_argument(
+        "calibrate: -o PARAMS.json is required (or --json to print the "
+        "parameters)");
   if (!c.schedule.empty()) return RunCalibrateSchedule(c, json_out);
   if (c.inputs.size() > 1)
     throw std::invalid_argument(std::to_string(c.inputs.size()) +
@@ -377,7 +381,7 @@ int RunCalibrate(const CalibrateCommand& command, std::ostream& json_out) {
                                 "sweep per set)");
   std::ostream& out = c.json ? NullStream() : json_out;  // --json: the parameters alone
   OptionsOf(c);                                          // the options' faults before any file's
-  CheckOutputPath(c.output, c.force);
+  if (!c.output.empty()) CheckOutputPath(c.output, c.force);
   const CsvTable t = LoadTable(c.input, "calibration", c.format);
   LogArrays sweep{c.input, LogColumn(t, c.format.x_column, c.format),
                   LogColumn(t, c.format.y_column, c.format),
@@ -391,9 +395,11 @@ int RunCalibrate(const CalibrateCommand& command, std::ostream& json_out) {
                      [&h](size_t k) { return LineOf(*h, k); }};
   }
   const CalibrationOutcome r = CalibrateLogs(c, sweep, hold ? &*hold : nullptr);
-  WriteAtomically(c.output, c.force, [&](std::ostream& os) { os << r.params_json; });
+  if (!c.output.empty())
+    WriteAtomically(c.output, c.force, [&](std::ostream& os) { os << r.params_json; });
   if (c.json) json_out << r.params_json;
-  out << r.report << "wrote " << c.output << " (mode " << r.mode << ")\n";
+  out << r.report << (c.output.empty() ? "" : "wrote " + c.output + " ") << "(mode " << r.mode
+      << ")\n";
   if (!r.compensable) {
     std::cerr << "xmrsim: " << c.input << ": " << r.verdict << "\n";
     return kExitNotCompensable;

@@ -182,7 +182,7 @@ int main(int argc, char** argv) {
                 "linear) or linear")
       ->check(CLI::IsMember({"geometric", "linear"}))
       ->capture_default_str();
-  c->add_option("-o,--output", cal.output, "PARAMS.json to write")->required();
+  c->add_option("-o,--output", cal.output, "PARAMS.json to write (optional with --json)");
   c->add_option("-N,--domains", cal.domains,
                 "number of domains N, or auto: chosen by the sweep's fit residual, 1 to 16 "
                 "(docs/compensator.md)")

@@ -1186,3 +1186,21 @@ TEST_F(Cli, ExportCDefaultPrefixesDoNotCollideAcrossFormats) {
 
 }  // namespace
 }  // namespace xmr::app
+
+namespace xmr::app {
+namespace {
+
+// calibrate --json needs no file: the parameters go to stdout, and nothing is written.
+TEST_F(Cli, CalibrateJsonNeedsNoOutputFile) {
+  const Result r = Run("calibrate " + P("cal.csv") + " --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["format"], "xmrsim-lagging-domain");
+  const Result with_file = Run("calibrate " + P("cal.csv") + " -o " + P("p.json"));
+  ASSERT_EQ(with_file.code, 0) << with_file.err;
+  EXPECT_EQ(nlohmann::json::parse(Slurp(dir_ / "p.json")), j);  // the same parameters
+  ExpectError("calibrate " + P("cal.csv"), "-o PARAMS.json is required (or --json", "");
+}
+
+}  // namespace
+}  // namespace xmr::app
