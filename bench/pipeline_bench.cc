@@ -18,6 +18,7 @@
 #include "sim/encoder.h"
 #include "sim/pipeline.h"
 #include "sim/scenario.h"
+#include "tests/support/hard_fraction_film.h"
 
 namespace {
 
@@ -143,16 +144,10 @@ void BM_FilmModel(benchmark::State& state) {
                    ? DefaultScenario()
                    : xmr::io::LoadScenario(std::string(XMR_SOURCE_DIR) +
                                            "/scenarios/amr_jiles_atherton.yaml");
-  if (which == 1 || which == 4) {  // LLG integrates drawn grains: a wide film with a hard share
-    for (const auto& [key, value] : {std::pair<const char*, const char*>{"ensemble", "grains"},
-                                     {"ends", "ignored"},
-                                     {"easy_axis_frame", "strip"},
-                                     {"width_um", "1000"},
-                                     {"length_um", "2000"},
-                                     {"hard_fraction", "0.1"},
-                                     {"hard_grains", "16"},
-                                     {"grains", "16"}})
-      SetScenarioKey(&s, std::string("film.") + key, value, "pipeline_bench");
+  if (which == 1 || which == 4) {  // LLG integrates drawn grains: the hard-fraction film
+    xmr::testing::UseHardFractionFilm(&s);
+    SetScenarioValue(&s, "film.hard_grains", 16);
+    SetScenarioValue(&s, "film.grains", 16);
     s.solver = FilmSolver::kLlg;
     if (which == 4) s.llg_adiabatic_ratio = 0;  // the baseline of the adiabatic shortcut
   }
