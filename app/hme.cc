@@ -25,19 +25,15 @@ int RunHme(const HmeCommand& c, std::ostream& out) {
   }
   cmp::HmeOptions o = HmeOptionsFor(c.format, period);
   o.grid_step = c.grid_step;
-  json j;
   std::vector<cmp::HmeResult> res;
   for (const auto& col : cols) {
     const auto y = t.Numeric(col);
     const auto r = cmp::ComputeHme(x, y, o);
     if (!r.valid) throw std::invalid_argument(c.input + ": column '" + col + "': " + r.message);
     res.push_back(r);
-    j[col] = HmeJson(r);
   }
-  if (res.size() == 2) j["gain"] = cmp::Gain(res[0].hme, res[1].hme);
-  j["unit"] = c.format.unit;
   if (c.json) {
-    out << j.dump(2) << "\n";
+    out << HmeReportJson(cols, res, c.format.unit).dump(2) << "\n";
   } else {
     for (size_t i = 0; i < cols.size(); ++i) PrintHme(out, cols[i].c_str(), res[i], c.format.unit);
     if (res.size() == 2) out << "gain = " << 100.0 * cmp::Gain(res[0].hme, res[1].hme) << " %\n";

@@ -138,17 +138,25 @@ void PrintHme(std::ostream& out, const char* label, const cmp::HmeResult& r,
 }
 
 json HmeJson(const cmp::HmeResult& r) {
-  json j{{"hme", r.hme},
-         {"mean_reversal", r.mean_reversal},
-         {"hme_position", r.hme_position},
-         {"up_passes", r.up_passes},
-         {"down_passes", r.down_passes},
-         {"compared_points", r.compared_points},
-         {"positions_thinned", r.thinned}};
-  if (r.hme_um > 0) {
-    j["hme_um"] = r.hme_um;
-    j["mean_reversal_um"] = r.mean_reversal_um;
-  }
+  // Every key always present: the micrometre values are null without a period length.
+  const bool um = r.hme_um > 0;
+  return json{{"hme", r.hme},
+              {"mean_reversal", r.mean_reversal},
+              {"hme_position", r.hme_position},
+              {"up_passes", r.up_passes},
+              {"down_passes", r.down_passes},
+              {"compared_points", r.compared_points},
+              {"positions_thinned", r.thinned},
+              {"hme_um", um ? json(r.hme_um) : json(nullptr)},
+              {"mean_reversal_um", um ? json(r.mean_reversal_um) : json(nullptr)}};
+}
+
+json HmeReportJson(const std::vector<std::string>& columns,
+                   const std::vector<cmp::HmeResult>& results, const std::string& unit) {
+  json j;
+  for (size_t i = 0; i < columns.size(); ++i) j[columns[i]] = HmeJson(results[i]);
+  j["gain"] = results.size() == 2 ? json(cmp::Gain(results[0].hme, results[1].hme)) : json(nullptr);
+  j["unit"] = unit;
   return j;
 }
 

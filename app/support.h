@@ -34,6 +34,11 @@ compensator::HmeOptions HmeOptionsFor(const LogFormat& f, double period);
 void PrintHme(std::ostream& out, const char* label, const compensator::HmeResult& r,
               const std::string& unit);
 nlohmann::json HmeJson(const compensator::HmeResult& r);
+// `hme --json`: one object per column rated, "gain" (the second column's against the first, or
+// null) and "unit". The Python module's hme() returns the same.
+nlohmann::json HmeReportJson(const std::vector<std::string>& columns,
+                             const std::vector<compensator::HmeResult>& results,
+                             const std::string& unit);
 
 // A progress bar on stderr, "label [####......] done/total", when `enabled` and stderr is a
 // terminal; otherwise an empty function (nothing printed, e.g. in logs and pipes).

@@ -209,17 +209,38 @@ py::tuple Compensate(const Params& p, const py::handle& y, std::optional<std::st
   return py::make_tuple(yc, eh);
 }
 
-py::object Hme(const py::handle& x, const py::handle& y, double period,
+py::object Hme(const py::handle& x, const py::handle& y, const py::handle& y_comp,
+               std::optional<double> period, const std::string& unit,
                std::optional<double> period_length_mm, double grid_step) {
   const auto xs = View(x, "x"), ys = View(y, "y");
   SameLength(xs, ys);
-  cmp::HmeOptions o;
-  o.period = period;
-  o.period_length_m = period_length_mm.value_or(0.0) * 1e-3;
+  xmr::app::LogFormat f;  // validated as `xmrsim hme` validates --unit, --period, --period-length
+  f.unit = unit;
+  f.period = period ? *period : -1.0;
+  f.period_length_mm = period_length_mm.value_or(0.0);
+  if (!(f.period_length_mm >= 0) || !std::isfinite(f.period_length_mm))
+    throw std::invalid_argument("period_length_mm = " + xmr::FormatDouble(f.period_length_mm) +
+                                "; expected a length >= 0 [mm] (0 or None: none)");
+  if (!(grid_step >= 0) || !std::isfinite(grid_step))
+    throw std::invalid_argument("grid_step = " + xmr::FormatDouble(grid_step) +
+                                "; expected a step >= 0 [unit] (0: at the samples)");
+  cmp::HmeOptions o = xmr::app::HmeOptionsFor(f, f.Period());
   o.grid_step = grid_step;
-  const cmp::HmeResult r = cmp::ComputeHme(xs.span, ys.span, o);
-  if (!r.valid) throw std::invalid_argument(r.message);
-  return FromJson(xmr::app::HmeJson(r));
+  std::vector<std::string> cols{"y"};
+  std::vector<cmp::HmeResult> res;
+  auto rate = [&](const std::string& name, std::span<const double> v) {
+    const cmp::HmeResult r = cmp::ComputeHme(xs.span, v, o);
+    if (!r.valid) throw std::invalid_argument("hme(x, " + name + "): " + r.message);
+    res.push_back(r);
+  };
+  rate("y", ys.span);
+  if (!y_comp.is_none()) {
+    const auto yc = View(y_comp, "y_comp");
+    SameLength(xs, yc);
+    cols.push_back("y_comp");
+    rate("y_comp", yc.span);
+  }
+  return FromJson(xmr::app::HmeReportJson(cols, res, unit));
 }
 
 py::object Suitability(const py::handle& x, const py::handle& y, std::optional<double> period,
@@ -451,7 +472,8 @@ PYBIND11_MODULE(xmrsim, m) {
         "(y_comp, e_hat) as `xmrsim compensate` (the batch path for long arrays, no copy); "
         "initial_state: 'auto' (inferred from the first motion when the reference x is given, "
         "else neutral), 'neutral', 'up' or 'down'");
-  m.def("hme", &Hme, py::arg("x"), py::arg("y"), py::kw_only(), py::arg("period") = 360.0,
+  m.def("hme", &Hme, py::arg("x"), py::arg("y"), py::arg("y_comp") = py::none(), py::kw_only(),
+        py::arg("period") = py::none(), py::arg("unit") = "deg",
         py::arg("period_length_mm") = py::none(), py::arg("grid_step") = 0.0,
         "the hysteresis impact of a log, as `xmrsim hme --json`: the passes compared at every "
         "sample position both directions cover (grid_step > 0: on a regular grid instead)");

@@ -93,8 +93,9 @@ def test_compensate_and_hme_match_the_cli(work, sim):
     r = cli("hme", "out.h5", "--json", cwd=work)
     assert r.returncode == 0, r.stderr
     j = json.loads(r.stdout)
-    assert xmrsim.hme(val["x"], val["y"]) == j["y"]
-    assert xmrsim.hme(val["x"], y_comp) == j["y_comp"]
+    # hme() is shaped as `hme --json`: the same keys, the same values.
+    assert xmrsim.hme(val["x"], val["y"], y_comp) == j
+    assert xmrsim.hme(val["x"], val["y"])["gain"] is None
     # Long arrays take the batch path: the same bits as the per-sample path.
     y = np.tile(val["y"], 40)
     assert np.array_equal(xmrsim.compensate(p, y, threads=2)[0],
@@ -218,7 +219,7 @@ def test_hme_of_a_sparse_set_point_log_compares_every_covered_position(work):
     e_up = np.interp(pos, up_x, up_y - up_x)
     e_dn = np.interp(pos, dn_x[::-1], (dn_y - dn_x)[::-1])
     brute = np.max(np.abs(e_up - e_dn))
-    r = xmrsim.hme(x, y, period=0)
+    r = xmrsim.hme(x, y, period=0)["y"]
     assert abs(r["hme"] - brute) < 1e-9
     assert brute > 0.48
     (work / "sparse.csv").write_text("x,y\n" + "".join(f"{a!r},{b!r}\n" for a, b in zip(x, y)))
@@ -313,3 +314,21 @@ def test_params_pickle_compare_and_read_from_a_path_or_a_file(work, sim):
     assert repr(made) == "xmrsim.Params(phi=[1, 2.5], w=[0.05, 0.04], period=360, unit='deg', length=0)"
     with pytest.raises(ValueError, match="phi and w: 2 and 1 values"):
         xmrsim.Params([1.0, 2.5], [0.05])
+
+
+def test_hme_in_radians_takes_the_units_period(sim):
+    """unit='rad' wraps at 2 pi as `hme --unit rad` does: the same log in radians rates as the
+    degrees' value times pi/180; bad lengths and steps name the argument."""
+    val = sim["validation"]
+    deg = xmrsim.hme(val["x"], val["y"])
+    rad = xmrsim.hme(np.radians(val["x"]), np.radians(val["y"]), unit="rad")
+    assert rad["unit"] == "rad"
+    assert abs(rad["y"]["hme"] - np.radians(deg["y"]["hme"])) < 1e-9
+    with pytest.raises(ValueError, match="unit"):
+        xmrsim.hme(val["x"], val["y"], unit="parsec")
+    with pytest.raises(ValueError, match="period_length_mm"):
+        xmrsim.hme(val["x"], val["y"], period_length_mm=-2)
+    with pytest.raises(ValueError, match="grid_step"):
+        xmrsim.hme(val["x"], val["y"], grid_step=float("nan"))
+    um = xmrsim.hme(val["x"], val["y"], period_length_mm=2.0)["y"]
+    assert abs(um["hme_um"] - deg["y"]["hme"] * 2000 / 360) < 1e-9
