@@ -509,7 +509,7 @@ TEST_F(SimCli, SimulateThenTheCompensatorCommandsOnTheDataset) {
   EXPECT_EQ(table.Unit("distance"), "m");
   r = Run("hme " + P("c.csv") + " --json");
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_TRUE(nlohmann::json::parse(r.out).contains("gain"));
+  EXPECT_TRUE(nlohmann::json::parse(r.out).at("gain").is_number());
   EXPECT_EQ(Run("suitability " + P("out.h5") + " --max-spread 10").code, 0);
 }
 
@@ -525,7 +525,7 @@ TEST_F(SimCli, CompensateTakesRunOutputsAndKeepsTheInputsConvention) {
   ASSERT_EQ(r.code, 0) << r.err;
   r = Run("hme " + P("c.h5") + " --json");  // its own output, read back: y and y_comp
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_TRUE(nlohmann::json::parse(r.out).contains("gain")) << r.out;
+  EXPECT_TRUE(nlohmann::json::parse(r.out).at("gain").is_number()) << r.out;
   // An unwrapped log gives an unwrapped y_comp; --wrap wraps it.
   const CsvTable val = ReadCsv(P("val.csv"));
   {
@@ -661,7 +661,7 @@ TEST_F(SimCli, RunAndSimulateTakeSet) {
   ExpectError("run --set distance", "expected KEY=VALUE", "");
   r = Run("run " + Small() + " --json");
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_TRUE(nlohmann::json::parse(r.out).contains("gain")) << r.out;  // JSON alone on stdout
+  EXPECT_TRUE(nlohmann::json::parse(r.out).at("gain").is_number()) << r.out;  // JSON alone on stdout
   // --version names the revision and the dependencies.
   r = Run("--version");
   EXPECT_EQ(r.code, 0);
