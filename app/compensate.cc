@@ -11,6 +11,7 @@
 #include "app/commands.h"
 #include "app/support.h"
 #include "common/format.h"
+#include "common/version.h"
 #include "compensator/angle.h"
 #include "compensator/batch/batch.h"
 #include "compensator/lagging_domain.h"
@@ -90,15 +91,15 @@ int RunCompensate(const CompensateCommand& c, std::ostream& out) {
     throw std::invalid_argument("--period differs from the calibrated period in " + c.params);
   CheckOutputPath(c.output, c.force);
   const CsvTable t = LoadTable(c.input, "validation", c.format);
-  // A log compensated before (a `run` dataset, an earlier output): its y_comp and e_hat are
-  // replaced only when asked.
+  // A log compensated before (a `run` dataset, an earlier output): the new output holds this
+  // model's y_comp and e_hat instead of the input's (the input is never changed; --force is only
+  // for replacing an existing output).
   std::vector<bool> keep(t.header.size(), true);
+  std::string replaced;
   for (size_t i = 0; i < t.header.size(); ++i) {
     if (t.header[i] != "y_comp" && t.header[i] != "e_hat") continue;
-    if (!c.force)
-      throw std::invalid_argument(c.input + ": already has a column '" + t.header[i] +
-                                  "'; pass --force to replace it with this model's");
     keep[i] = false;
+    replaced += (replaced.empty() ? "" : " and ") + t.header[i];
   }
   const auto y = LogColumn(t, c.format.y_column, c.format);
   if (c.threads < 0) throw std::invalid_argument("--threads must be >= 0 (0 = every core)");
@@ -151,21 +152,34 @@ int RunCompensate(const CompensateCommand& c, std::ostream& out) {
     throw std::invalid_argument(
         LineOf(t, bad) + ": the compensated value is not finite (y = " + FormatDouble(y[bad]) +
         ", model " + c.params + "); nothing written");
-  if (IsHdf5Path(c.output)) {
-    // Every kept column (numbers only) and the two new ones, units from the parameters.
+  const std::string how = "xmrsim " + std::string(kVersion) + " compensate: " + c.input + " with " +
+                          c.params + " (" + cmp::ToString(sp.mode) +
+                          ", N = " + std::to_string(sp.params.num_domains()) +
+                          (schedule_note.empty() ? "" : ", " + schedule_note) + ")";
+  if (IsHdf5Path(c.output) && IsHdf5Path(c.input)) {
+    // HDF5 to HDF5: the input file whole, with its datasets, units and root attributes.
+    WriteCompensatedCopyHdf5(c.output, c.force, c.input, "validation", yc, eh, sp.unit, how);
+  } else if (IsHdf5Path(c.output)) {
+    // Every kept column (numbers only) and the two new ones, with the log's units where its
+    // header gave them, else the parameters' for x and y.
     std::vector<std::pair<std::string, std::vector<double>>> cols;
-    for (size_t i = 0; i < t.header.size(); ++i)
-      if (keep[i]) cols.emplace_back(t.header[i], t.Numeric(t.header[i]));
+    std::vector<std::pair<std::string, std::string>> units;
+    for (size_t i = 0; i < t.header.size(); ++i) {
+      if (!keep[i]) continue;
+      cols.emplace_back(t.header[i], t.Numeric(t.header[i]));
+      if (i < t.units.size() && !t.units[i].empty()) units.emplace_back(t.header[i], t.units[i]);
+    }
     cols.emplace_back("y_comp", yc);
     cols.emplace_back("e_hat", eh);
-    std::vector<std::pair<std::string, std::string>> units = {{c.format.x_column, sp.unit},
-                                                              {c.format.y_column, sp.unit},
-                                                              {"y_comp", sp.unit},
-                                                              {"e_hat", sp.unit},
-                                                              {"time", "s"},
-                                                              {"time_s", "s"}};
-    WriteLogHdf5(c.output, c.force, "validation", cols, units,
-                 "xmrsim compensate: " + c.input + " with " + c.params);
+    for (const auto& [k, v] :
+         std::vector<std::pair<std::string, std::string>>{{c.format.x_column, sp.unit},
+                                                          {c.format.y_column, sp.unit},
+                                                          {"y_comp", sp.unit},
+                                                          {"e_hat", sp.unit},
+                                                          {"time", "s"},
+                                                          {"time_s", "s"}})
+      units.emplace_back(k, v);  // after the header's: the first match wins
+    WriteLogHdf5(c.output, c.force, "validation", cols, units, how);
   } else {
     // The input's delimiter, its columns (quoted again where needed, units as it gave them),
     // then y_comp and e_hat, with units when asked or when the input's y had one.
@@ -192,6 +206,10 @@ int RunCompensate(const CompensateCommand& c, std::ostream& out) {
       << ", N = " << sp.params.num_domains() << (schedule_note.empty() ? "" : ", " + schedule_note)
       << "); wrote " << c.output << "\n";
   out << "initial state: " << cmp::ToString(start.state) << " (" << start.reason << ")\n";
+  if (!replaced.empty())
+    out << "the input's " << replaced
+        << (replaced.find(" and ") == std::string::npos ? " is" : " are") << " this model's in "
+        << c.output << " (" << c.input << " is unchanged)\n";
   return 0;
 }
 

@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
@@ -506,6 +507,18 @@ Hdf5Log ReadSegment(H5::H5File& f, const std::string& path, const std::string& s
 
 }  // namespace
 
+namespace {
+// What a column of a user's log holds, for its HDF5 description.
+std::string LogColumnDescription(const std::string& name) {
+  if (name == "time" || name == "time_s") return "time of each sample";
+  if (name == "x") return "reference position (the log's x column)";
+  if (name == "y") return "sensor output (the log's y column)";
+  if (name == "y_comp") return "compensated output";
+  if (name == "e_hat") return "correction applied, y - y_comp within the period";
+  return "column '" + name + "' of the log";
+}
+}  // namespace
+
 void WriteLogHdf5(const std::string& path, bool overwrite, const std::string& segment,
                   const std::vector<std::pair<std::string, std::vector<double>>>& columns,
                   const std::vector<std::pair<std::string, std::string>>& units,
@@ -534,13 +547,26 @@ void WriteLogHdf5(const std::string& path, bool overwrite, const std::string& se
       for (const auto& [name, data] : columns) {
         std::string u;
         for (const auto& [k, v] : units)
-          if (k == name) u = v;
-        made.push_back(MakeColumn(g, name.c_str(), 1, u.c_str(), name.c_str()));
+          if (k == name && u.empty()) u = v;  // the first match
+        made.push_back(
+            MakeColumn(g, name.c_str(), 1, u.c_str(), LogColumnDescription(name).c_str()));
         made.back().Append(data.data(), data.size());
         if (name == "time") time_index = static_cast<int>(made.size()) - 1;
       }
+      const char* scale_name = "time";
+      if (time_index < 0 && !columns.empty()) {
+        // No time column: the sample number is the first dimension's scale, so that every
+        // dataset's dimension is named (xarray, netCDF tools).
+        std::vector<double> k(columns.front().second.size());
+        for (size_t i = 0; i < k.size(); ++i) k[i] = static_cast<double>(i);
+        made.push_back(
+            MakeColumn(g, "sample", 1, "1", "sample number, from 0 (the log has no time column)"));
+        made.back().Append(k.data(), k.size());
+        time_index = static_cast<int>(made.size()) - 1;
+        scale_name = "sample";
+      }
       if (time_index >= 0) {
-        if (H5DSset_scale(made[time_index].ds.getId(), "time") < 0)
+        if (H5DSset_scale(made[time_index].ds.getId(), scale_name) < 0)
           throw H5::DataSetIException("H5DSset_scale", "cannot make 'time' a dimension scale");
         for (int i = 0; i < static_cast<int>(made.size()); ++i)
           if (i != time_index &&
@@ -548,6 +574,72 @@ void WriteLogHdf5(const std::string& path, bool overwrite, const std::string& se
             throw H5::DataSetIException("H5DSattach_scale", "cannot attach the time scale");
       }
       made.clear();
+      file.flush(H5F_SCOPE_GLOBAL);
+      file.close();
+    } catch (const H5::Exception& e) {
+      g_hdf5_write_failed = true;
+      throw IoError(path, "HDF5 write failed: " + e.getDetailMsg());
+    }
+  });
+}
+
+void WriteCompensatedCopyHdf5(const std::string& path, bool overwrite, const std::string& input,
+                              const std::string& segment, const std::vector<double>& y_comp,
+                              const std::vector<double>& e_hat, const std::string& unit,
+                              const std::string& description) {
+  WriteAtomicallyToPath(path, overwrite, [&](const std::string& tmp) {
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(input, ec);
+    if (ec) throw IoError(input, "cannot read: " + ec.message());
+    CheckRoomFor(tmp, path,
+                 static_cast<double>(size) + 16.0 * (y_comp.size() + kHdf5ChunkRows) + (1 << 20));
+    // The bytes as they are (the reader has parsed this file in its child already), then only
+    // the segment's two columns and one root attribute change.
+    {  // into the temporary file as it is, so that it keeps the mode the output is to have
+      std::ifstream in(input, std::ios::binary);
+      std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+      if (!in) throw IoError(input, "cannot open for reading");
+      if (!out) throw IoError(path, "cannot open the temporary file for writing");
+      out << in.rdbuf();
+      out.flush();
+      if (!out) throw IoError(path, "write failed while copying " + input + " (disk full?)");
+    }
+    try {
+      H5::Exception::dontPrint();
+      H5::H5File file(tmp, H5F_ACC_RDWR);
+      H5::Group g = file.openGroup(segment);
+      const bool has_time = g.nameExists("time");
+      H5::DataSet time;
+      if (has_time) time = g.openDataSet("time");
+      for (const char* name : {"y_comp", "e_hat"}) {
+        if (!g.nameExists(name)) continue;
+        H5::DataSet old = g.openDataSet(name);
+        // Off the time scale's list of references first, so that it names no removed dataset.
+        if (has_time && H5DSis_attached(old.getId(), time.getId(), 0) > 0 &&
+            H5DSdetach_scale(old.getId(), time.getId(), 0) < 0)
+          throw H5::DataSetIException("H5DSdetach_scale", std::string("cannot detach ") + name);
+        old.close();
+        g.unlink(name);
+      }
+      const std::string what = unit == "deg" ? "electrical angle [deg]" : "[" + unit + "]";
+      std::vector<Column> made;
+      made.push_back(
+          MakeColumn(g, "y_comp", 1, unit.c_str(), ("compensated output, " + what).c_str()));
+      made.back().Append(y_comp.data(), y_comp.size());
+      made.push_back(
+          MakeColumn(g, "e_hat", 1, unit.c_str(),
+                     ("correction applied, y - y_comp within the period, " + what).c_str()));
+      made.back().Append(e_hat.data(), e_hat.size());
+      if (has_time)
+        for (const Column& c : made)
+          if (H5DSattach_scale(c.ds.getId(), time.getId(), 0) < 0)
+            throw H5::DataSetIException("H5DSattach_scale", "cannot attach the time scale");
+      made.clear();
+      time.close();
+      g.close();
+      H5::Group root = file.openGroup("/");
+      if (root.attrExists("compensated")) root.removeAttr("compensated");
+      StringAttr(root, "compensated", description);
       file.flush(H5F_SCOPE_GLOBAL);
       file.close();
     } catch (const H5::Exception& e) {

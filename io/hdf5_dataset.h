@@ -52,6 +52,15 @@ void WriteLogHdf5(const std::string& path, bool overwrite, const std::string& se
                   const std::vector<std::pair<std::string, std::string>>& units,
                   const std::string& description);
 
+// `compensate` from an HDF5 log to an HDF5 output: a copy of the input file (every group,
+// dataset, unit, description, dimension scale and root attribute: scenario, seed, version) with
+// /<segment>/y_comp and /<segment>/e_hat written in `unit` (replacing the input's, which the
+// caller allows only when asked) and a root attribute `compensated` describing how. Atomic.
+void WriteCompensatedCopyHdf5(const std::string& path, bool overwrite, const std::string& input,
+                              const std::string& segment, const std::vector<double>& y_comp,
+                              const std::vector<double>& e_hat, const std::string& unit,
+                              const std::string& description);
+
 // True once an HDF5 write failed in this process. HDF5 cannot clean up a file whose write
 // failed (its clean-up at exit may crash), so the program ends with _Exit after reporting.
 bool Hdf5WriteFailed();

@@ -41,7 +41,7 @@ endif()
 xmr_add_test(io_test SOURCES io/files_test.cc LIBS xmr::io)
 xmr_add_test(cli_test SOURCES app/cli_test.cc app/commands_test.cc app/hostile_test.cc
              LIBS xmr::app xmr::io xmr::compensator xmr::compensator_batch xmr_test_support
-                  nlohmann_json::nlohmann_json)
+                  nlohmann_json::nlohmann_json hdf5::hdf5_cpp hdf5::hdf5)  # reads outputs back
 target_compile_definitions(cli_test PRIVATE XMRSIM_BINARY="$<TARGET_FILE:xmrsim>"
                            XMR_SOURCE_DIR="${PROJECT_SOURCE_DIR}" XMR_C_COMPILER="${CMAKE_C_COMPILER}")
 add_dependencies(cli_test xmrsim)

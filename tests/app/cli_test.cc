@@ -1,8 +1,10 @@
 // The xmrsim command line end to end on small CSV files, and one clear error per bad input.
+#include <H5Cpp.h>
 #include <gtest/gtest.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -14,6 +16,7 @@
 #include "common/format.h"
 #include "compensator/angle.h"
 #include "io/files.h"
+#include "io/hdf5_dataset.h"
 #include "tests/app/cli_fixture.h"
 #include "tests/support/example_log.h"
 #include "tests/support/hard_fraction_film.h"
@@ -514,15 +517,45 @@ TEST_F(SimCli, SimulateThenTheCompensatorCommandsOnTheDataset) {
 }
 
 // The compensator commands take the simulator's and their own outputs: a `run` dataset (already
-// compensated: its y_comp is replaced only with --force), HDF5 out, and the input's convention.
+// compensated: the new output holds this model's y_comp, no --force needed, which only replaces
+// an existing output), HDF5 out carrying the whole input, and the input's convention.
 TEST_F(SimCli, CompensateTakesRunOutputsAndKeepsTheInputsConvention) {
   ASSERT_EQ(Run("run " + Small() + " -o " + P("res") + " --quiet").code, 0);
   const std::string h5 = P("res/dataset.h5");
   ASSERT_EQ(Run("calibrate " + h5 + " -N 3 -L 90 -o " + P("p.json")).code, 0);
-  ExpectError("compensate " + h5 + " --params " + P("p.json") + " -o " + P("c.h5"),
-              "already has a column 'y_comp'; pass --force", P("c.h5"));
-  auto r = Run("compensate " + h5 + " --params " + P("p.json") + " -o " + P("c.h5") + " --force");
+  auto r = Run("compensate " + h5 + " --params " + P("p.json") + " -o " + P("c.h5"));
   ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("the input's y_comp is this model's in"), std::string::npos) << r.out;
+  r = Run("compensate " + h5 + " --params " + P("p.json") + " -o " + P("c.h5"));
+  EXPECT_EQ(r.code, 2);  // an existing output is kept without --force
+  EXPECT_NE(r.err.find("exists; not overwritten (pass --force"), std::string::npos) << r.err;
+  r = Run("compensate " + h5 + " --params " + P("p.json") + " -o " + P("c.h5") + " --force");
+  ASSERT_EQ(r.code, 0) << r.err;
+  {  // Everything of the input is there, with its units; y_comp and e_hat are the new model's.
+    H5::H5File in(h5, H5F_ACC_RDONLY), out(P("c.h5"), H5F_ACC_RDONLY);
+    for (const char* a : {"scenario", "seed", "version"})
+      EXPECT_TRUE(out.openGroup("/").attrExists(a)) << a;
+    EXPECT_TRUE(out.openGroup("/").attrExists("compensated"));
+    for (const char* g : {"calibration", "validation"}) {
+      const H5::Group gi = in.openGroup(g), go = out.openGroup(g);
+      for (hsize_t i = 0; i < gi.getNumObjs(); ++i) {
+        const std::string name = gi.getObjnameByIdx(i);
+        ASSERT_TRUE(go.nameExists(name)) << g << "/" << name;
+        if (gi.childObjType(name) != H5O_TYPE_DATASET || !gi.openDataSet(name).attrExists("units"))
+          continue;
+        std::string ui, uo;
+        gi.openDataSet(name).openAttribute("units").read(
+            gi.openDataSet(name).openAttribute("units").getStrType(), ui);
+        go.openDataSet(name).openAttribute("units").read(
+            go.openDataSet(name).openAttribute("units").getStrType(), uo);
+        EXPECT_EQ(ui, uo) << g << "/" << name;
+      }
+    }
+    const auto vi = ReadHdf5Segment(h5, "validation"),
+               vo = ReadHdf5Segment(P("c.h5"), "validation");
+    EXPECT_EQ(vi.y, vo.y);
+    EXPECT_NE(vi.y_comp, vo.y_comp);  // -N 3 -L 90 is not the run's model
+  }
   r = Run("hme " + P("c.h5") + " --json");  // its own output, read back: y and y_comp
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(nlohmann::json::parse(r.out).at("gain").is_number()) << r.out;
@@ -661,7 +694,8 @@ TEST_F(SimCli, RunAndSimulateTakeSet) {
   ExpectError("run --set distance", "expected KEY=VALUE", "");
   r = Run("run " + Small() + " --json");
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_TRUE(nlohmann::json::parse(r.out).at("gain").is_number()) << r.out;  // JSON alone on stdout
+  EXPECT_TRUE(nlohmann::json::parse(r.out).at("gain").is_number())
+      << r.out;  // JSON alone on stdout
   // --version names the revision and the dependencies.
   r = Run("--version");
   EXPECT_EQ(r.code, 0);
@@ -697,10 +731,19 @@ TEST_F(SimCli, DefaultRunStaysInSmallMemory) {
   GTEST_SKIP() << "the address sanitizer's shadow memory is not the program's";
 #endif
 #endif
-  auto r = Run("run");
-  ASSERT_EQ(r.code, 0) << r.err;
+  // wait4 gives this one child's peak (RUSAGE_CHILDREN would be the largest of every child the
+  // test program has run so far).
+  const std::string cmd = "cd '" + dir_.string() + "' && exec " XMRSIM_BINARY " run > /dev/null";
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  int status = 0;
   rusage u{};
-  ASSERT_EQ(getrusage(RUSAGE_CHILDREN, &u), 0);
+  ASSERT_EQ(wait4(pid, &status, 0, &u), pid);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << status;
   const double mb = static_cast<double>(u.ru_maxrss) / 1024.0;  // Linux: kB
   std::printf("[ measured ] xmrsim run (amr_default) peak resident memory %.1f MB\n", mb);
   EXPECT_LT(mb, 64.0);

@@ -17,19 +17,46 @@ extract python > "$work/recipe.py"
 [ -s "$work/recipe.py" ] || { echo "no python block in $doc"; exit 1; }
 (cd "$work" && /usr/bin/python3 recipe.py)
 test -s "$work/error_vs_time.png"
-# Every HDF5 file the CLI writes opens in xarray as it is: simulate's too.
+# Every HDF5 file the CLI writes opens in xarray as it is: simulate's, run's and compensate's
+# (from that HDF5 file, and from a CSV log with and without a time column). sweep writes CSV only.
 "$xmrsim" simulate "$(dirname "$0")/../../scenarios/tmr_default.yaml" -q -o "$work/sim.h5" > /dev/null
-/usr/bin/python3 - "$work/sim.h5" "$work/dataset.h5" << 'EOF'
+"$xmrsim" calibrate "$work/sim.h5" -o "$work/p.json" > /dev/null
+"$xmrsim" compensate "$work/sim.h5" --params "$work/p.json" -o "$work/comp.h5" > /dev/null
+/usr/bin/python3 - "$work" << 'EOF'
+import sys
+import h5py
+import numpy as np
+with h5py.File(f"{sys.argv[1]}/sim.h5") as f:
+    v = f["validation"]
+    t, x, y = v["time"][...], v["x"][...], v["y"][...]
+np.savetxt(f"{sys.argv[1]}/log.csv", np.column_stack([t, x, y]), delimiter=",",
+           header="time [s],x [deg],y [deg]", comments="")
+np.savetxt(f"{sys.argv[1]}/xy.csv", np.column_stack([x, y]), delimiter=",", header="x,y",
+           comments="")
+EOF
+"$xmrsim" compensate "$work/log.csv" --params "$work/p.json" -o "$work/comp_csv.h5" > /dev/null
+"$xmrsim" compensate "$work/xy.csv" --params "$work/p.json" -o "$work/comp_xy.h5" > /dev/null
+/usr/bin/python3 - "$work" << 'EOF'
 import sys
 import xarray as xr
-for path in sys.argv[1:]:
+work = sys.argv[1]
+def labelled(path, group):
+    ds = xr.open_dataset(f"{work}/{path}", group=group, engine="h5netcdf")
+    for name, v in ds.variables.items():
+        assert all(d in ds.coords for d in v.dims), (path, name, v.dims)
+        assert name in ds.coords or v.attrs.get("units") is not None, (path, name)
+    print(path, group, dict(ds.sizes))
+    return ds
+for path in ("sim.h5", "dataset.h5", "comp.h5"):
     for group in ("calibration", "validation"):
-        ds = xr.open_dataset(path, group=group, engine="h5netcdf")
-        for name, v in ds.variables.items():
-            assert all(d in ds.coords or d == "time" for d in v.dims), (path, name, v.dims)
+        ds = labelled(path, group)
         assert ds["magnetization_angle"].dims == ("time", "film"), path
         assert list(ds["component"].values) == ["x", "y", "z"], path
-        print(path, group, dict(ds.sizes))
+comp, sim = labelled("comp.h5", "validation"), labelled("sim.h5", "validation")
+assert set(sim.variables) | {"y_comp", "e_hat"} == set(comp.variables)
+assert comp["y_comp"].attrs["units"] == "deg"
+assert labelled("comp_csv.h5", "validation")["y_comp"].dims == ("time",)
+assert labelled("comp_xy.h5", "validation")["y_comp"].dims == ("sample",)
 EOF
 if command -v octave > /dev/null; then
   extract octave > "$work/recipe.m"
