@@ -32,7 +32,7 @@ xmr_set_warnings(xmrsim)
 # The executable sits at build/xmrsim, where the README's command runs it; the plot scripts sit
 # at build/share/xmrsim/tools, where it finds them (as it does <prefix>/share/xmrsim/tools).
 set_target_properties(xmrsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
-foreach(script plot_run.py plot_sweep.py plot_lot.py plot_schedule.py plot_distance.py data/paper_table_a1_amr.csv
+foreach(script xmr_csv.py plot_run.py plot_sweep.py plot_lot.py plot_schedule.py plot_distance.py data/paper_table_a1_amr.csv
         data/paper_table_a2_tmr.csv)
   configure_file(${PROJECT_SOURCE_DIR}/tools/${script}
                  ${PROJECT_BINARY_DIR}/share/xmrsim/tools/${script} COPYONLY)

@@ -102,12 +102,20 @@ CsvTable LoadTable(const std::string& path, const char* segment, const LogFormat
   t.header = {"time", "position", "x", "y"};
   if (compensated) t.header.push_back("y_comp");
   const bool channels = !log.field_channel.empty() && !log.distance.empty();
-  if (channels) {  // the scheduling signals, by name and unit
-    t.header.insert(t.header.end(), {"field_channel", "distance"});
-    t.units.assign(t.header.size(), "");
-    t.units[t.units.size() - 2] = "T";
-    t.units.back() = "m";
+  if (channels) t.header.insert(t.header.end(), {"field_channel", "distance"});
+  // Every column with its unit, as the file's `units` attributes give them (the simulator's
+  // datasets always carry one), so that a CSV written from it has one header convention.
+  for (const std::string& col : t.header) {
+    std::string u = log.UnitOf(col);
+    if (u.empty())
+      u = col == "time" ? "s" : col == "field_channel" ? "T" : col == "distance" ? "m" : "";
+    t.units.push_back(u);
   }
+  for (const std::string& col : {f.x_column, f.y_column})
+    if (f.unit != "none" && t.HasColumn(col) && !t.Unit(col).empty() && t.Unit(col) != f.unit)
+      throw std::invalid_argument(t.path + "/" + col + ": in " + Echo(t.Unit(col)) +
+                                  " (its units attribute) but --unit is " + f.unit +
+                                  "; expected the same unit");
   for (size_t k = 0; k < log.x.size(); ++k) {
     t.rows.push_back({FormatDouble(log.time.empty() ? 0.0 : log.time[k]),
                       FormatDouble(log.position.empty() ? 0.0 : log.position[k]),

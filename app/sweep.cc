@@ -523,9 +523,12 @@ int RunSweep(const SweepCommand& c, std::ostream& out) {
   points.reserve(total);
   for (auto& kv : done) points.push_back(std::move(kv.second));
   WriteAtomically(csv, c.force, [&](std::ostream& os) {
+    // The swept keys as the scenario spells them (their unit in the name), then every column
+    // with a unit carries it in brackets (ratios and the status have none).
     for (const auto& a : axes) os << a.key << ",";
-    os << "hme_before,hme_after,gain," << (scheduled ? "gain_nominal,gain_scheduled," : "")
-       << "min_amplitude_ratio,min_field_mT,status\n";
+    os << "hme_before [deg],hme_after [deg],gain,"
+       << (scheduled ? "gain_nominal,gain_scheduled," : "")
+       << "min_amplitude_ratio,min_field [mT],status\n";
     for (const auto& r : points) {
       for (double v : r.values) os << FormatDouble(v) << ",";
       os << FormatDouble(r.hme_before) << "," << FormatDouble(r.hme_after) << ","

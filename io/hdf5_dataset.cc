@@ -14,6 +14,7 @@
 #include <csignal>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -229,6 +230,12 @@ std::vector<double> ReadVector(H5::Group& g, const std::string& name, const std:
 }
 
 }  // namespace
+
+std::string Hdf5Log::UnitOf(const std::string& name) const {
+  for (const auto& [k, v] : units)
+    if (k == name) return v;
+  return "";
+}
 
 bool IsHdf5Path(const std::string& path) {
   const auto dot = path.rfind('.');
@@ -471,6 +478,34 @@ void SimulateToHdf5(const std::string& path, const sim::Scenario& scenario, bool
 namespace {
 
 // One segment of an open file; `path` names it in messages.
+// A dataset's `units` attribute when it is a short text (at most kMaxUnitLength bytes of
+// printable ASCII), else "": a unit is a label, never a reason to refuse a log.
+constexpr size_t kMaxUnitLength = 32;
+std::string ShortUnits(H5::Group& g, const char* name) {
+  try {
+    H5::DataSet ds = g.openDataSet(name);
+    if (!ds.attrExists("units")) return "";
+    H5::Attribute a = ds.openAttribute("units");
+    if (a.getTypeClass() != H5T_STRING || a.getSpace().getSimpleExtentNpoints() != 1) return "";
+    H5::StrType t = a.getStrType();
+    std::string u;
+    if (t.isVariableStr()) {  // as xmrsim and h5py write text
+      a.read(t, u);
+    } else {
+      if (t.getSize() > kMaxUnitLength) return "";
+      u.assign(t.getSize(), '\0');
+      a.read(t, u.data());
+      u.resize(std::strlen(u.c_str()));
+    }
+    if (u.size() > kMaxUnitLength) return "";
+    for (char c : u)
+      if (c < 0x20 || c > 0x7e) return "";
+    return u;
+  } catch (const H5::Exception&) {
+    return "";
+  }
+}
+
 Hdf5Log ReadSegment(H5::H5File& f, const std::string& path, const std::string& segment) {
   if (!f.nameExists(segment))
     throw std::invalid_argument(path + ": missing group '/" + segment + "'");
@@ -502,6 +537,9 @@ Hdf5Log ReadSegment(H5::H5File& f, const std::string& path, const std::string& s
   same_length(log.position, "position");
   same_length(log.field_channel, "field_channel");
   same_length(log.distance, "distance");
+  for (const char* name : {"x", "y", "y_comp", "time", "position", "field_channel", "distance"})
+    if (g.nameExists(name))
+      if (std::string u = ShortUnits(g, name); !u.empty()) log.units.emplace_back(name, u);
   return log;
 }
 
@@ -730,6 +768,13 @@ void BoundChildMemory() {
       const uint64_t n = v->size();
       ok = ok && WriteAll(fd, &n, sizeof n) && WriteAll(fd, v->data(), n * sizeof(double));
     }
+    const uint64_t units = log.units.size();
+    ok = ok && WriteAll(fd, &units, sizeof units);
+    for (const auto& [name, unit] : log.units)
+      for (const std::string* s : {&name, &unit}) {
+        const uint64_t n = s->size();
+        ok = ok && WriteAll(fd, &n, sizeof n) && WriteAll(fd, s->data(), n);
+      }
     _exit(ok ? 0 : 1);
   } catch (const IoError& e) {
     tag = kIo;
@@ -778,6 +823,19 @@ Hdf5Log ReadHdf5Segment(const std::string& path, const std::string& segment) {
       if (!ok) break;
       v->resize(n);
       ok = ReadAll(fds[0], v->data(), n * sizeof(double));
+    }
+    uint64_t units = 0;
+    ok = ok && ReadAll(fds[0], &units, sizeof units) && units <= 7;
+    for (uint64_t i = 0; ok && i < units; ++i) {
+      std::string name, unit;
+      for (std::string* s : {&name, &unit}) {
+        uint64_t n = 0;
+        ok = ok && ReadAll(fds[0], &n, sizeof n) && n <= kMaxUnitLength;
+        if (!ok) break;
+        s->resize(n);
+        ok = ReadAll(fds[0], s->data(), n);
+      }
+      if (ok) log.units.emplace_back(name, unit);
     }
   } else if (ok) {
     uint64_t n = 0;

@@ -11,6 +11,7 @@
 
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sim/pipeline.h"
@@ -80,6 +81,9 @@ constexpr double kMaxHdf5ChunkBytes = 64.0 * (1 << 20);
 struct Hdf5Log {
   std::vector<double> x, y, y_comp, time, position;
   std::vector<double> field_channel, distance;  // [T], [m]; empty in files without them
+  // The `units` attribute of each dataset read that has a short text one: (name, unit).
+  std::vector<std::pair<std::string, std::string>> units;
+  std::string UnitOf(const std::string& name) const;  // "" when the file gives none
 };
 // The file is parsed in a child process (fork): a crash, hang (over kHdf5ReadTimeoutSeconds) or
 // runaway allocation (beyond kHdf5ReaderMemoryBytes) of the HDF5 library on a malformed file is

@@ -14,6 +14,8 @@ import json
 import os
 import sys
 
+import xmr_csv  # tools/: sweep.csv by column name, units in brackets
+
 
 def quantile(values, q):  # linear between order statistics, as the lot report's
     v = sorted(values)
@@ -55,9 +57,8 @@ def spearman(a, b):
 def main(lot_dir, paper_dir):
     with open(os.path.join(lot_dir, "report.json")) as f:
         rep = json.load(f)
-    with open(os.path.join(lot_dir, "sweep.csv")) as f:
-        rows = [r for r in csv.DictReader(line for line in f if not line.startswith("#"))
-                if r["status"] in ("ok", "not_compensated", "field_too_weak")]
+    rows = [r for r in xmr_csv.rows(os.path.join(lot_dir, "sweep.csv"))
+            if r["status"] in ("ok", "not_compensated", "field_too_weak")]
     lot = ([float(r["hme_before"]) for r in rows], [float(r["gain"]) for r in rows])
     amr = paper(os.path.join(paper_dir, "paper_table_a1_amr.csv"))
     tmr = paper(os.path.join(paper_dir, "paper_table_a2_tmr.csv"))

@@ -11,6 +11,8 @@ import csv
 import os
 import sys
 
+import xmr_csv  # tools/: sweep.csv by column name, units in brackets
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -35,7 +37,7 @@ def main(out, data_dir, *specs):
                                gridspec_kw={"width_ratios": [4, 1]})
     for i, spec in enumerate(specs):
         label, _, path = spec.partition("=")
-        rows = list(csv.DictReader(open(path)))
+        rows = xmr_csv.rows(path)
         key = list(rows[0].keys())[0]
         rows.sort(key=lambda r: float(r[key]))
         c = f"C{i % 10}"

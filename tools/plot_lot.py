@@ -11,6 +11,8 @@ import os
 import statistics
 import sys
 
+import xmr_csv  # tools/: sweep.csv by column name, units in brackets
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -25,7 +27,7 @@ def read_paper(path):
 
 
 def main(csv_path, report_path, paper_dir, out_dir, fmt="png"):
-    rows = list(csv.DictReader(open(csv_path)))
+    rows = xmr_csv.rows(csv_path)
     report = json.load(open(report_path))
     amr = read_paper(os.path.join(paper_dir, "paper_table_a1_amr.csv"))
     tmr = read_paper(os.path.join(paper_dir, "paper_table_a2_tmr.csv"))

@@ -8,8 +8,9 @@ docs/compensator.md shows).
 
 usage: plot_schedule.py SWEEP.csv SWEEP_SCENARIO.yaml OUT_DIR [FORMAT]   (png, svg or pdf)
 """
-import csv
 import sys
+
+import xmr_csv  # tools/: sweep.csv by column name, units in brackets
 
 import matplotlib
 
@@ -34,7 +35,7 @@ def schedule_keys(yaml_path):
 
 
 def main(csv_path, yaml_path, out_dir, fmt="png"):
-    rows = list(csv.DictReader(open(csv_path)))
+    rows = xmr_csv.rows(csv_path)
     if not rows or "gain_scheduled" not in rows[0]:
         sys.exit(f"{csv_path}: expected a sweep with columns gain_nominal and gain_scheduled "
                  "(a scenario with compensator.schedule)")

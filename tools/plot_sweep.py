@@ -9,10 +9,11 @@ usage: plot_sweep.py SWEEP.csv [SCENARIO.yaml] OUT_DIR [FORMAT]
   SCENARIO.yaml: the sweep's resolved scenario (sweep_scenario.yaml), for the scenario's name and
   the sampled keys; FORMAT: png (default), svg or pdf.
 """
-import csv
 import re
 import statistics
 import sys
+
+import xmr_csv  # tools/: sweep.csv by column name, units in brackets
 
 import matplotlib
 
@@ -64,7 +65,7 @@ def number(r, column):
 
 
 def main(csv_path, scenario_path, out_dir, fmt="png"):
-    rows = list(csv.DictReader(open(csv_path)))
+    rows = xmr_csv.rows(csv_path)
     if not rows:
         sys.exit(f"{csv_path}: no rows")
     name, sampled = scenario_info(scenario_path)

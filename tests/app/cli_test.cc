@@ -751,6 +751,33 @@ TEST_F(SimCli, DefaultRunStaysInSmallMemory) {
 
 // The working-range monitor: at 4 mm the scale's field (0.4 mT) no longer saturates the film;
 // the readings' vector length collapses and the point is flagged rather than rated "ok".
+// The CSV files the CLI writes share one header convention: a column with a unit carries it in
+// brackets ("hme_before [deg]"), ratios and labels none; sweep keys are the shortest decimals
+// (0.3, not 0.30000000000000004 from the grid's step).
+TEST_F(SimCli, CsvOutputsHaveOneHeaderConvention) {
+  const std::string sc = Small();
+  auto r = Run("sweep " + sc + " --set scale.distance_mm=0.1:0.7:7 -o " + P("keys") + " -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const CsvTable t = ReadCsv(P("keys/sweep.csv"));
+  std::vector<std::string> keys;
+  for (const auto& row : t.rows) keys.push_back(row[0]);
+  EXPECT_EQ(keys, (std::vector<std::string>{"0.1", "0.2", "0.3", "0.4", "0.5", "0.6", "0.7"}));
+  EXPECT_EQ(t.Unit("hme_before"), "deg");
+  EXPECT_EQ(t.Unit("hme_after"), "deg");
+  EXPECT_EQ(t.Unit("min_field"), "mT");
+  EXPECT_EQ(t.Unit("gain"), "");
+  // From an HDF5 log, every column of a compensate output has its unit.
+  ASSERT_EQ(Run("simulate " + sc + " -o " + P("s.h5") + " -q").code, 0);
+  ASSERT_EQ(Run("calibrate " + P("s.h5") + " -o " + P("p.json")).code, 0);
+  ASSERT_EQ(Run("compensate " + P("s.h5") + " --params " + P("p.json") + " -o " + P("c.csv")).code,
+            0);
+  const CsvTable c = ReadCsv(P("c.csv"));
+  for (const auto& name : c.header) EXPECT_FALSE(c.Unit(name).empty()) << name;
+  EXPECT_EQ(c.Unit("x"), "deg");
+  EXPECT_EQ(c.Unit("y_comp"), "deg");
+  EXPECT_EQ(c.Unit("time"), "s");
+}
+
 TEST_F(SimCli, PointsOutsideTheWorkingRangeAreFlagged) {
   const std::string sc = Small();
   auto r = Run("sweep " + sc + " --set scale.distance_mm=1.3:4.0:2 -o " + P("wr"));
@@ -804,7 +831,7 @@ namespace {
 double ExpectHmeRisesUntilTheWorkingRangeEnds(const std::string& sweep_csv, size_t min_inside) {
   const io::CsvTable t = io::ReadCsv(sweep_csv);
   const size_t st = t.Column("status"), hb = t.Column("hme_before");
-  const size_t amp = t.Column("min_amplitude_ratio"), field = t.Column("min_field_mT");
+  const size_t amp = t.Column("min_amplitude_ratio"), field = t.Column("min_field");
   size_t inside = 0;
   bool flagged = false;
   double first = 0, last = 0;

@@ -6,11 +6,13 @@ sweep's working-range summary line names the last point inside and the first fla
 
 usage: distance_sweep_check.py XMRSIM SCENARIO.yaml START:STOP:COUNT
 """
-import csv
 import os
 import subprocess
 import sys
 import tempfile
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
+import xmr_csv  # noqa: E402  (sweep.csv by column name)
 
 xmrsim, scenario, grid = sys.argv[1:4]
 with tempfile.TemporaryDirectory() as d:
@@ -18,7 +20,7 @@ with tempfile.TemporaryDirectory() as d:
     printed = subprocess.run([xmrsim, "sweep", scenario, "--set", f"scale.distance_mm={grid}",
                               "-j", "2", "-q", "-o", out], check=True, capture_output=True,
                              text=True)
-    rows = sorted(csv.DictReader(open(os.path.join(out, "sweep.csv"))),
+    rows = sorted(xmr_csv.rows(os.path.join(out, "sweep.csv")),
                   key=lambda r: float(r["scale.distance_mm"]))
 failures = []
 inside = [r for r in rows if r["status"] in ("ok", "not_compensated")]

@@ -13,7 +13,9 @@ import tempfile
 sys.path.insert(0, sys.argv[1])
 import plot_sweep  # noqa: E402
 
-COLUMNS = ["hme_before", "hme_after", "gain", "min_amplitude_ratio", "min_field_mT", "status"]
+# As app/sweep.cc writes them: units in brackets.
+COLUMNS = ["hme_before [deg]", "hme_after [deg]", "gain", "min_amplitude_ratio", "min_field [mT]",
+           "status"]
 
 
 def write(folder, keys, rows, sampled=()):
