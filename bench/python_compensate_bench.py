@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Compensating 10^7 samples from Python against the same C++ batch path timed inside the
-module, in the same run: the ratio is the Python module's overhead (issue 19).
+module, in the same run: the ratio is the Python module's overhead.
 
 usage: PYTHONPATH=build/python bench/python_compensate_bench.py [SAMPLES] [THREADS]
 """
@@ -25,8 +25,8 @@ for _ in range(5):
     t0 = time.perf_counter()
     xmrsim.compensate(params, y, threads=threads)
     py_s.append(time.perf_counter() - t0)
-    core_s.append(xmrsim._time_batch(params, y, threads, "core"))
-    batch_s.append(xmrsim._time_batch(params, y, threads, "batch"))
+    core_s.append(xmrsim._core._time_batch(params, y, threads, "core"))
+    batch_s.append(xmrsim._core._time_batch(params, y, threads, "batch"))
 py, core, batch = min(py_s), min(core_s), min(batch_s)
 print(f"{n} samples, {threads} thread(s), best of 5:\n"
       f"  Python compensate (y_comp, e_hat, new arrays): {py * 1e3:.1f} ms ({n / py / 1e6:.0f} M/s)\n"

@@ -341,15 +341,54 @@ class Encoder {
 
 }  // namespace
 
-PYBIND11_MODULE(xmrsim, m) {
+PYBIND11_MODULE(_core, m) {
   m.doc() =
-      "xmrsim: a virtual magnetoresistive position encoder and the Lagging-domain hysteresis "
-      "compensator (Domajnko & Krizaj, Sensors 18(7):2281, 2018). Angles in electrical degrees, "
-      "SI units otherwise; arrays are 1-D float64.";
+      "The compiled core of the xmrsim package: import xmrsim, whose functions carry the "
+      "signatures and documentation (python/xmrsim/__init__.py).";
   py::register_exception<xmr::IoError>(m, "FileError", PyExc_OSError);
 
   m.attr("__version__") = xmr::kVersion;  // as `xmrsim --version`
-  py::class_<Params>(m, "Params", "Calibrated Lagging-domain parameters and their summary")
+  py::class_<Params>(m, "Params",
+                     R"(A Lagging-domain model: lags, weights and the calibration's summary.
+
+What ``xmrsim calibrate -o`` writes and ``xmrsim compensate --params`` reads. Equal models
+compare equal; a model pickles (multiprocessing) and hashes.
+
+Parameters
+----------
+phi : array_like, 1-D
+    The operators' lags [unit], ascending.
+w : array_like, 1-D
+    Their weights (one per lag; sum |w| < 1 for a model that feeds the output back).
+period : float, default 360
+    The period [unit] (0 for lengths).
+unit : {"deg", "rad", "mm", "um", "m"}
+length : float, default 0
+    The loop length L the model was calibrated for [unit] (0: not known).
+
+Attributes
+----------
+phi, w : numpy.ndarray
+    Lags [unit] and weights.
+domains : int
+    N, the number of operators.
+period, length : float
+    [unit].
+unit, mode : str
+summary : dict
+    The calibration's summary (t1, t2, L, warnings, the fit, the self-check); {} for a model
+    built here.
+compensable : bool
+    False when the calibration refused to hand out a model (it is then the identity).
+
+Examples
+--------
+>>> p = xmrsim.Params([5.0, 10.0], [0.01, 0.005])
+>>> p.domains, p.unit
+(2, 'deg')
+>>> xmrsim.Params.from_json(p.to_json()) == p
+True
+)")
       .def(py::init([](const py::handle& phi, const py::handle& w, double period,
                        const std::string& unit, double length) {
              // A plain model from its lags and weights, as a parameters file would hold it.
@@ -372,7 +411,7 @@ PYBIND11_MODULE(xmrsim, m) {
            }),
            py::arg("phi"), py::arg("w"), py::kw_only(), py::arg("period") = 360.0,
            py::arg("unit") = "deg", py::arg("length") = 0.0,
-           "a plain Lagging-domain model: lags phi and weights w [unit], the period [unit]")
+           "A plain Lagging-domain model from its lags phi [unit] and weights w.")
       .def_static(
           "from_json",
           [](const py::object& source) {
@@ -395,10 +434,27 @@ PYBIND11_MODULE(xmrsim, m) {
             return Params::FromJson(s, "<json>");
           },
           py::arg("source"),
-          "parameters from a calibrate -o file: its path, an open file, or its text")
+          R"(Parameters from a ``calibrate -o`` file.
+
+Parameters
+----------
+source : str, os.PathLike or file object
+    The file's path, an open file, or the JSON text itself.
+
+Returns
+-------
+Params
+
+Raises
+------
+ValueError
+    The text is not a parameters file (the message names the key and what it expects).
+FileError
+    The file cannot be read.
+)")
       .def(
           "to_json", [](const Params& p) { return p.json_text; },
-          "the text calibrate -o writes for the same inputs")
+          "The JSON text ``xmrsim calibrate -o`` writes for the same inputs (str).")
       .def_property_readonly("domains",
                              [](const Params& p) { return p.stored.params.num_domains(); })
       .def_property_readonly("phi", [](const Params& p) { return ToArray(p.stored.params.phi); })
@@ -430,7 +486,7 @@ PYBIND11_MODULE(xmrsim, m) {
             q.json_text = xmr::io::ParamsToJson(q.stored, nullptr);
             return q;
           },
-          "the exact inverse model (Params.mode = inverse); ValueError if it has none")
+          "The exact inverse model (mode 'inverse'); ValueError if the model has none.")
       .def("__repr__",
            [](const Params& p) -> std::string {
              std::string phi, w;
@@ -483,8 +539,23 @@ PYBIND11_MODULE(xmrsim, m) {
         "the paper's suitability test, as `xmrsim suitability --json` (period None: the "
         "unit's own, 360 deg or 2 pi rad)");
 
-  py::class_<xmr::sim::Scenario>(m, "Scenario", "a resolved scenario")
-      .def("to_yaml", [](const xmr::sim::Scenario& s) { return xmr::io::ScenarioToYaml(s); })
+  py::class_<xmr::sim::Scenario>(m, "Scenario", R"(A resolved scenario (from xmrsim.load_scenario).
+
+Attributes
+----------
+name : str
+seed : int
+    The seed of every random stream of the run.
+
+Examples
+--------
+>>> s = xmrsim.load_scenario()
+>>> "scale:" in s.to_yaml()
+True
+)")
+      .def(
+          "to_yaml", [](const xmr::sim::Scenario& s) { return xmr::io::ScenarioToYaml(s); },
+          "Every key of the scenario, resolved, as YAML text (str).")
       .def_property_readonly("name", [](const xmr::sim::Scenario& s) { return s.name; })
       .def_property_readonly("seed", [](const xmr::sim::Scenario& s) { return s.seed; });
   m.def("load_scenario", &LoadScenario, py::arg("path_or_text") = "", py::arg("set") = py::dict(),
@@ -517,13 +588,28 @@ PYBIND11_MODULE(xmrsim, m) {
       },
       py::arg("scenario"), "simulate, calibrate, compensate and rate: `xmrsim run`'s report.json");
 
-  py::class_<Encoder>(m, "Encoder", "the streaming encoder of a scenario: one sample per step()")
+  py::class_<Encoder>(m, "Encoder", R"(The streaming encoder of a scenario: one sample per step().
+
+Parameters
+----------
+scenario : Scenario
+x_el0_deg : float, default 0
+    The reference electrical angle the films start saturated along [deg].
+t0_s : float, default 0
+    The start time [s].
+
+Examples
+--------
+>>> enc = xmrsim.Encoder(xmrsim.load_scenario())
+>>> y = enc.step(10.0, 1e-3)   # the decoded angle [deg] at 10 deg, 1 ms
+)")
       .def(py::init<const xmr::sim::Scenario&, double, double>(), py::arg("scenario"),
            py::arg("x_el0_deg") = 0.0, py::arg("t0_s") = 0.0,
-           "films saturated along the field at the reference electrical angle x_el0_deg [deg] "
-           "and time t0_s [s], as every run starts")
+           "Films saturated along the field at x_el0_deg [deg] and time t0_s [s], as every run "
+           "starts.")
       .def("step", &Encoder::Step, py::arg("x_el_deg"), py::arg("t_s"),
-           "advance to the reference electrical angle [deg] at time t [s]; the decoded y [deg]");
+           "Advance to the reference electrical angle x_el_deg [deg] at time t_s [s]; returns "
+           "the decoded y [deg].");
 
   // For the Python-overhead benchmark: in C++, timed inside the module [s], into buffers
   // allocated and touched beforehand. what = "core": compensate's whole core (y_comp and e_hat,

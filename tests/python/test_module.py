@@ -7,6 +7,7 @@ import pickle
 import os
 import re
 import subprocess
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -332,3 +333,51 @@ def test_hme_in_radians_takes_the_units_period(sim):
         xmrsim.hme(val["x"], val["y"], grid_step=float("nan"))
     um = xmrsim.hme(val["x"], val["y"], period_length_mm=2.0)["y"]
     assert abs(um["hme_um"] - deg["y"]["hme"] * 2000 / 360) < 1e-9
+
+
+def test_every_public_name_has_a_signature_a_numpy_docstring_and_a_stub_entry():
+    """The package's functions have real signatures (inspect.signature works) and numpy-style
+    docstrings with units and an example; the .pyi stub names the same functions, classes and
+    parameters as the module."""
+    import ast
+    import inspect
+    stub = ast.parse((Path(xmrsim.__file__).parent / "__init__.pyi").read_text())
+    stub_funcs = {n.name: n for n in stub.body if isinstance(n, ast.FunctionDef)}
+    stub_classes = {n.name: n for n in stub.body if isinstance(n, ast.ClassDef)}
+    public = [n for n in xmrsim.__all__ if n != "__version__"]
+    assert set(public) == set(stub_funcs) | set(stub_classes)
+    for name in public:
+        obj = getattr(xmrsim, name)
+        doc = inspect.getdoc(obj) or ""
+        if name in stub_funcs:
+            sig = inspect.signature(obj)
+            a = stub_funcs[name].args
+            stub_params = [p.arg for p in a.posonlyargs + a.args + a.kwonlyargs]
+            assert list(sig.parameters) == stub_params, name
+            for section in ("Parameters", "Returns", "Examples"):
+                assert f"\n{section}\n---" in doc, (name, section)
+        elif name != "FileError":
+            assert "Examples\n---" in doc, name
+            methods = {n.name for n in stub_classes[name].body if isinstance(n, ast.FunctionDef)}
+            for m in methods - {"__init__", "__eq__", "__hash__"}:
+                assert hasattr(obj, m), (name, m)
+    assert "[deg]" in inspect.getdoc(xmrsim.Encoder) and "[unit]" in inspect.getdoc(xmrsim.calibrate)
+
+
+def test_the_docstrings_examples_run(sim):
+    """Every example in the package's docstrings, run as doctests on a small scenario."""
+    import doctest
+    cal, val = sim["calibration"], sim["validation"]
+    params = xmrsim.calibrate(cal["x"], cal["y"])
+    y_comp, _ = xmrsim.compensate(params, val["y"], x=val["x"])
+    globs = {"xmrsim": xmrsim, "np": np, "cal": cal, "val": val, "params": params,
+             "y_comp": y_comp}
+    finder, runner = doctest.DocTestFinder(), doctest.DocTestRunner(optionflags=doctest.ELLIPSIS)
+    objs = [xmrsim] + [getattr(xmrsim, n) for n in xmrsim.__all__ if n != "__version__"]
+    ran = 0
+    for obj in objs:
+        for t in finder.find(obj, obj.__name__ if hasattr(obj, "__name__") else "xmrsim",
+                             globs=dict(globs)):
+            ran += len(t.examples)
+            runner.run(t)
+    assert runner.failures == 0 and ran >= 15, (runner.failures, ran)
