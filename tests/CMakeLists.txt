@@ -117,6 +117,11 @@ if(TARGET xmrsim_python)
   set_tests_properties(Python.ModuleMatchesTheCommandLine PROPERTIES
     ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;XMRSIM=$<TARGET_FILE:xmrsim>"
     TIMEOUT ${XMR_TEST_TIMEOUT})
+  # `pip install .` into a fresh virtual environment, with its own CMake build (a few minutes).
+  add_test(NAME Python.PipInstallInAFreshVenv
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/python/pip_install.sh ${PROJECT_SOURCE_DIR}
+                   $<TARGET_FILE:xmrsim>)
+  set_tests_properties(Python.PipInstallInAFreshVenv PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1200)
   # docs/python.md's worked example, run as written.
   add_test(NAME Docs.PythonExample
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/docs/run_python_example.sh
