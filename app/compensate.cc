@@ -30,17 +30,40 @@ namespace {
 // compensated; it differs from the model's sum w_i d_i by rounding only. The output keeps the
 // input's convention: an unwrapped y gives an unwrapped y_comp (unless wrap), a y within
 // [0, period) a wrapped one. Returns the first sample whose result is not finite, or y.size().
+// One pass over the samples for e_hat, the finiteness check and whether y is wrapped; a second
+// only for an unwrapped y. A difference already within [-P/2, P/2) is its own WrapSymmetric (the
+// same bits), so the floor is taken only for the rare sample beyond.
 size_t FinishCorrection(double period, std::span<const double> y, bool wrap, std::span<double> yc,
                         std::span<double> eh) {
-  for (size_t k = 0; k < y.size(); ++k)
-    eh[k] = period > 0 ? cmp::WrapSymmetric(y[k] - yc[k], period) : y[k] - yc[k];
-  const bool unwrapped_in =
-      period > 0 && std::any_of(y.begin(), y.end(), [&](double v) { return v < 0 || v >= period; });
-  if (unwrapped_in && !wrap)
-    for (size_t k = 0; k < y.size(); ++k) yc[k] = y[k] - eh[k];
-  for (size_t k = 0; k < y.size(); ++k)
+  const size_t n = y.size();
+  bool finite = true, unwrapped_in = false;
+  if (period > 0) {
+    const double h = 0.5 * period;
+    for (size_t k = 0; k < n; ++k) {
+      double e = y[k] - yc[k];
+      if (!(e >= -h && e < h)) e = cmp::WrapSymmetric(e, period);
+      eh[k] = e;
+      unwrapped_in |= !(y[k] >= 0) | !(y[k] < period);
+      finite &= std::isfinite(yc[k]) & std::isfinite(e);
+    }
+  } else {
+    for (size_t k = 0; k < n; ++k) {
+      eh[k] = y[k] - yc[k];
+      finite &= std::isfinite(yc[k]) & std::isfinite(eh[k]);
+    }
+  }
+  // A NaN y counts as unwrapped above; it makes yc and e_hat NaN either way.
+  if (unwrapped_in && !wrap) {
+    finite = true;
+    for (size_t k = 0; k < n; ++k) {
+      yc[k] = y[k] - eh[k];
+      finite &= std::isfinite(yc[k]) & std::isfinite(eh[k]);
+    }
+  }
+  if (finite) return n;
+  for (size_t k = 0; k < n; ++k)
     if (!std::isfinite(yc[k]) || !std::isfinite(eh[k])) return k;
-  return y.size();
+  return n;
 }
 }  // namespace
 

@@ -175,9 +175,30 @@ int ThreadsArg(int threads, const char* fn) {
   return threads;
 }
 
+// out=: two preallocated arrays the results go into (numpy's convention), so that a long log's
+// outputs need not be allocated and faulted in on every call.
+Array OutArray(const py::handle& a, const char* name, size_t n, const View& y) {
+  if (!py::isinstance<py::array>(a))
+    throw py::type_error(std::string(name) + ": expected a numpy array of float64");
+  py::array arr = py::reinterpret_borrow<py::array>(a);
+  if (arr.dtype().kind() != 'f' || arr.itemsize() != 8)
+    throw py::type_error(std::string(name) + ": dtype " + std::string(py::str(arr.dtype())) +
+                         "; expected float64");
+  if (arr.ndim() != 1 || static_cast<size_t>(arr.shape(0)) != n)
+    throw std::invalid_argument(std::string(name) + ": expected a 1-D array of " +
+                                std::to_string(n) + " values (y's length)");
+  if (!(arr.flags() & py::array::c_style) || !arr.writeable())
+    throw std::invalid_argument(std::string(name) + ": expected a contiguous, writeable array");
+  const auto* lo = static_cast<const char*>(arr.data());
+  const auto* ylo = reinterpret_cast<const char*>(y.span.data());
+  if (lo < ylo + 8 * n && ylo < lo + 8 * n)
+    throw std::invalid_argument(std::string(name) + ": shares memory with y; expected its own");
+  return py::reinterpret_borrow<Array>(arr);
+}
+
 py::tuple Compensate(const Params& p, const py::handle& y, std::optional<std::string> mode,
-                     bool wrap, int threads, const std::string& initial_state,
-                     const py::handle& x) {
+                     bool wrap, int threads, const std::string& initial_state, const py::handle& x,
+                     const py::handle& out) {
   const auto ys = View(y, "y");
   const cmp::CompensationMode m =
       mode ? cmp::ParseMode(*mode, p.stored.model_input) : p.stored.mode;
@@ -193,7 +214,19 @@ py::tuple Compensate(const Params& p, const py::handle& y, std::optional<std::st
     start =
         xmr::app::ResolveInitialState(initial_state, p.stored.params, m, xs.span, ys.span).state;
   }
-  Array yc(static_cast<py::ssize_t>(ys.size())), eh(static_cast<py::ssize_t>(ys.size()));
+  Array yc, eh;
+  if (out.is_none()) {
+    yc = Array(static_cast<py::ssize_t>(ys.size()));
+    eh = Array(static_cast<py::ssize_t>(ys.size()));
+  } else {
+    if (!py::isinstance<py::tuple>(out) || py::len(out) != 2)
+      throw py::type_error("out: expected a tuple (y_comp, e_hat) of two float64 arrays");
+    const py::tuple o = py::reinterpret_borrow<py::tuple>(out);
+    yc = OutArray(o[0], "out[0] (y_comp)", ys.size(), ys);
+    eh = OutArray(o[1], "out[1] (e_hat)", ys.size(), ys);
+    if (yc.data() == eh.data())
+      throw std::invalid_argument("out: y_comp and e_hat are the same array; expected two");
+  }
   const int t = ThreadsArg(threads, "compensate");
   size_t bad = 0;
   {
@@ -524,7 +557,7 @@ FileError
         "False)");
   m.def("compensate", &Compensate, py::arg("params"), py::arg("y"), py::kw_only(),
         py::arg("mode") = py::none(), py::arg("wrap") = false, py::arg("threads") = 1,
-        py::arg("initial_state") = "auto", py::arg("x") = py::none(),
+        py::arg("initial_state") = "auto", py::arg("x") = py::none(), py::arg("out") = py::none(),
         "(y_comp, e_hat) as `xmrsim compensate` (the batch path for long arrays, no copy); "
         "initial_state: 'auto' (inferred from the first motion when the reference x is given, "
         "else neutral), 'neutral', 'up' or 'down'");

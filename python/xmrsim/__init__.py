@@ -104,7 +104,8 @@ def calibrate(x, y, *, domains="auto", length=None, method="whole_sweep", model=
                            max_domains=max_domains, filter=filter, source=source)
 
 
-def compensate(params, y, *, mode=None, wrap=False, threads=1, initial_state="auto", x=None):
+def compensate(params, y, *, mode=None, wrap=False, threads=1, initial_state="auto", x=None,
+               out=None):
     """Compensate a log with a calibrated model, as ``xmrsim compensate``.
 
     Parameters
@@ -125,6 +126,9 @@ def compensate(params, y, *, mode=None, wrap=False, threads=1, initial_state="au
         when x is given, else starts neutral.
     x : array_like, 1-D, optional
         The reference, for initial_state="auto".
+    out : tuple (y_comp, e_hat) of numpy.ndarray, optional
+        Two float64 arrays of y's length to write the results into (numpy's convention): a
+        long log compensated again and again then needs no new memory. They are returned.
 
     Returns
     -------
@@ -145,7 +149,7 @@ def compensate(params, y, *, mode=None, wrap=False, threads=1, initial_state="au
     True
     """
     return _core.compensate(params, y, mode=mode, wrap=wrap, threads=threads,
-                            initial_state=initial_state, x=x)
+                            initial_state=initial_state, x=x, out=out)
 
 
 def hme(x, y, y_comp=None, *, period=None, unit="deg", period_length_mm=None, grid_step=0.0):

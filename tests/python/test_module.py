@@ -381,3 +381,26 @@ def test_the_docstrings_examples_run(sim):
             ran += len(t.examples)
             runner.run(t)
     assert runner.failures == 0 and ran >= 15, (runner.failures, ran)
+
+
+def test_compensate_into_preallocated_buffers(sim):
+    """out=(y_comp, e_hat): the same bits into the caller's arrays, which are returned; arrays of
+    another dtype, length or layout, or sharing y's memory, are refused naming the argument."""
+    val = sim["validation"]
+    p = xmrsim.calibrate(sim["calibration"]["x"], sim["calibration"]["y"])
+    want = xmrsim.compensate(p, val["y"], x=val["x"])
+    n = len(val["y"])
+    buf = (np.full(n, np.nan), np.full(n, np.nan))
+    got = xmrsim.compensate(p, val["y"], x=val["x"], out=buf)
+    assert got[0] is buf[0] and got[1] is buf[1]
+    assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
+    y = np.array(val["y"])
+    for out, error, message in [
+            ((np.zeros(n, np.float32), np.zeros(n)), TypeError, "out\\[0\\].*float64"),
+            ((np.zeros(n), np.zeros(n - 1)), ValueError, "out\\[1\\].*values"),
+            ((np.zeros(2 * n)[::2], np.zeros(n)), ValueError, "contiguous"),
+            ((y, np.zeros(n)), ValueError, "shares memory with y"),
+            ((buf[0], buf[0]), ValueError, "the same array"),
+            (np.zeros(n), TypeError, "out: expected a tuple")]:
+        with pytest.raises(error, match=message):
+            xmrsim.compensate(p, y, out=out)
