@@ -378,7 +378,10 @@ PYBIND11_MODULE(_core, m) {
   m.doc() =
       "The compiled core of the xmrsim package: import xmrsim, whose functions carry the "
       "signatures and documentation (python/xmrsim/__init__.py).";
-  py::register_exception<xmr::IoError>(m, "FileError", PyExc_OSError);
+  auto& file_error = py::register_exception<xmr::IoError>(m, "FileError", PyExc_OSError);
+  file_error.attr("__doc__") =
+      "A file that cannot be read or written (an OSError): the message names the file and why, "
+      "as the command line's exit status 1.";
 
   m.attr("__version__") = xmr::kVersion;  // as `xmrsim --version`
   py::class_<Params>(m, "Params",

@@ -109,7 +109,7 @@ add_test(NAME Tools.SweepPlotMarksAndCountsEveryPoint
 set_tests_properties(Tools.SweepPlotMarksAndCountsEveryPoint PROPERTIES SKIP_RETURN_CODE 77
                      TIMEOUT ${XMR_TEST_TIMEOUT})
 
-# The Python module against the CLI (pytest; issue 19), when the module is built.
+# The Python module against the CLI (pytest), when the module is built.
 if(TARGET xmrsim_python)
   add_test(NAME Python.ModuleMatchesTheCommandLine
            COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
@@ -122,15 +122,19 @@ if(TARGET xmrsim_python)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/python/pip_install.sh ${PROJECT_SOURCE_DIR}
                    $<TARGET_FILE:xmrsim>)
   set_tests_properties(Python.PipInstallInAFreshVenv PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1200)
-  # docs/python.md's worked example, run as written.
-  add_test(NAME Docs.PythonExample
-           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/docs/run_python_example.sh
-                   ${PROJECT_SOURCE_DIR}/docs/python.md)
-  set_tests_properties(Docs.PythonExample PROPERTIES
+  # docs/python.md: every code block, in order, as written; the API reference from the
+  # docstrings is current.
+  add_test(NAME Docs.PythonTutorial
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/run_code_blocks.py
+                   ${PROJECT_SOURCE_DIR}/docs/python.md $<TARGET_FILE:xmrsim>)
+  add_test(NAME Docs.PythonApiReferenceIsCurrent
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/python_api.py --check
+                   ${PROJECT_SOURCE_DIR}/docs/python_api.md)
+  set_tests_properties(Docs.PythonTutorial Docs.PythonApiReferenceIsCurrent PROPERTIES
     ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python" TIMEOUT ${XMR_TEST_TIMEOUT})
 endif()
 
-# Sweeps (issue 18): the same sweep.csv for -j 1, -j 2 and mpirun -n 2 (when built with MPI), and
+# Sweeps: the same sweep.csv for -j 1, -j 2 and mpirun -n 2 (when built with MPI), and
 # after a kill and --resume.
 if(XMR_MPI AND MPI_C_FOUND)
   set(_xmr_mpiexec ${MPIEXEC_EXECUTABLE})

@@ -41,12 +41,13 @@ def calibrate(x, y, *, domains="auto", length=None, method="whole_sweep", model=
         The reference position and the sensor output of the sweep [unit]: the reference moves
         one way, turns once and comes back (a down-turn-up or up-turn-down sweep).
     domains : int or "auto", default "auto"
-        The number of play operators N (1 to 4096), or "auto": from the data (the sweep's
-        resolution and noise; at most 8).
+        The number of play operators N (1 to 4096), or "auto": chosen from the sweep's fit
+        residual, up to 16 (the firmware core's default capacity).
     length : float, optional
         The loop length L [unit]; None detects it from the sweep.
     method : {"whole_sweep", "paper"}
-        How the weights are fitted: to the whole sweep, or at the paper's segment lines.
+        How the weights are fitted: to the whole sweep (w >= 0), or from the paper's segment
+        slopes.
     model : {"plain", "position"}
         "position" adds a position-dependent weight (modulation over the period).
     input : {"output", "reference"}
@@ -197,7 +198,8 @@ def hme(x, y, y_comp=None, *, period=None, unit="deg", period_length_mm=None, gr
 
 
 def suitability(x, y, *, period=None, settle_length=0.0, max_relative_spread=0.25, unit="deg"):
-    """The paper's suitability test of a sweep, as ``xmrsim suitability --json``.
+    """The paper's suitability test of a sweep, as ``xmrsim suitability --json``: is the
+    difference between the up and the down pass's errors constant along the sweep?
 
     Parameters
     ----------
@@ -206,9 +208,9 @@ def suitability(x, y, *, period=None, settle_length=0.0, max_relative_spread=0.2
     period : float, optional
         [unit]; None takes the unit's own.
     settle_length : float
-        The length after the turn left out of the test [unit] (0: detected).
+        The travel after the turn left out of the test [unit] (0: detected).
     max_relative_spread : float
-        The largest relative spread of the loop's width for a suitable log (0.25 = 25%).
+        The largest std / |mean| of that difference still suitable (0.25 = 25%).
     unit : {"deg", "rad", "mm", "um", "m"}
 
     Returns
