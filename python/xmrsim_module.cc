@@ -89,8 +89,7 @@ struct Params {
   std::string json_text;  // the file's text, as the CLI writes it (with the summary)
   static Params FromJson(const std::string& text, const std::string& name) {
     Params p;
-    p.stored = xmr::io::ParseParamsJson(text, name);
-    xmr::io::RequireFixed(p.stored, name, "the Python module");
+    p.stored = xmr::io::ParseParamsJson(text, name);  // a schedule too (compensate's schedule=)
     p.json_text = text;
     return p;
   }
@@ -198,15 +197,26 @@ Array OutArray(const py::handle& a, const char* name, size_t n, const View& y) {
 
 py::tuple Compensate(const Params& p, const py::handle& y, std::optional<std::string> mode,
                      bool wrap, int threads, const std::string& initial_state, const py::handle& x,
-                     const py::handle& out) {
+                     const py::handle& out, const py::handle& schedule) {
   const auto ys = View(y, "y");
+  if (p.stored.schedule && schedule.is_none())
+    throw std::invalid_argument(
+        "compensate: a scheduled model (over " + p.stored.schedule->variable +
+        "); expected schedule= its value (a fixed install) or an array of it per sample");
+  if (!p.stored.schedule && !schedule.is_none())
+    throw std::invalid_argument(
+        "compensate: schedule= given, but the model is one fixed model, not a schedule");
+  if (p.stored.schedule && mode)
+    throw std::invalid_argument("compensate: a scheduled model has no mode= to choose");
   const cmp::CompensationMode m =
-      mode ? cmp::ParseMode(*mode, p.stored.model_input) : p.stored.mode;
+      mode && !p.stored.schedule ? cmp::ParseMode(*mode, p.stored.model_input) : p.stored.mode;
   if (p.stored.schedule && initial_state != "auto" && initial_state != "neutral")
     throw std::invalid_argument("initial_state '" + initial_state +
                                 "': a scheduled model starts neutral; expected auto or neutral");
   cmp::InitialState start = cmp::InitialState::kNeutral;
-  if (x.is_none()) {
+  if (p.stored.schedule) {
+    // A scheduled model starts neutral (as the command line's).
+  } else if (x.is_none()) {
     start = xmr::app::ResolveInitialState(initial_state, p.stored.params, m, {}, ys.span).state;
   } else {
     const auto xs = View(x, "x");
@@ -229,7 +239,39 @@ py::tuple Compensate(const Params& p, const py::handle& y, std::optional<std::st
   }
   const int t = ThreadsArg(threads, "compensate");
   size_t bad = 0;
-  {
+  if (p.stored.schedule) {
+    const cmp::ScheduledParams& sc = *p.stored.schedule;
+    std::vector<double> sv;
+    if (py::isinstance<py::float_>(schedule) || py::isinstance<py::int_>(schedule)) {
+      sv = {schedule.cast<double>()};
+    } else {
+      const auto v = View(schedule, "schedule");
+      if (v.size() != ys.size())
+        throw std::invalid_argument("schedule: " + std::to_string(v.size()) + " values for " +
+                                    std::to_string(ys.size()) +
+                                    " samples; expected one value, or one per sample");
+      sv.assign(v.span.begin(), v.span.end());
+    }
+    if (!std::all_of(sv.begin(), sv.end(), [](double v) { return std::isfinite(v); }))
+      throw std::invalid_argument("schedule: a value that is not finite; expected " + sc.variable +
+                                  " [" + sc.variable_unit + "]");
+    size_t outside = 0;
+    for (double v : sv) outside += sc.InRange(v) ? 0 : 1;
+    {
+      py::gil_scoped_release release;
+      bad = xmr::app::CompensateScheduledArrays(
+          sc, ys.span, sv, wrap, {yc.mutable_data(), ys.size()}, {eh.mutable_data(), ys.size()});
+    }
+    if (outside > 0)
+      PyErr_WarnEx(PyExc_RuntimeWarning,
+                   (std::to_string(sv.size() == 1 ? ys.size() : outside) + " of " +
+                    std::to_string(ys.size()) + " samples have " + sc.variable +
+                    " outside the calibrated range [" + xmr::FormatDouble(sc.values.front()) +
+                    ", " + xmr::FormatDouble(sc.values.back()) + "] " + sc.variable_unit +
+                    ": the nearest end set compensated them")
+                       .c_str(),
+                   1);
+  } else {
     py::gil_scoped_release release;  // the batch path on the numpy buffers, no copy
     bad = xmr::app::CompensateArrays(p.stored.params, m, ys.span, t, size_t{1} << 16, wrap,
                                      {yc.mutable_data(), ys.size()}, {eh.mutable_data(), ys.size()},
@@ -416,6 +458,9 @@ summary : dict
     built here.
 compensable : bool
     False when the calibration refused to hand out a model (it is then the identity).
+schedule : dict or None
+    For a scheduled model (``xmrsim calibrate --schedule``): the variable, its unit and the
+    sets' values; compensate it with ``compensate(..., schedule=VALUE or per-sample array)``.
 
 Examples
 --------
@@ -507,6 +552,19 @@ FileError
             return FromJson(j.value("calibration", json::object()));
           },
           "the calibration's summary (t1, t2, L, warnings, fit, self-check)")
+      .def_property_readonly(
+          "schedule",
+          [](const Params& p) -> py::object {
+            if (!p.stored.schedule) return py::none();
+            const cmp::ScheduledParams& sc = *p.stored.schedule;
+            py::dict d;
+            d["variable"] = sc.variable;
+            d["unit"] = sc.variable_unit;
+            d["values"] = ToArray(sc.values);
+            return d;
+          },
+          "None, or for a scheduled model {'variable', 'unit', 'values'}: what the sets are "
+          "calibrated over and at which values")
       .def_property_readonly("compensable",
                              [](const Params& p) {
                                return json::parse(p.json_text)
@@ -525,6 +583,14 @@ FileError
           "The exact inverse model (mode 'inverse'); ValueError if the model has none.")
       .def("__repr__",
            [](const Params& p) -> std::string {
+             if (p.stored.schedule) {
+               const cmp::ScheduledParams& sc = *p.stored.schedule;
+               std::string v;
+               for (size_t i = 0; i < sc.values.size(); ++i)
+                 v += (i ? ", " : "") + xmr::FormatDouble(sc.values[i]);
+               return "<xmrsim.Params: a schedule of " + std::to_string(sc.num_sets()) +
+                      " sets over " + sc.variable + " [" + sc.variable_unit + "] at " + v + ">";
+             }
              std::string phi, w;
              for (size_t i = 0; i < p.stored.params.phi.size(); ++i) {
                phi += (i ? ", " : "") + xmr::FormatDouble(p.stored.params.phi[i]);
@@ -561,6 +627,7 @@ FileError
   m.def("compensate", &Compensate, py::arg("params"), py::arg("y"), py::kw_only(),
         py::arg("mode") = py::none(), py::arg("wrap") = false, py::arg("threads") = 1,
         py::arg("initial_state") = "auto", py::arg("x") = py::none(), py::arg("out") = py::none(),
+        py::arg("schedule") = py::none(),
         "(y_comp, e_hat) as `xmrsim compensate` (the batch path for long arrays, no copy); "
         "initial_state: 'auto' (inferred from the first motion when the reference x is given, "
         "else neutral), 'neutral', 'up' or 'down'");

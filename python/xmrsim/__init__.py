@@ -106,7 +106,7 @@ def calibrate(x, y, *, domains="auto", length=None, method="whole_sweep", model=
 
 
 def compensate(params, y, *, mode=None, wrap=False, threads=1, initial_state="auto", x=None,
-               out=None):
+               out=None, schedule=None):
     """Compensate a log with a calibrated model, as ``xmrsim compensate``.
 
     Parameters
@@ -130,6 +130,11 @@ def compensate(params, y, *, mode=None, wrap=False, threads=1, initial_state="au
     out : tuple (y_comp, e_hat) of numpy.ndarray, optional
         Two float64 arrays of y's length to write the results into (numpy's convention): a
         long log compensated again and again then needs no new memory. They are returned.
+    schedule : float or array_like, optional
+        For a scheduled model (``Params.schedule``, from ``xmrsim calibrate --schedule``): the
+        scheduling variable's value [its unit] of a fixed install, or one per sample (as
+        ``--schedule-value`` and ``--schedule-column``). Values outside the calibrated range
+        are compensated by the nearest end set, with a RuntimeWarning.
 
     Returns
     -------
@@ -150,7 +155,7 @@ def compensate(params, y, *, mode=None, wrap=False, threads=1, initial_state="au
     True
     """
     return _core.compensate(params, y, mode=mode, wrap=wrap, threads=threads,
-                            initial_state=initial_state, x=x, out=out)
+                            initial_state=initial_state, x=x, out=out, schedule=schedule)
 
 
 def hme(x, y, y_comp=None, *, period=None, unit="deg", period_length_mm=None, grid_step=0.0):

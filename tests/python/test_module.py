@@ -404,3 +404,43 @@ def test_compensate_into_preallocated_buffers(sim):
             (np.zeros(n), TypeError, "out: expected a tuple")]:
         with pytest.raises(error, match=message):
             xmrsim.compensate(p, y, out=out)
+
+
+def test_a_scheduled_model_pickles_and_compensates_as_the_cli(work):
+    """A schedule from `xmrsim calibrate --schedule` reads into Params, pickles, and compensates
+    with schedule= a fixed value or a per-sample array, as --schedule-value and
+    --schedule-column do, bit for bit; without schedule= it is refused."""
+    for d in ("0.6", "1.2"):
+        r = cli("simulate", "s.yaml", "--set", f"scale.distance_mm={d}", "-o", f"{d}.h5",
+                "--force", cwd=work)
+        assert r.returncode == 0, r.stderr
+    r = cli("calibrate", "--schedule", "distance", "0.6.h5", "1.2.h5", "-N", "3", "-L", "60",
+            "--min-self-check-gain", "-1", "-o", "sched.json", cwd=work)
+    assert r.returncode == 0, r.stderr
+    p = xmrsim.Params.from_json(work / "sched.json")
+    assert p.schedule["variable"] == "distance" and len(p.schedule["values"]) == 2
+    assert pickle.loads(pickle.dumps(p)) == p
+    assert "schedule of 2 sets" in repr(p)
+    mid = float(np.mean(p.schedule["values"]))
+    r = cli("compensate", "1.2.h5", "--params", "sched.json", "--schedule-value", repr(mid),
+            "-o", "sched_fixed.h5", cwd=work)
+    assert r.returncode == 0, r.stderr
+    r = cli("compensate", "1.2.h5", "--params", "sched.json", "--schedule-column", "distance",
+            "-o", "sched_col.h5", cwd=work)
+    assert r.returncode == 0, r.stderr
+    with h5py.File(work / "1.2.h5") as f:
+        y, dist = f["validation/y"][...], f["validation/distance"][...]
+    for out, s in (("sched_fixed.h5", mid), ("sched_col.h5", dist)):
+        y_comp, e_hat = xmrsim.compensate(p, y, schedule=s)
+        with h5py.File(work / out) as f:
+            assert np.array_equal(y_comp, f["validation/y_comp"][...]), out
+            assert np.array_equal(e_hat, f["validation/e_hat"][...]), out
+    with pytest.raises(ValueError, match="scheduled model"):
+        xmrsim.compensate(p, y)
+    with pytest.raises(ValueError, match="schedule: 3 values"):
+        xmrsim.compensate(p, y, schedule=[1.0, 2.0, 3.0])
+    with pytest.warns(RuntimeWarning, match="outside the calibrated range"):
+        xmrsim.compensate(p, y, schedule=1.0)  # 1 m: far beyond the sets
+    plain = xmrsim.Params([5.0], [0.01])
+    with pytest.raises(ValueError, match="not a schedule"):
+        xmrsim.compensate(plain, y, schedule=mid)
