@@ -444,3 +444,34 @@ def test_a_scheduled_model_pickles_and_compensates_as_the_cli(work):
     plain = xmrsim.Params([5.0], [0.01])
     with pytest.raises(ValueError, match="not a schedule"):
         xmrsim.compensate(plain, y, schedule=mid)
+
+
+def test_every_function_takes_lists_series_float32_and_ints(sim):
+    """calibrate, compensate, hme and suitability give the float64 results for the same values
+    as a list, a pandas Series (when pandas is present) and an array of another real dtype that
+    holds them exactly; a 2-D array raises ValueError naming the argument."""
+    cal, val = sim["calibration"], sim["validation"]
+    x = np.round(cal["x"] * 1024) / 1024  # multiples of 2^-10 deg below 360: exact in float32
+    y = np.round(cal["y"] * 1024) / 1024
+    forms = [lambda a: list(a), lambda a: a.astype(np.float32)]
+    try:
+        import pandas
+        forms.append(lambda a: pandas.Series(a))
+    except ImportError:
+        pass
+    want_p = xmrsim.calibrate(x, y, domains=3)
+    want_s = xmrsim.suitability(x, y)
+    want_c = xmrsim.compensate(want_p, y)
+    for form in forms:
+        assert xmrsim.calibrate(form(x), form(y), domains=3) == want_p
+        assert xmrsim.suitability(form(x), form(y)) == want_s
+        assert np.array_equal(xmrsim.compensate(want_p, form(y))[0], want_c[0])
+        assert xmrsim.hme(form(x), form(y), want_c[0]) == xmrsim.hme(x, y, want_c[0])
+    ints = (np.round(y * 4)).astype(np.int64)
+    assert np.array_equal(xmrsim.compensate(want_p, ints)[0],
+                          xmrsim.compensate(want_p, ints.astype(float))[0])
+    for fn, args in ((xmrsim.calibrate, (x, np.column_stack([y, y]))),
+                     (xmrsim.suitability, (x, np.column_stack([y, y]))),
+                     (xmrsim.hme, (x, np.column_stack([y, y])))):
+        with pytest.raises(ValueError, match="y: expected a 1-D array"):
+            fn(*args)
