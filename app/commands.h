@@ -23,6 +23,9 @@ inline constexpr int kExitRuntimeError = 1;
 inline constexpr int kExitBadInput = 2;
 inline constexpr int kExitNotSuitable = 3;
 inline constexpr int kExitNotCompensable = 3;
+// 4: `run` ran, but a --expect-gain / --expect-hme-after / --expect-status expectation failed
+// (the message names the measured value, its interval and the limit): a regression gate.
+inline constexpr int kExitExpectationFailed = 4;
 
 // How a log's columns are read.
 struct LogFormat {
@@ -111,7 +114,15 @@ struct RunCommand {
   int threads = 1;       // across grain blocks; the same bits for any count
   bool progress = true;  // on a terminal only
   double max_samples = 1e7, max_grain_steps = 1e11;
+  // Repeats with other seeds (seed + 1 .. seed + repeats) for the gain's prediction interval;
+  // 0 = the bootstrap over the rated passes only.
+  int repeats = 0;
+  // The gate: NaN / "" = not asked.
+  double expect_gain = std::numeric_limits<double>::quiet_NaN();       // the least gain [%]
+  double expect_hme_after = std::numeric_limits<double>::quiet_NaN();  // the largest HME [deg]
+  std::string expect_status;
 };
+inline constexpr int kMaxRunRepeats = 100;
 
 struct SimulateCommand {
   std::string scenario, output;

@@ -333,6 +333,16 @@ int main(int argc, char** argv) {
   AddWorkLimits(r, &run.max_samples, &run.max_grain_steps);
   bool run_quiet = false;
   r->add_flag("-q,--quiet", run_quiet, "no progress bar (drawn only on a terminal)");
+  r->add_option("--repeats", run.repeats,
+                "also run K other seeds (seed+1..seed+K) for the gain's 95% prediction interval "
+                "(0: a bootstrap over the rated passes)")
+      ->capture_default_str();
+  r->add_option("--expect-gain", run.expect_gain,
+                "gate: exit 4 when the gain [%] is below this (the message names the interval)");
+  r->add_option("--expect-hme-after", run.expect_hme_after,
+                "gate: exit 4 when the HME after compensation [deg] is above this");
+  r->add_option("--expect-status", run.expect_status,
+                "gate: exit 4 unless the status is this (ok, not_compensated, field_too_weak)");
 
   SimulateCommand simc;
   auto* m = app.add_subcommand("simulate", "simulate a scenario into an HDF5 dataset");

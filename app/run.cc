@@ -1,12 +1,15 @@
+#include <cmath>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
+#include <vector>
 
 #include "app/commands.h"
 #include "app/support.h"
+#include "common/format.h"
 #include "io/hdf5_dataset.h"
 #include "io/params_json.h"
 #include "io/scenario_yaml.h"
@@ -46,6 +49,7 @@ json ReportJson(const Simulation& sim, const RunReport& r) {
           {{"relative_spread", r.suitability.relative_spread},
            {"suitable", r.suitability.suitable},
            {"verdict", r.suitability.verdict}}}};
+  j["gain_interval"] = GainIntervalJson(r.gain_interval);
   if (r.family_limit.valid)
     j["model_family_limit"] = {
         {"gain", r.family_limit.gain},
@@ -152,6 +156,20 @@ int RunScenario(const RunCommand& c, std::ostream& json_out) {
   // Refused before the output folder exists.
   WithContext(where, [&] { CheckWork(sc, c.max_samples, c.max_grain_steps); });
   CheckThreads(c.threads, "run");
+  if (c.repeats < 0 || c.repeats == 1 || c.repeats > kMaxRunRepeats)
+    throw std::invalid_argument("--repeats " + std::to_string(c.repeats) + "; expected 0 or 2 to " +
+                                std::to_string(kMaxRunRepeats) + " runs with other seeds");
+  if (!std::isnan(c.expect_gain) && !(std::isfinite(c.expect_gain) && c.expect_gain <= 100))
+    throw std::invalid_argument("--expect-gain " + FormatDouble(c.expect_gain) +
+                                "; expected a gain in percent, at most 100");
+  if (!std::isnan(c.expect_hme_after) &&
+      !(c.expect_hme_after >= 0 && std::isfinite(c.expect_hme_after)))
+    throw std::invalid_argument("--expect-hme-after " + FormatDouble(c.expect_hme_after) +
+                                "; expected an HME >= 0 [deg]");
+  if (!c.expect_status.empty() && c.expect_status != "ok" && c.expect_status != "not_compensated" &&
+      c.expect_status != "field_too_weak")
+    throw std::invalid_argument("--expect-status " + Echo(c.expect_status) +
+                                "; expected ok, not_compensated or field_too_weak");
   std::string h5, report;
   std::optional<OutputFolder> folder;  // removed again if this run made it and fails
   const std::vector<std::string> plots = {"error_vs_position." + c.plot_format,
@@ -176,6 +194,34 @@ int RunScenario(const RunCommand& c, std::ostream& json_out) {
     EndProgress(so.progress);
     r = CalibrateAndCompensate(&sim);
   });
+  // Repeats: the same scenario with seeds seed + 1 .. seed + K (other noise, other random
+  // moves), for where another equally valid run's gain lies.
+  std::vector<double> repeat_gains;
+  std::vector<uint64_t> repeat_seeds;
+  for (int k = 1; k <= c.repeats; ++k) {
+    Scenario other = sc;
+    other.seed = sc.seed + static_cast<uint64_t>(k);
+    SimulateOptions ro = so;
+    ro.progress = TerminalProgress("repeat " + std::to_string(k) + "/" + std::to_string(c.repeats),
+                                   c.progress);
+    WithContext(where + " (repeat with seed " + std::to_string(other.seed) + ")", [&] {
+      Simulation rs = Simulate(other, ro);
+      EndProgress(ro.progress);
+      repeat_gains.push_back(CalibrateAndCompensate(&rs).gain);
+    });
+    repeat_seeds.push_back(other.seed);
+  }
+  const cmp::GainInterval interval =
+      c.repeats > 0 ? cmp::PredictionInterval(repeat_gains) : r.gain_interval;
+  const auto report_json = [&] {
+    json j = ReportJson(sim, r);
+    j["gain_interval"] = GainIntervalJson(interval);
+    j["gain_interval"]["method"] =
+        c.repeats > 0 ? "prediction interval from repeats with other seeds"
+                      : "bootstrap over the rated passes (the movement's share only)";
+    j["repeats"] = {{"seeds", repeat_seeds}, {"gains", repeat_gains}};
+    return j;
+  };
   out << "xmrsim run: scenario " << sc.name << " ("
       << (sc.sensor == sensor::BridgeKind::kAmr ? "AMR" : "TMR") << ", distance "
       << sc.head.distance_m * 1e3 << " mm, seed " << sc.seed << ")\n"
@@ -196,7 +242,14 @@ int RunScenario(const RunCommand& c, std::ostream& json_out) {
   if (r.status != "ok")
     out << "status: " << r.status << " ("
         << (r.in_range ? r.calibration.verdict : "the field is too weak for the film") << ")\n";
-  out << "gain = " << std::setprecision(4) << 100.0 * r.gain << " %\n";
+  out << "gain = " << std::setprecision(4) << 100.0 * r.gain << " %";
+  if (interval.valid)
+    out << " (" << std::setprecision(3) << 100 * interval.level << "% "
+        << (c.repeats > 0 ? "prediction interval from " + std::to_string(c.repeats) +
+                                " repeats with other seeds: "
+                          : "bootstrap over the rated passes: ")
+        << std::setprecision(4) << 100.0 * interval.lo << " to " << 100.0 * interval.hi << " %)";
+  out << "\n";
   if (r.family_limit.valid)
     out << "model-family limit: " << 100.0 * r.family_limit.gain
         << " % (the same family fitted on the rated samples themselves; what the gain falls "
@@ -226,13 +279,28 @@ int RunScenario(const RunCommand& c, std::ostream& json_out) {
   if (!report.empty()) {
     WriteSimulationHdf5(h5, sim, c.force);
     WriteAtomically(report, c.force,
-                    [&](std::ostream& os) { os << ReportJson(sim, r).dump(2) << "\n"; });
+                    [&](std::ostream& os) { os << report_json().dump(2) << "\n"; });
     folder->Keep();
     Plot("plot_run.py", {h5, report}, c.output_dir, plots, c.force, c.plot_format);
     out << "wrote " << h5 << ", " << report << " and plots in " << c.output_dir << "\n";
   }
-  if (c.json) json_out << ReportJson(sim, r).dump(2) << "\n";
-  return 0;
+  if (c.json) json_out << report_json().dump(2) << "\n";
+  // The gate, after every output is written: one line per failed expectation on stderr.
+  const auto pct = [](double v) { return FormatDouble(std::round(v * 1e4) / 1e2) + " %"; };
+  const std::string range =
+      interval.valid ? " (interval " + pct(interval.lo) + " to " + pct(interval.hi) + ")" : "";
+  std::vector<std::string> failed;
+  if (!std::isnan(c.expect_gain) && !(100.0 * r.gain >= c.expect_gain))
+    failed.push_back("gain " + pct(r.gain) + range + " is below --expect-gain " +
+                     FormatDouble(c.expect_gain) + " %");
+  if (!std::isnan(c.expect_hme_after) && !(r.after.hme <= c.expect_hme_after))
+    failed.push_back("HME after " + FormatDouble(r.after.hme) +
+                     " deg is above --expect-hme-after " + FormatDouble(c.expect_hme_after) +
+                     " deg");
+  if (!c.expect_status.empty() && r.status != c.expect_status)
+    failed.push_back("status " + r.status + " is not --expect-status " + c.expect_status);
+  for (const auto& f : failed) std::cerr << "xmrsim: expectation failed: " << f << "\n";
+  return failed.empty() ? 0 : kExitExpectationFailed;
 }
 
 }  // namespace xmr::app

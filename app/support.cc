@@ -159,6 +159,16 @@ json HmeJson(const cmp::HmeResult& r) {
               {"mean_reversal_um", um ? json(r.mean_reversal_um) : json(nullptr)}};
 }
 
+json GainIntervalJson(const cmp::GainInterval& g) {
+  json j{{"lo", g.valid ? json(g.lo) : json(nullptr)},
+         {"hi", g.valid ? json(g.hi) : json(nullptr)},
+         {"level", g.level},
+         {"resamples", g.resamples},
+         {"method", "bootstrap over the rated passes (compensator::BootstrapGain)"}};
+  if (!g.valid) j["why"] = g.message;
+  return j;
+}
+
 json HmeReportJson(const std::vector<std::string>& columns,
                    const std::vector<cmp::HmeResult>& results, const std::string& unit) {
   json j;

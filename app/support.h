@@ -34,6 +34,8 @@ compensator::HmeOptions HmeOptionsFor(const LogFormat& f, double period);
 void PrintHme(std::ostream& out, const char* label, const compensator::HmeResult& r,
               const std::string& unit);
 nlohmann::json HmeJson(const compensator::HmeResult& r);
+// A gain interval: {"lo", "hi", "level", "resamples", "method"}, or null lo/hi with "why".
+nlohmann::json GainIntervalJson(const compensator::GainInterval& g);
 // `hme --json`: one object per column rated, "gain" (the second column's against the first, or
 // null) and "unit". The Python module's hme() returns the same.
 nlohmann::json HmeReportJson(const std::vector<std::string>& columns,

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <random>
 #include <sstream>
 #include <vector>
 
@@ -253,6 +254,119 @@ HmeResult ComputeHme(std::span<const double> x, std::span<const double> y, const
 }
 
 double Gain(double before, double after) { return before > 0 ? 1.0 - after / before : 0.0; }
+
+GainInterval PredictionInterval(std::span<const double> gains) {
+  GainInterval r;
+  r.level = 0.95;
+  const size_t k = gains.size();
+  if (k < 2) {
+    r.message = "a prediction interval needs at least 2 gains";
+    return r;
+  }
+  double mean = 0;
+  for (double g : gains) mean += g;
+  mean /= static_cast<double>(k);
+  double ss = 0;
+  for (double g : gains) ss += (g - mean) * (g - mean);
+  const double sd = std::sqrt(ss / static_cast<double>(k - 1));
+  // Student's t, 97.5% quantile, by degrees of freedom (beyond 30: z + (z^3 + z) / (4 df)).
+  static const double kT975[] = {12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306,
+                                 2.262,  2.228, 2.201, 2.179, 2.160, 2.145, 2.131, 2.120,
+                                 2.110,  2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
+                                 2.060,  2.056, 2.052, 2.048, 2.045, 2.042};
+  const size_t df = k - 1;
+  const double t = df <= 30 ? kT975[df - 1] : 1.959964 + 2.3723 / static_cast<double>(df);
+  const double half = t * sd * std::sqrt(1.0 + 1.0 / static_cast<double>(k));
+  r.lo = mean - half;
+  r.hi = mean + half;
+  r.resamples = static_cast<int>(k);
+  r.valid = true;
+  r.message = "ok";
+  return r;
+}
+
+namespace {
+// HME of accumulated pass errors on their positions (the largest up/down difference), or -1
+// when no position is covered both ways.
+double HmeOf(const GridStats& g) {
+  double best = -1;
+  for (size_t i = 0; i < g.pos.size(); ++i)
+    if (g.up_n[i] > 0 && g.dn_n[i] > 0)
+      best = std::max(best, std::max(g.up_max[i] - g.dn_min[i], g.dn_max[i] - g.up_min[i]));
+  return best;
+}
+}  // namespace
+
+GainInterval BootstrapGain(std::span<const double> x, std::span<const double> y_before,
+                           std::span<const double> y_after, const HmeOptions& opt, int resamples,
+                           double level, unsigned long long seed) {
+  GainInterval r;
+  r.level = level;
+  if (!opt.IsValid(&r.message)) return r;
+  if (!(resamples >= 10 && resamples <= 100000) || !(level > 0 && level < 1)) {
+    r.message = "bootstrap: expected 10 to 100000 resamples and a level in (0, 1)";
+    return r;
+  }
+  std::vector<double> xu, eb, ea;
+  r.message = Prepare(x, y_before, opt.period, &xu, &eb);
+  if (r.message.empty()) r.message = Prepare(x, y_after, opt.period, &xu, &ea);
+  if (!r.message.empty()) return r;
+  const std::vector<Pass> passes = SplitPasses(xu);
+  std::vector<Pass> up, down;
+  for (const Pass& p : passes) (p.dir > 0 ? up : down).push_back(p);
+  if (up.size() < 2 || down.size() < 2) {
+    r.message = "bootstrap: " + std::to_string(up.size()) + " up and " +
+                std::to_string(down.size()) + " down passes; expected at least 2 each to resample";
+    return r;
+  }
+  GridStats g;
+  r.message = Positions(xu, passes, opt.grid_step, opt, &g);
+  if (!r.message.empty()) return r;
+  Accumulate(xu, eb, passes, &g);
+  const double full_before = HmeOf(g);
+  Accumulate(xu, ea, passes, &g);
+  const double full_after = HmeOf(g);
+  if (!(full_before > 0) || !(full_after >= 0)) {
+    r.message = "bootstrap: no position covered both ways";
+    return r;
+  }
+  const double gain = Gain(full_before, full_after);
+  std::mt19937_64 rng(seed);
+  // A draw in [0, n) from the top 32 bits: the same on every standard library.
+  auto pick = [&](size_t n) { return static_cast<size_t>(((rng() >> 32) * n) >> 32); };
+  std::vector<double> gains;
+  std::vector<Pass> draw(passes.size());
+  for (int b = 0; b < resamples; ++b) {
+    size_t k = 0;
+    for (size_t i = 0; i < up.size(); ++i) draw[k++] = up[pick(up.size())];
+    for (size_t i = 0; i < down.size(); ++i) draw[k++] = down[pick(down.size())];
+    Accumulate(xu, eb, draw, &g);
+    const double before = HmeOf(g);
+    Accumulate(xu, ea, draw, &g);
+    const double after = HmeOf(g);
+    if (before > 0 && after >= 0) gains.push_back(Gain(before, after));
+  }
+  if (gains.size() < static_cast<size_t>(resamples) / 2) {
+    r.message = "bootstrap: most draws cover no position both ways";
+    return r;
+  }
+  std::sort(gains.begin(), gains.end());
+  auto quantile = [&](double q) {  // linear between order statistics
+    const double h = q * static_cast<double>(gains.size() - 1);
+    const size_t i = static_cast<size_t>(h);
+    const double f = h - static_cast<double>(i);
+    return i + 1 < gains.size() ? gains[i] + f * (gains[i + 1] - gains[i]) : gains[i];
+  };
+  // The basic (pivotal) interval: a draw's gain deviates from the log's as the log's from the
+  // truth. A draw repeats some passes and drops others, which narrows HME's max-min range, so
+  // the draws' gains lean to one side of the log's; the pivot turns that lean round.
+  r.lo = 2 * gain - quantile(0.5 * (1 + level));
+  r.hi = 2 * gain - quantile(0.5 * (1 - level));
+  r.resamples = static_cast<int>(gains.size());
+  r.valid = true;
+  r.message = "ok";
+  return r;
+}
 
 namespace {
 

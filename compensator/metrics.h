@@ -53,6 +53,31 @@ HmeResult ComputeHme(std::span<const double> x, std::span<const double> y,
 // 1 - after / before; 0 when before is 0.
 double Gain(double hme_before, double hme_after);
 
+// How much a gain moves with the movement that rated it: a bootstrap over the log's passes.
+// Each of `resamples` draws takes as many up passes and down passes as the log has, each drawn
+// with replacement from its direction (the same draw for y_before and y_after, which share x),
+// and rates both on the log's comparison positions; the interval is the basic bootstrap one
+// (the log's gain reflected about the draws' (1 - level)/2 and (1 + level)/2 quantiles). It
+// says how much the gain moves with the rated movement alone, not with the calibration sweep's
+// noise: between runs of other seeds a gain moves more (PredictionInterval). The draws come from a
+// fixed-seed mt19937_64: the same log gives the same interval on every machine. Invalid (valid =
+// false, message) for a log that ComputeHme cannot rate, or with fewer than 2 passes in a
+// direction.
+struct GainInterval {
+  bool valid = false;
+  std::string message;
+  double lo = 0.0, hi = 0.0;  // gain quantiles (fractions)
+  double level = 0.9;
+  int resamples = 0;
+};
+// Where another equally valid run's gain lies, from the gains of k >= 2 such runs (other seeds
+// of the noise and the moves): mean +- t(0.975, k-1) * sd * sqrt(1 + 1/k), level 0.95 (the
+// normal prediction interval for one new value).
+GainInterval PredictionInterval(std::span<const double> gains);
+GainInterval BootstrapGain(std::span<const double> x, std::span<const double> y_before,
+                           std::span<const double> y_after, const HmeOptions& options,
+                           int resamples = 400, double level = 0.9, unsigned long long seed = 1);
+
 // The paper's suitability test: on a straight up and down movement the difference of the two
 // errors should be constant over the range once the hysteresis has settled.
 struct SuitabilityOptions {

@@ -551,6 +551,8 @@ RunReport CalibrateAndCompensate(Simulation* sim) {
   if (!r.before.valid || !r.after.valid)
     throw std::runtime_error("HME: " + r.before.message + " / " + r.after.message);
   r.gain = cmp::Gain(r.before.hme, r.after.hme);
+  r.gain_interval =
+      cmp::BootstrapGain(xr, tail(sim->validation.y_deg), tail(sim->validation.y_comp_deg), ho);
   r.rated_from = report_from;
   // The model-family limit: the chosen family fitted on the rated samples themselves.
   if (r.calibration.success && r.calibration.length > 0) {

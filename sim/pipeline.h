@@ -153,6 +153,8 @@ struct RunReport {
   FamilyLimit family_limit;
   compensator::CompensationMode mode = compensator::CompensationMode::kFeedOutput;
   compensator::HmeResult before, after;
+  // The gain's bootstrap interval over the rated passes (compensator::BootstrapGain).
+  compensator::GainInterval gain_interval;
   double gain = 0.0;
   size_t rated_from =
       0;  // the first validation sample rated (half of it when the first half chose)

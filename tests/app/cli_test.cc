@@ -1272,5 +1272,76 @@ TEST_F(Cli, CalibrateJsonNeedsNoOutputFile) {
   ExpectError("calibrate " + P("cal.csv"), "-o PARAMS.json is required (or --json", "");
 }
 
+namespace {
+double GoldenGain(const std::string& scenario) {
+  std::ifstream in(std::string(XMR_SOURCE_DIR) + "/tests/regression/golden.json");
+  return nlohmann::json::parse(in)["scenarios"][scenario]["gain"].get<double>();
+}
+}  // namespace
+
+// The regression gate: `run --expect-gain MIN` passes at the golden gain minus its interval's
+// width and fails ten points above the golden gain with status 4, naming the measured gain,
+// its interval and the limit; --expect-hme-after and --expect-status likewise.
+TEST_F(SimCli, TheGainGatePassesBelowTheGoldenAndFailsTenPointsAbove) {
+  const double golden = GoldenGain("amr_default");
+  auto r = Run("run --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  const double lo = j["gain_interval"]["lo"].get<double>(), hi = j["gain_interval"]["hi"];
+  ASSERT_LT(lo, hi);
+  EXPECT_LE(lo, j["gain"].get<double>());
+  EXPECT_GE(hi, j["gain"].get<double>());
+  const std::string pass = FormatDouble(100 * (golden - (hi - lo)));
+  r = Run("run -q --expect-gain " + pass + " --expect-status ok --expect-hme-after 1");
+  EXPECT_EQ(r.code, 0) << r.err;
+  const std::string fail = FormatDouble(100 * golden + 10);
+  r = Run("run -q --expect-gain " + fail);
+  EXPECT_EQ(r.code, 4) << r.err;
+  EXPECT_NE(r.err.find("expectation failed: gain "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("(interval "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("is below --expect-gain " + fail + " %"), std::string::npos) << r.err;
+  r = Run("run -q --expect-status field_too_weak --expect-hme-after 0.001");
+  EXPECT_EQ(r.code, 4) << r.err;
+  EXPECT_NE(r.err.find("status ok is not --expect-status field_too_weak"), std::string::npos);
+  EXPECT_NE(r.err.find("is above --expect-hme-after 0.001 deg"), std::string::npos) << r.err;
+  EXPECT_EQ(Run("run --expect-status great").code, 2);
+  EXPECT_EQ(Run("run --repeats 1").code, 2);
+  EXPECT_EQ(Run("run --repeats 101").code, 2);
+}
+
+// `run --repeats 10`: the 95% prediction interval from ten other seeds covers the gains of at
+// least 9 of 10 further seeds (the noise and the random moves drawn anew).
+class RepeatsCli : public SimCli {
+ protected:
+  void ExpectRepeatsIntervalCovers(const std::string& scenario) {
+    const std::string path = std::string(XMR_SOURCE_DIR) + "/scenarios/" + scenario + ".yaml";
+    auto r = Run("run " + path + " --repeats 10 --json");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    const auto& g = j["gain_interval"];
+    ASSERT_EQ(j["repeats"]["gains"].size(), 10u);
+    const double lo = g["lo"].get<double>(), hi = g["hi"].get<double>();
+    const uint64_t seed = j["seed"].get<uint64_t>();
+    int inside = 0;
+    std::string gains;
+    for (uint64_t s = seed + 11; s <= seed + 20; ++s) {
+      r = Run("run " + path + " --set seed=" + std::to_string(s) + " --json");
+      ASSERT_EQ(r.code, 0) << r.err;
+      const double gain = nlohmann::json::parse(r.out)["gain"].get<double>();
+      inside += gain >= lo && gain <= hi;
+      gains += " " + FormatDouble(gain);
+    }
+    std::printf("[ measured ] %s: interval %.4f..%.4f, other seeds' gains%s: %d of 10 inside\n",
+                scenario.c_str(), lo, hi, gains.c_str(), inside);
+    EXPECT_GE(inside, 9) << scenario;
+  }
+};
+TEST_F(RepeatsCli, TheIntervalCoversOtherSeedsOfAmrDefault) {
+  ExpectRepeatsIntervalCovers("amr_default");
+}
+TEST_F(RepeatsCli, TheIntervalCoversOtherSeedsOfTmrDefault) {
+  ExpectRepeatsIntervalCovers("tmr_default");
+}
+
 }  // namespace
 }  // namespace xmr::app
