@@ -32,11 +32,19 @@ int RunHme(const HmeCommand& c, std::ostream& out) {
     if (!r.valid) throw std::invalid_argument(c.input + ": column '" + col + "': " + r.message);
     res.push_back(r);
   }
+  cmp::GainInterval interval;
+  if (res.size() == 2) interval = cmp::BootstrapGain(x, t.Numeric(cols[0]), t.Numeric(cols[1]), o);
   if (c.json) {
-    out << HmeReportJson(cols, res, c.format.unit).dump(2) << "\n";
+    out << HmeReportJson(cols, res, c.format.unit, interval).dump(2) << "\n";
   } else {
     for (size_t i = 0; i < cols.size(); ++i) PrintHme(out, cols[i].c_str(), res[i], c.format.unit);
-    if (res.size() == 2) out << "gain = " << 100.0 * cmp::Gain(res[0].hme, res[1].hme) << " %\n";
+    if (res.size() == 2) {
+      out << "gain = " << 100.0 * cmp::Gain(res[0].hme, res[1].hme) << " %";
+      if (interval.valid)
+        out << " (" << 100 * interval.level << "% bootstrap over the passes: " << 100 * interval.lo
+            << " to " << 100 * interval.hi << " %)";
+      out << "\n";
+    }
   }
   return 0;
 }

@@ -50,6 +50,8 @@ json ReportJson(const Simulation& sim, const RunReport& r) {
            {"suitable", r.suitability.suitable},
            {"verdict", r.suitability.verdict}}}};
   j["gain_interval"] = GainIntervalJson(r.gain_interval);
+  j["gain_interval"]["method"] = "bootstrap over the rated passes (the movement's share only)";
+  j["repeats"] = {{"seeds", json::array()}, {"gains", json::array()}};  // run --repeats K
   if (r.family_limit.valid)
     j["model_family_limit"] = {
         {"gain", r.family_limit.gain},
@@ -215,11 +217,11 @@ int RunScenario(const RunCommand& c, std::ostream& json_out) {
       c.repeats > 0 ? cmp::PredictionInterval(repeat_gains) : r.gain_interval;
   const auto report_json = [&] {
     json j = ReportJson(sim, r);
-    j["gain_interval"] = GainIntervalJson(interval);
-    j["gain_interval"]["method"] =
-        c.repeats > 0 ? "prediction interval from repeats with other seeds"
-                      : "bootstrap over the rated passes (the movement's share only)";
-    j["repeats"] = {{"seeds", repeat_seeds}, {"gains", repeat_gains}};
+    if (c.repeats > 0) {
+      j["gain_interval"] = GainIntervalJson(interval);
+      j["gain_interval"]["method"] = "prediction interval from repeats with other seeds";
+      j["repeats"] = {{"seeds", repeat_seeds}, {"gains", repeat_gains}};
+    }
     return j;
   };
   out << "xmrsim run: scenario " << sc.name << " ("

@@ -170,10 +170,12 @@ json GainIntervalJson(const cmp::GainInterval& g) {
 }
 
 json HmeReportJson(const std::vector<std::string>& columns,
-                   const std::vector<cmp::HmeResult>& results, const std::string& unit) {
+                   const std::vector<cmp::HmeResult>& results, const std::string& unit,
+                   const cmp::GainInterval& gain_interval) {
   json j;
   for (size_t i = 0; i < columns.size(); ++i) j[columns[i]] = HmeJson(results[i]);
   j["gain"] = results.size() == 2 ? json(cmp::Gain(results[0].hme, results[1].hme)) : json(nullptr);
+  j["gain_interval"] = results.size() == 2 ? GainIntervalJson(gain_interval) : json(nullptr);
   j["unit"] = unit;
   return j;
 }

@@ -40,7 +40,8 @@ nlohmann::json GainIntervalJson(const compensator::GainInterval& g);
 // null) and "unit". The Python module's hme() returns the same.
 nlohmann::json HmeReportJson(const std::vector<std::string>& columns,
                              const std::vector<compensator::HmeResult>& results,
-                             const std::string& unit);
+                             const std::string& unit,
+                             const compensator::GainInterval& gain_interval = {});
 
 // A progress bar on stderr, "label [####......] done/total", when `enabled` and stderr is a
 // terminal; otherwise an empty function (nothing printed, e.g. in logs and pipes).

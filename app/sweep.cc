@@ -24,12 +24,13 @@
 namespace xmr::app {
 
 // One finished point as a line of a checkpoint (and of what a rank sends to rank 0): the index
-// and the five results as hexadecimal floats (exact), then the status (no comma or newline).
-constexpr int kPointResults = 7;
+// and the nine results as hexadecimal floats (exact), then the status (no comma or newline).
+constexpr int kPointResults = 9;
 std::string PointLine(size_t i, const sim::SweepPoint& p) {
   char buf[256];
-  std::snprintf(buf, sizeof buf, "%zu,%a,%a,%a,%a,%a,%a,%a,", i, p.hme_before, p.hme_after, p.gain,
-                p.gain_nominal, p.gain_scheduled, p.min_amplitude_ratio, p.min_field_T);
+  std::snprintf(buf, sizeof buf, "%zu,%a,%a,%a,%a,%a,%a,%a,%a,%a,", i, p.hme_before, p.hme_after,
+                p.gain, p.gain_nominal, p.gain_scheduled, p.min_amplitude_ratio, p.min_field_T,
+                p.gain_lo, p.gain_hi);
   std::string st = p.status;
   for (auto& ch : st) {
     const unsigned char u = static_cast<unsigned char>(ch);
@@ -70,11 +71,12 @@ void ParsePointLines(const std::string& text, const std::string& where, size_t f
     }
     i = static_cast<size_t>(idx);
     if (!ok || used != kPointResults || !(idx < total))
-      throw std::invalid_argument(where + ":" + std::to_string(line) + ": '" + io::Echo(l) +
-                                  "'; expected INDEX,HME_BEFORE,HME_AFTER,GAIN,GAIN_NOMINAL,"
-                                  "GAIN_SCHEDULED,MIN_AMPLITUDE_RATIO,MIN_FIELD_T,STATUS with "
-                                  "an index below " +
-                                  std::to_string(total));
+      throw std::invalid_argument(
+          where + ":" + std::to_string(line) + ": '" + io::Echo(l) +
+          "'; expected INDEX,HME_BEFORE,HME_AFTER,GAIN,GAIN_NOMINAL,"
+          "GAIN_SCHEDULED,MIN_AMPLITUDE_RATIO,MIN_FIELD_T,GAIN_LO,GAIN_HI,STATUS with "
+          "an index below " +
+          std::to_string(total));
     sim::SweepPoint pt;
     pt.values = sim::SweepPointValues(axes, i);
     pt.hme_before = v[0];
@@ -84,6 +86,8 @@ void ParsePointLines(const std::string& text, const std::string& where, size_t f
     pt.gain_scheduled = v[4];
     pt.min_amplitude_ratio = v[5];
     pt.min_field_T = v[6];
+    pt.gain_lo = v[7];
+    pt.gain_hi = v[8];
     pt.status = q;
     bool clean = pt.status == "ok" || pt.status == "not_compensated" ||
                  pt.status == "field_too_weak" || pt.status.rfind("error: ", 0) == 0;
@@ -526,13 +530,14 @@ int RunSweep(const SweepCommand& c, std::ostream& out) {
     // The swept keys as the scenario spells them (their unit in the name), then every column
     // with a unit carries it in brackets (ratios and the status have none).
     for (const auto& a : axes) os << a.key << ",";
-    os << "hme_before [deg],hme_after [deg],gain,"
+    os << "hme_before [deg],hme_after [deg],gain,gain_lo,gain_hi,"
        << (scheduled ? "gain_nominal,gain_scheduled," : "")
        << "min_amplitude_ratio,min_field [mT],status\n";
     for (const auto& r : points) {
       for (double v : r.values) os << FormatDouble(v) << ",";
       os << FormatDouble(r.hme_before) << "," << FormatDouble(r.hme_after) << ","
-         << FormatDouble(r.gain) << ",";
+         << FormatDouble(r.gain) << "," << FormatDouble(r.gain_lo) << "," << FormatDouble(r.gain_hi)
+         << ",";
       if (scheduled)
         os << FormatDouble(r.gain_nominal) << "," << FormatDouble(r.gain_scheduled) << ",";
       os << FormatDouble(r.min_amplitude_ratio) << "," << FormatDouble(r.min_field_T * 1e3) << ","

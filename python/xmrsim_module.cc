@@ -315,7 +315,10 @@ py::object Hme(const py::handle& x, const py::handle& y, const py::handle& y_com
     cols.push_back("y_comp");
     rate("y_comp", yc.span);
   }
-  return FromJson(xmr::app::HmeReportJson(cols, res, unit));
+  cmp::GainInterval interval;
+  if (!y_comp.is_none())
+    interval = cmp::BootstrapGain(xs.span, ys.span, View(y_comp, "y_comp").span, o);
+  return FromJson(xmr::app::HmeReportJson(cols, res, unit, interval));
 }
 
 py::object Suitability(const py::handle& x, const py::handle& y, std::optional<double> period,

@@ -165,6 +165,10 @@ SweepPoint RunSweepPoint(const Scenario& base, const std::vector<SweepAxis>& axe
     pt.status = r.status;
     pt.min_amplitude_ratio = r.min_amplitude_ratio;
     pt.min_field_T = r.min_field_T;
+    if (r.gain_interval.valid) {
+      pt.gain_lo = r.gain_interval.lo;
+      pt.gain_hi = r.gain_interval.hi;
+    }
     if (r.schedule.enabled) {
       pt.gain_nominal = r.schedule.gain_nominal;
       pt.gain_scheduled = r.schedule.gain_scheduled;

@@ -46,6 +46,8 @@ struct SweepPoint {
   // the readings' lowest vector length over a saturated film's [1], the field channel's lowest
   // reading [T].
   double min_amplitude_ratio = NAN, min_field_T = NAN;
+  // The gain's bootstrap interval over the rated passes (RunReport::gain_interval) [1].
+  double gain_lo = NAN, gain_hi = NAN;
   std::string status = "ok";  // or "not_compensated" (RunReport::status), or "error: ..."
 };
 

@@ -300,5 +300,63 @@ TEST(Suitability, HysteresisVaryingOverTheRangeIsNot) {
   EXPECT_NE(r.verdict.find("not suitable"), std::string::npos);
 }
 
+// The prediction interval of k gains: mean +- t(0.975, k-1) sd sqrt(1 + 1/k), by hand.
+TEST(GainInterval, PredictionIntervalIsStudentsByHand) {
+  const std::vector<double> two = {0.5, 0.6};
+  const GainInterval a = PredictionInterval(two);
+  ASSERT_TRUE(a.valid);
+  const double half = 12.706 * std::sqrt(0.005) * std::sqrt(1.5);
+  EXPECT_NEAR(a.lo, 0.55 - half, 1e-12);
+  EXPECT_NEAR(a.hi, 0.55 + half, 1e-12);
+  std::vector<double> many(41);
+  for (size_t i = 0; i < many.size(); ++i) many[i] = 0.7 + 0.01 * std::sin(1.0 + i);
+  const GainInterval b = PredictionInterval(many);
+  double mean = 0, ss = 0;
+  for (double g : many) mean += g / many.size();
+  for (double g : many) ss += (g - mean) * (g - mean);
+  const double t40 = 1.959964 + 2.3723 / 40;  // 2.0193, the table's 2.021 within 0.1%
+  EXPECT_NEAR(t40, 2.021, 2.5e-3);
+  EXPECT_NEAR(b.hi - b.lo, 2 * t40 * std::sqrt(ss / 40) * std::sqrt(1 + 1.0 / 41), 1e-12);
+  EXPECT_FALSE(PredictionInterval(std::vector<double>{0.5}).valid);
+}
+
+// The pass bootstrap: a compensation that halves the error everywhere has gain 0.5 in every
+// draw (interval [0.5, 0.5]); none has [0, 0]; a varied one brackets its gain; the same log
+// gives the same interval; fewer than two passes a direction cannot be resampled.
+TEST(GainInterval, BootstrapOverPassesOnClosedCases) {
+  std::vector<double> x, y, half, wavy;
+  for (int pass = 0; pass < 8; ++pass)
+    for (int k = 0; k <= 100; ++k) {
+      const double xv = pass % 2 == 0 ? 2.0 * k : 200.0 - 2.0 * k;
+      const double e = (pass % 2 == 0 ? -0.1 : 0.1) * (1 + 0.2 * pass);
+      x.push_back(xv);
+      y.push_back(xv + e);
+      half.push_back(xv + 0.5 * e);
+      wavy.push_back(xv + e * (0.3 + 0.2 * std::sin(0.1 * k + pass)));
+    }
+  HmeOptions o;
+  o.period = 0;
+  const GainInterval h = BootstrapGain(x, y, half, o);
+  ASSERT_TRUE(h.valid) << h.message;
+  EXPECT_NEAR(h.lo, 0.5, 1e-12);
+  EXPECT_NEAR(h.hi, 0.5, 1e-12);
+  const GainInterval same = BootstrapGain(x, y, y, o);
+  EXPECT_NEAR(same.lo, 0.0, 1e-12);
+  EXPECT_NEAR(same.hi, 0.0, 1e-12);
+  const GainInterval w = BootstrapGain(x, y, wavy, o);
+  ASSERT_TRUE(w.valid);
+  const double gain = Gain(ComputeHme(x, y, o).hme, ComputeHme(x, wavy, o).hme);
+  EXPECT_LT(w.lo, w.hi);
+  EXPECT_LE(w.lo, gain);
+  EXPECT_GE(w.hi, gain);
+  const GainInterval again = BootstrapGain(x, y, wavy, o);
+  EXPECT_EQ(again.lo, w.lo);
+  EXPECT_EQ(again.hi, w.hi);
+  const std::vector<double> x2(x.begin(), x.begin() + 202), y2(y.begin(), y.begin() + 202);
+  const GainInterval few = BootstrapGain(x2, y2, y2, o);
+  EXPECT_FALSE(few.valid);
+  EXPECT_NE(few.message.find("1 up and 1 down passes"), std::string::npos) << few.message;
+}
+
 }  // namespace
 }  // namespace xmr::compensator
