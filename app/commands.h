@@ -18,7 +18,7 @@ namespace xmr::app {
 // that cannot be read or written, a full disk, out of memory, the HDF5 library failing on a
 // file); 2 bad input (a command-line option, a scenario key, a log's or parameter file's
 // content, a limit); 3 the log is not suitable (suitability) or not compensable (calibrate: the
-// identity model was written, see its verdict).
+// identity model was written, see its verdict); 4 a `run` expectation not met.
 inline constexpr int kExitRuntimeError = 1;
 inline constexpr int kExitBadInput = 2;
 inline constexpr int kExitNotSuitable = 3;

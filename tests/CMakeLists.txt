@@ -109,6 +109,12 @@ add_test(NAME Tools.SweepPlotMarksAndCountsEveryPoint
 set_tests_properties(Tools.SweepPlotMarksAndCountsEveryPoint PROPERTIES SKIP_RETURN_CODE 77
                      TIMEOUT ${XMR_TEST_TIMEOUT})
 
+# docs/regression_gate.md: the gate's recipes (ctest in a consumer project, pytest) as written.
+add_test(NAME Docs.RegressionGateRecipe
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/run_code_blocks.py
+                 ${PROJECT_SOURCE_DIR}/docs/regression_gate.md $<TARGET_FILE:xmrsim>)
+set_tests_properties(Docs.RegressionGateRecipe PROPERTIES TIMEOUT ${XMR_TEST_TIMEOUT})
+
 # The Python module against the CLI (pytest), when the module is built.
 if(TARGET xmrsim_python)
   add_test(NAME Python.ModuleMatchesTheCommandLine

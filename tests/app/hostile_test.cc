@@ -437,7 +437,7 @@ TEST_F(ExitStatus, EveryRowOfTheReadmesTable) {
     if (line.size() > 4 && line.rfind("| ", 0) == 0 && std::isdigit(line[2]) && line[3] == ' ' &&
         line.find("| `xmrsim") != std::string::npos)
       documented.insert(line[2] - '0');
-  EXPECT_EQ(documented, (std::set<int>{0, 1, 2, 3}));
+  EXPECT_EQ(documented, (std::set<int>{0, 1, 2, 3, 4}));
   // Fixtures: a parameters file, a log without y, a monotonic log, an existing output.
   ASSERT_EQ(Run("calibrate " + P("cal.csv") + " -o " + P("p.json")).code, 0);
   std::ofstream(dir_ / "no_y.csv") << "time_s,x\n0,1\n1,2\n";
@@ -464,6 +464,7 @@ TEST_F(ExitStatus, EveryRowOfTheReadmesTable) {
       {2, "hme " + P("no_y.csv")},
       {2, "calibrate " + P("cal.csv") + " -o " + P("existing.json")},
       {3, "calibrate " + P("monotonic.csv") + " -o " + P("m.json")},
+      {4, "run -q --expect-gain 90"},
   };
   std::set<int> exercised;
   for (const auto& [status, args] : rows) {

@@ -41,6 +41,7 @@ def main(doc, xmrsim):
     text = open(doc).read()
     env = dict(os.environ, PATH=os.path.dirname(os.path.abspath(xmrsim)) + os.pathsep +
                os.environ["PATH"])
+    os.environ["PATH"] = env["PATH"]  # python blocks' subprocesses find xmrsim too
     ran, skipped = 0, []
     namespace = {"__name__": "__main__"}
     with tempfile.TemporaryDirectory() as work:
