@@ -387,6 +387,33 @@ static inline uint16_t xmr_ld_q16_compensate(xmr_ld_q16* m, uint16_t y) {
   return (uint16_t)(y - (uint16_t)(int16_t)((acc + (1 << 14)) >> 15));
 }
 
+/* ---- binary angles from and to the unit of a log ---------------------------------------- */
+/* A reading in the log's unit (electrical degrees: period 360) as the q32 and q16 cores take it:
+ * wrapped into [0, period), then rounded to the nearest of 2^32 (2^16) steps per period (a value
+ * that rounds to the full period wraps to 0). Plain arithmetic, no libm; period > 0, |angle|
+ * below 2^52 periods. */
+static inline uint32_t xmr_ld_angle_to_q32(double angle, double period) {
+  double f = angle / period, r;
+  f -= (double)(int64_t)f; /* the fraction, in (-1, 1) */
+  if (f < 0) f += 1.0;     /* [0, 1] */
+  r = f * 4294967296.0 + 0.5;
+  return r >= 4294967296.0 ? 0u : (uint32_t)r;
+}
+static inline uint16_t xmr_ld_angle_to_q16(double angle, double period) {
+  return (uint16_t)((xmr_ld_angle_to_q32(angle, period) + 0x8000u) >> 16);
+}
+static inline uint32_t xmr_ld_deg_to_q32(double deg) { return xmr_ld_angle_to_q32(deg, 360.0); }
+static inline uint16_t xmr_ld_deg_to_q16(double deg) { return xmr_ld_angle_to_q16(deg, 360.0); }
+/* Back to the unit, in [0, period): the compensated output for the rest of the firmware. */
+static inline double xmr_ld_q32_to_angle(uint32_t q, double period) {
+  return (double)q * (period / 4294967296.0);
+}
+static inline double xmr_ld_q16_to_angle(uint16_t q, double period) {
+  return (double)q * (period / 65536.0);
+}
+static inline double xmr_ld_q32_to_deg(uint32_t q) { return xmr_ld_q32_to_angle(q, 360.0); }
+static inline double xmr_ld_q16_to_deg(uint16_t q) { return xmr_ld_q16_to_angle(q, 360.0); }
+
 #ifdef __cplusplus
 }
 #endif

@@ -215,6 +215,13 @@ set_target_properties(firmware_host PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED
 target_include_directories(firmware_host PRIVATE ${PROJECT_SOURCE_DIR} ${XMR_FW_GEN})
 target_compile_options(firmware_host PRIVATE -Wall -Wextra -pedantic -ffp-contract=off)
 add_test(NAME Firmware.HostBuildReproducesTheHostLibrary COMMAND firmware_host)
+# The core's binary-angle helpers, as C99 under -Werror.
+add_executable(firmware_angle_helpers firmware/angle_helpers.c)
+set_target_properties(firmware_angle_helpers PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON
+                                                        C_EXTENSIONS OFF)
+target_include_directories(firmware_angle_helpers PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_options(firmware_angle_helpers PRIVATE -Wall -Wextra -Werror -pedantic)
+add_test(NAME Firmware.BinaryAngleHelpers COMMAND firmware_angle_helpers)
 
 find_program(XMR_ARM_GCC arm-none-eabi-gcc)
 find_program(XMR_QEMU_ARM qemu-system-arm)
