@@ -102,8 +102,25 @@ CalibrationOutcome CalibrateLogs(const CalibrateCommand& c, const LogArrays& swe
     throw std::invalid_argument(sweep.name + ": " + e.what());
   }
   cmp::CalibrationSummary& s = mc.calibration;
-  if (!s.success)  // the log was read; its content admits no model: status 3
-    throw NotCalibratable(sweep.where(s.failure_index) + ": calibration failed: " + s.message);
+  if (!s.success) {  // the log was read; its content admits no model: status 3
+    std::string hint;
+    const double period = c.format.Period();
+    if (period > 0 && !sweep.x.empty()) {
+      // A reference read in the wrong unit: values beyond one period, or steps beyond half of
+      // one (which unwrap the wrong way), are what a length read as an angle looks like.
+      const auto [lo, hi] = std::minmax_element(sweep.x.begin(), sweep.x.end());
+      double step = 0;
+      for (size_t k = 1; k < sweep.x.size(); ++k)
+        step = std::max(step, std::abs(sweep.x[k] - sweep.x[k - 1]));
+      if (*lo < 0 || *hi >= period || step > 0.5 * period)
+        hint = "; its x spans " + FormatDouble(*lo) + " to " + FormatDouble(*hi) +
+               (step > 0.5 * period ? " in steps up to " + FormatDouble(step) : "") + ", read in " +
+               c.format.unit + " with a period of " + FormatDouble(period) +
+               ": if the log is in another unit, give it (--unit mm, um, m or rad, and --period)";
+    }
+    throw NotCalibratable(sweep.where(s.failure_index) + ": calibration failed: " + s.message +
+                          hint);
+  }
   StoredParams sp;
   sp.model_input = mo.calibration.input;
   sp.mode = mo.mode;
@@ -398,8 +415,13 @@ int RunCalibrate(const CalibrateCommand& command, std::ostream& json_out) {
   if (!c.output.empty())
     WriteAtomically(c.output, c.force, [&](std::ostream& os) { os << r.params_json; });
   if (c.json) json_out << r.params_json;
-  out << r.report << (c.output.empty() ? "" : "wrote " + c.output + " ") << "(mode " << r.mode
-      << ")\n";
+  // The last line says what was written (after refinement and selection, whatever the lines
+  // above said of the calibrations they compared).
+  const json written = json::parse(r.params_json);
+  out << r.report << (c.output.empty() ? "the model" : "wrote " + c.output)
+      << ": N = " << written.value("domains", 0)
+      << ", L = " << FormatDouble(written.value("length", 0.0)) << " " << c.format.unit << ", mode "
+      << r.mode << (written.contains("modulation") ? ", with a position model" : "") << "\n";
   if (!r.compensable) {
     std::cerr << "xmrsim: " << c.input << ": " << r.verdict << "\n";
     return kExitNotCompensable;

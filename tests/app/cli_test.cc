@@ -1343,5 +1343,34 @@ TEST_F(RepeatsCli, TheIntervalCoversOtherSeedsOfTmrDefault) {
   ExpectRepeatsIntervalCovers("tmr_default");
 }
 
+// A log in another unit read as degrees: the failure says what the reference looks like and
+// which option gives the unit; calibrate's last line names the model it wrote (after --refine's
+// choice), with the N and L of the file.
+TEST_F(Cli, AWrongUnitGetsAHintAndTheLastLineIsWhatWasWritten) {
+  {
+    std::ofstream f(dir_ / "um.csv");
+    f << "x,y\n";
+    for (int k = 0; k <= 100; ++k) f << 400 * k << "," << 400 * k + 50 << "\n";
+    for (int k = 99; k >= 0; --k) f << 400 * k << "," << 400 * k - 50 << "\n";
+  }
+  const Result r = Run("calibrate " + P("um.csv") + " -o " + P("um.json"));
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_NE(r.err.find("its x spans 0 to 40000 in steps up to 400, read in deg with a period of "
+                       "360: if the log is in another unit, give it (--unit mm, um, m or rad"),
+            std::string::npos)
+      << r.err;
+  const Result ok = Run("calibrate " + P("cal.csv") + " --refine --holdout " + P("val.csv") +
+                        " --max-domains 4 -o " + P("ref.json"));
+  ASSERT_EQ(ok.code, 0) << ok.err;
+  const auto j = nlohmann::json::parse(Slurp(dir_ / "ref.json"));
+  const std::string last = ok.out.substr(ok.out.rfind('\n', ok.out.size() - 2) + 1);
+  EXPECT_EQ(
+      last.rfind("wrote " + P("ref.json") + ": N = " + std::to_string(j["domains"].get<int>()) +
+                     ", L = " + FormatDouble(j["length"].get<double>()) + " deg",
+                 0),
+      0u)
+      << last;
+}
+
 }  // namespace
 }  // namespace xmr::app
