@@ -331,8 +331,6 @@ int main(int argc, char** argv) {
                 "threads across the film's grains (the same dataset for any count)")
       ->capture_default_str();
   AddWorkLimits(r, &run.max_samples, &run.max_grain_steps);
-  bool run_quiet = false;
-  r->add_flag("-q,--quiet", run_quiet, "no progress bar (drawn only on a terminal)");
   r->add_option("--repeats", run.repeats,
                 "also run K other seeds (seed+1..seed+K) for the gain's 95% prediction interval "
                 "(0: a bootstrap over the rated passes)")
@@ -355,8 +353,6 @@ int main(int argc, char** argv) {
                 "threads across the film's grains (the same dataset for any count)")
       ->capture_default_str();
   AddWorkLimits(m, &simc.max_samples, &simc.max_grain_steps);
-  bool sim_quiet = false;
-  m->add_flag("-q,--quiet", sim_quiet, "no progress bar (drawn only on a terminal)");
 
   SweepCommand sw;
   auto* w = app.add_subcommand("sweep",
@@ -385,9 +381,13 @@ int main(int argc, char** argv) {
   w->add_option("--max-points", sw.max_points, "refuse a grid of more points")
       ->check(Finite(1, 1e9))
       ->capture_default_str();
-  bool quiet = false;
-  w->add_flag("-q,--quiet", quiet, "no progress bar (drawn only on a terminal)");
 
+  // -q and -v mean one thing wherever they stand, before or after the subcommand.
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
+    sub->add_flag("-v,--verbose", verbose, "report the command's time and peak memory on stderr");
+    sub->add_flag("-q,--quiet", quiet_all,
+                  "no progress bars and no text on stdout (JSON asked for with --json still is)");
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -433,15 +433,15 @@ int main(int argc, char** argv) {
     if (*s) return RunSuitability(suit, suit.json ? std::cout : text);
     if (*x) return RunExportC(ex, text);
     if (*r) {
-      run.progress = !run_quiet && !quiet_all;
+      run.progress = !quiet_all;
       return RunScenario(run, run.json ? std::cout : text);
     }
     if (*m) {
-      simc.progress = !sim_quiet && !quiet_all;
+      simc.progress = !quiet_all;
       return RunSimulate(simc, text);
     }
     if (*w) {
-      sw.progress = !quiet && !quiet_all;
+      sw.progress = !quiet_all;
       return RunSweep(sw, text);
     }
   } catch (const xmr::NotCalibratable& e) {  // a readable log that no model can be fitted to

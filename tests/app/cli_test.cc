@@ -403,6 +403,31 @@ TEST_F(Cli, ExitStatusesQuietVerboseAndJson) {
   EXPECT_EQ(nlohmann::json::parse(r.out), nlohmann::json::parse(Slurp(dir_ / "q.json")));
 }
 
+// -q and -v mean the same before and after the subcommand, and every subcommand takes them.
+TEST_F(Cli, QuietAndVerboseMeanOneThingWhereverTheyStand) {
+  ASSERT_EQ(Run("calibrate " + P("cal.csv") + " -o " + P("p.json")).code, 0);
+  const std::vector<std::string> commands = {
+      "calibrate " + P("cal.csv") + " --force -o " + P("p2.json"),
+      "compensate " + P("val.csv") + " --params " + P("p.json") + " --force -o " + P("c.csv"),
+      "hme " + P("val.csv"),
+      "suitability " + P("cal.csv") + " --max-spread 10",
+      "export-c " + P("p.json") + " --force -o " + P("p.h"),
+      "simulate " + std::string(XMR_SOURCE_DIR) +
+          "/scenarios/tmr_default.yaml --set motion.validation.moves=2 --force -o " + P("s.h5"),
+      "run --set motion.validation.moves=4"};
+  for (const auto& cmd : commands) {
+    for (const std::string& form : {"-q " + cmd, cmd + " -q", cmd + " --quiet"}) {
+      const Result r = Run(form);
+      EXPECT_EQ(r.code, 0) << form << "\n" << r.err;
+      EXPECT_TRUE(r.out.empty()) << form << ": " << r.out;
+    }
+    const Result v = Run(cmd + " -v");
+    EXPECT_EQ(v.code, 0) << cmd << "\n" << v.err;
+    EXPECT_NE(v.err.find(" took "), std::string::npos) << cmd << ": " << v.err;
+    EXPECT_FALSE(v.out.empty()) << cmd;
+  }
+}
+
 TEST_F(Cli, HelpForEverySubcommand) {
   for (const char* sub : {"calibrate", "compensate", "hme", "suitability", "run"}) {
     const auto r = Run(std::string(sub) + " --help");

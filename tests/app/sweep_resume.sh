@@ -9,7 +9,7 @@ mkdir -p "$W"
 # amr_default's strips on a coarse quadrature (a fifth of the cells), their H_K sampled.
 ARGS=(sweep "$SRC/scenarios/amr_default.yaml" --set film.edge_nodes=32 --set film.end_nodes=8
       --set scale.distance_mm=1.2:2.4:4 --sample film.hk_median_mT='lognormal(0.5,0.1)' --count 3
-      -q --plot-format svg)
+      --plot-format svg)  # not -q: the resumed run's summary is read below
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
 "$X" "${ARGS[@]}" -j 1 -o "$W/j1" > /dev/null
