@@ -329,7 +329,7 @@ int RunCalibrateSchedule(const CalibrateCommand& c, std::ostream& json_out) {
            << (sched.variable_unit.empty() ? "" : " " + sched.variable_unit) << " (" << s.in.path
            << "): L = " << s.params.length << " " << c.format.unit
            << ", sum w = " << s.params.params.total_weight();
-    if (s.calibration.contains("self_check"))
+    if (s.calibration.value("self_check", json()).is_object())
       report << ", self-check gain " << std::setprecision(3)
              << 100.0 * s.calibration["self_check"].value("gain", 0.0) << "%"
              << std::setprecision(6);
@@ -421,7 +421,8 @@ int RunCalibrate(const CalibrateCommand& command, std::ostream& json_out) {
   out << r.report << (c.output.empty() ? "the model" : "wrote " + c.output)
       << ": N = " << written.value("domains", 0)
       << ", L = " << FormatDouble(written.value("length", 0.0)) << " " << c.format.unit << ", mode "
-      << r.mode << (written.contains("modulation") ? ", with a position model" : "") << "\n";
+      << r.mode << (written.value("modulation", json()).is_array() ? ", with a position model" : "")
+      << "\n";
   if (!r.compensable) {
     std::cerr << "xmrsim: " << c.input << ": " << r.verdict << "\n";
     return kExitNotCompensable;

@@ -123,6 +123,9 @@ struct RunCommand {
   std::string expect_status;
 };
 inline constexpr int kMaxRunRepeats = 100;
+// The version of the JSON layouts of `run` (report.json), `hme --json` and `suitability --json`:
+// raised when a key changes meaning or goes away (docs/json.md).
+inline constexpr int kReportSchemaVersion = 1;
 
 struct SimulateCommand {
   std::string scenario, output;

@@ -61,6 +61,12 @@ json ReportJson(const Simulation& sim, const RunReport& r) {
         {"family", "plain Lagging-domain model, the chosen N, fitted on the rated samples"}};
   else
     j["model_family_limit"] = nullptr;
+  // Every key always present (null where it does not apply): a report's reader never tests
+  // for a key (docs/json.md lists them).
+  j["schema_version"] = kReportSchemaVersion;
+  for (const char* k : {"hme_before_um", "hme_after_um", "refinement", "verification",
+                        "model_selection", "schedule"})
+    j[k] = nullptr;
   if (r.before.hme_um > 0) {
     j["hme_before_um"] = r.before.hme_um;
     j["hme_after_um"] = r.after.hme_um;

@@ -23,7 +23,8 @@ json SuitabilityJson(const cmp::SuitabilityResult& r, const std::string& unit) {
               {"points", r.points},
               {"suitable", r.suitable},
               {"verdict", r.verdict},
-              {"unit", unit}};
+              {"unit", unit},
+              {"schema_version", kReportSchemaVersion}};
 }
 
 json FamilyLimitOnSweepJson(std::span<const double> x, std::span<const double> y, double period) {

@@ -165,7 +165,7 @@ json GainIntervalJson(const cmp::GainInterval& g) {
          {"level", g.level},
          {"resamples", g.resamples},
          {"method", "bootstrap over the rated passes (compensator::BootstrapGain)"}};
-  if (!g.valid) j["why"] = g.message;
+  j["why"] = g.valid ? json() : json(g.message);
   return j;
 }
 
@@ -176,6 +176,7 @@ json HmeReportJson(const std::vector<std::string>& columns,
   for (size_t i = 0; i < columns.size(); ++i) j[columns[i]] = HmeJson(results[i]);
   j["gain"] = results.size() == 2 ? json(cmp::Gain(results[0].hme, results[1].hme)) : json(nullptr);
   j["gain_interval"] = results.size() == 2 ? GainIntervalJson(gain_interval) : json(nullptr);
+  j["schema_version"] = kReportSchemaVersion;
   j["unit"] = unit;
   return j;
 }

@@ -34,7 +34,7 @@ struct ExportCOptions {
 
 // Every identifier the firmware core (compensator/lagging_domain_core.h) defines, and every one a
 // header named `name` defines: a name whose identifiers meet the core's is refused.
-extern const char* const kCoreIdentifiers[31];
+extern const char* const kCoreIdentifiers[39];
 std::vector<std::string> GeneratedIdentifiers(const std::string& name);
 
 // The header text. `feed_output_params` is the model the core runs (for the inverse mode, the

@@ -25,8 +25,9 @@ json SummaryJson(const cmp::CalibrationSummary& summary) {
   c["turn_index"] = s->turn_index;
   c["saturation_index"] = s->saturation_index;
   c["length_detected"] = s->length_detected;
-  if (s->length_detected) c["length_basis"] = compensator::ToString(s->length_basis);
-  if (!s->length_candidates.empty()) c["length_near_ties"] = s->length_candidates;
+  // Every key always present (null where it does not apply; docs/json.md).
+  c["length_basis"] = s->length_detected ? json(compensator::ToString(s->length_basis)) : json();
+  c["length_near_ties"] = s->length_candidates.empty() ? json() : json(s->length_candidates);
   c["slopes"] = s->slopes;
   c["segment_samples"] = s->segment_samples;
   c["fit_rms"] = s->fit_rms;
@@ -35,27 +36,29 @@ json SummaryJson(const cmp::CalibrationSummary& summary) {
   c["common_mode_periods"] = s->common_mode_periods;
   c["compensable"] = s->compensable;
   c["loop"] = s->leading ? "leading" : "lagging";
-  if (!s->compensable) {
-    c["verdict"] = s->verdict;
-    c["refused_w"] = s->fitted_w;
-  }
+  c["verdict"] = s->compensable ? json() : json(s->verdict);
+  c["refused_w"] = s->compensable ? json() : json(s->fitted_w);
   auto scan_json = [](const std::vector<compensator::OrderCandidate>& scan) {
     nlohmann::json a = nlohmann::json::array();
     for (const auto& o : scan)
       if (o.fitted) a.push_back({{"order", o.order}, {"fit_rms", std::sqrt(o.mean_square)}});
     return a;
   };
+  c["domains_auto"] = nullptr;
   if (s->domains_auto)
     c["domains_auto"] = {{"chosen", s->params.num_domains()},
                          {"scan", scan_json(s->domains_scan)},
                          {"rule",
                           "the smallest N whose mean squared fit residual lies within "
                           "sqrt(2/n) of the least, at the first calibration's L"}};
+  c["modulation_order_auto"] = nullptr;
   if (!s->modulation_scan.empty())
     c["modulation_order_auto"] = {{"chosen", s->modulation_order},
                                   {"scan", scan_json(s->modulation_scan)}};
+  c["self_check"] = nullptr;
   if (s->self_check.valid)
-    c["self_check"] = {{"hme_before", s->self_check.hme_before},
+    c["self_check"] = {{"whole_sweep", nullptr},
+                       {"hme_before", s->self_check.hme_before},
                        {"hme_after", s->self_check.hme_after},
                        {"gain", s->self_check.gain},
                        {"samples", s->self_check.samples},
@@ -76,7 +79,7 @@ std::string ParamsToJson(const StoredParams& p, const cmp::CalibrationSummary* s
   j["domains"] = p.params.num_domains();
   j["phi"] = p.params.phi;
   j["w"] = p.params.w;
-  if (!p.params.modulation.empty()) j["modulation"] = p.params.modulation;
+  j["modulation"] = p.params.modulation.empty() ? json() : json(p.params.modulation);
   j["length"] = p.length;
   j["period"] = p.params.period;
   j["unit"] = p.unit;
@@ -274,7 +277,7 @@ StoredParams ParseParamsJson(const std::string& text, const std::string& path) {
       p.params.phi = numbers_of("phi", need("phi"));
       p.params.w = numbers_of("w", need("w"));
     }
-    if (j.contains("modulation") && !scheduled)
+    if (j.contains("modulation") && !j["modulation"].is_null() && !scheduled)
       p.params.modulation = numbers_of("modulation", j["modulation"]);
     p.params.period = number_of("period", need("period"));
     if (!scheduled) p.length = j.contains("length") ? number_of("length", j["length"]) : 0.0;

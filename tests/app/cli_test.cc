@@ -11,6 +11,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
 #include "common/format.h"
@@ -257,7 +258,7 @@ TEST_F(Cli, PositionModelIsKeptOnlyOnHeldOutEvidence) {
   const std::string chose = j["model_selection"]["chose"];
   // The fixture's hysteresis has a constant width: whichever wins, the file says which, and a
   // position model carries its table.
-  EXPECT_EQ(j.contains("modulation"), chose == "position") << chose;
+  EXPECT_EQ(j.value("modulation", nlohmann::json()).is_array(), chose == "position") << chose;
   const double plain = j["model_selection"]["holdout_hme_plain"];
   const double position = j["model_selection"].value("holdout_hme_position", HUGE_VAL);
   EXPECT_EQ(chose == "position", position < plain) << plain << " vs " << position;
@@ -1395,6 +1396,64 @@ TEST_F(Cli, AWrongUnitGetsAHintAndTheLastLineIsWhatWasWritten) {
                  0),
       0u)
       << last;
+}
+
+// docs/json.md's tables, by section ("report.json", "Parameters file", "calibration", "hme",
+// "suitability"): the keys of each table's first column.
+std::map<std::string, std::set<std::string>> DocumentedJsonKeys() {
+  std::ifstream in(std::string(XMR_SOURCE_DIR) + "/docs/json.md");
+  std::map<std::string, std::set<std::string>> keys;
+  std::string section;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("## ", 0) == 0) section = line.substr(3, line.find(' ', 3) - 3);
+    if (line == "`calibration`:") section = "calibration";
+    if (line.rfind("| `", 0) != 0) continue;
+    std::string cell = line.substr(2, line.find(" |", 2) - 2);
+    cell = cell.substr(0, cell.find(" ("));
+    for (size_t a = cell.find('`'); a != std::string::npos; a = cell.find('`', a + 1)) {
+      const size_t b = cell.find('`', a + 1);
+      keys[section].insert(cell.substr(a + 1, b - a - 1));
+      a = b;
+    }
+  }
+  return keys;
+}
+
+std::set<std::string> KeysOf(const nlohmann::json& j) {
+  std::set<std::string> k;
+  for (const auto& [name, value] : j.items()) k.insert(name);
+  return k;
+}
+
+// Every key of the JSON outputs is in docs/json.md's tables, and every key there is in every
+// output: the same keys whatever the scenario (a position model, a schedule, a refinement).
+TEST_F(SimCli, JsonEveryKeyIsInTheTablesAndAlwaysThere) {
+  const auto doc = DocumentedJsonKeys();
+  ASSERT_EQ(doc.size(), 5u);
+  for (const char* sc : {"amr_default", "tmr_position", "amr_schedule", "tmr_refined"}) {
+    const Result r = Run("run " + std::string(XMR_SOURCE_DIR) + "/scenarios/" + sc +
+                         ".yaml --set motion.validation.moves=6 --json");
+    ASSERT_EQ(r.code, 0) << sc << ": " << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(KeysOf(j), doc.at("report.json")) << sc;
+    EXPECT_EQ(KeysOf(j["params"]), doc.at("Parameters")) << sc;
+    EXPECT_EQ(KeysOf(j["params"]["calibration"]), doc.at("calibration")) << sc;
+    EXPECT_EQ(j["schema_version"], 1);
+  }
+  ASSERT_EQ(Run("calibrate " + P("cal.csv") + " -o " + P("p.json")).code, 0);
+  ASSERT_EQ(
+      Run("compensate " + P("val.csv") + " --params " + P("p.json") + " -o " + P("c.csv")).code, 0);
+  Result r = Run("hme " + P("c.csv") + " --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(KeysOf(nlohmann::json::parse(r.out)), doc.at("`hme"));
+  r = Run("hme " + P("val.csv") + " --json");  // one column: the same keys but y_comp
+  std::set<std::string> one = doc.at("`hme");
+  one.erase("y_comp");
+  EXPECT_EQ(KeysOf(nlohmann::json::parse(r.out)), one);
+  EXPECT_TRUE(nlohmann::json::parse(r.out)["gain"].is_null());
+  r = Run("suitability " + P("cal.csv") + " --max-spread 10 --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(KeysOf(nlohmann::json::parse(r.out)), doc.at("`suitability"));
 }
 
 }  // namespace

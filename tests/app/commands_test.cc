@@ -404,7 +404,7 @@ TEST(Commands, ForeignHysteresisIsCompensatedOrRefusedNeverMadeWorse) {
     if (pj.contains("verification"))
       std::printf("[ measured ] %s: held-out verification gain %.1f %%, self-check %.1f %%\n",
                   name.c_str(), 100 * pj["verification"]["gain"].get<double>(),
-                  pj["calibration"].contains("self_check")
+                  pj["calibration"]["self_check"].is_object()
                       ? 100 * pj["calibration"]["self_check"]["gain"].get<double>()
                       : NAN);
     // The independent log compensated from its own start, as `compensate` does by default.
