@@ -706,8 +706,8 @@ TEST_F(SimCli, ScheduledModelCalibratesCompensatesAndExports) {
 }
 
 TEST_F(SimCli, RunAndSimulateTakeSet) {
-  auto r =
-      Run("run " + Small() + " --set scale.distance_mm=0.9 --set seed=7 -o " + P("s") + " --quiet");
+  // Not -q: its text is read below.
+  auto r = Run("run " + Small() + " --set scale.distance_mm=0.9 --set seed=7 -o " + P("s"));
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("distance 0.9 mm, seed 7"), std::string::npos) << r.out;
   const auto j = nlohmann::json::parse(Slurp(dir_ / "s" / "report.json"));
