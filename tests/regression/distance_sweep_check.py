@@ -18,7 +18,7 @@ xmrsim, scenario, grid = sys.argv[1:4]
 with tempfile.TemporaryDirectory() as d:
     out = os.path.join(d, "sweep")
     printed = subprocess.run([xmrsim, "sweep", scenario, "--set", f"scale.distance_mm={grid}",
-                              "-j", "2", "-q", "-o", out], check=True, capture_output=True,
+                              "-j", "2", "-o", out], check=True, capture_output=True,
                              text=True)
     rows = sorted(xmr_csv.rows(os.path.join(out, "sweep.csv")),
                   key=lambda r: float(r["scale.distance_mm"]))
