@@ -26,14 +26,15 @@ int RunHme(const HmeCommand& c, std::ostream& out) {
   cmp::HmeOptions o = HmeOptionsFor(c.format, period);
   o.grid_step = c.grid_step;
   std::vector<cmp::HmeResult> res;
+  std::vector<std::vector<double>> ys;  // parsed once, for HME and the bootstrap
   for (const auto& col : cols) {
-    const auto y = t.Numeric(col);
+    const auto& y = ys.emplace_back(t.Numeric(col));
     const auto r = cmp::ComputeHme(x, y, o);
     if (!r.valid) throw std::invalid_argument(c.input + ": column '" + col + "': " + r.message);
     res.push_back(r);
   }
   cmp::GainInterval interval;
-  if (res.size() == 2) interval = cmp::BootstrapGain(x, t.Numeric(cols[0]), t.Numeric(cols[1]), o);
+  if (res.size() == 2) interval = cmp::BootstrapGain(x, ys[0], ys[1], o);
   if (c.json) {
     out << HmeReportJson(cols, res, c.format.unit, interval).dump(2) << "\n";
   } else {
