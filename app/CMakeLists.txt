@@ -1,13 +1,15 @@
-# The xmrsim command line: one file per subcommand (parse the options, call the libraries,
-# print). xmr_app holds the subcommands so that tests and benchmarks call them directly; main.cc
-# is the only translation unit that includes CLI11 (its header is slow to compile).
-add_library(xmr_app STATIC support.cc calibrate.cc compensate.cc hme.cc suitability.cc
+# The xmrsim command line: one file per subcommand (its options, its run: read, call the
+# libraries, print). xmr_app holds the subcommands so that tests, benchmarks and the Python module
+# call them directly through app/commands.h, which is free of CLI11; main.cc is a dispatcher over
+# app/cli.h's table of subcommands.
+add_library(xmr_app STATIC support.cc cli.cc calibrate.cc compensate.cc hme.cc suitability.cc
             export_c.cc run.cc simulate.cc sweep.cc mpi_world.cc)
 add_library(xmr::app ALIAS xmr_app)
 target_include_directories(xmr_app PUBLIC ${PROJECT_SOURCE_DIR})
 # app/commands.h needs only the standard library; everything else is the subcommands' own.
 target_link_libraries(xmr_app PRIVATE xmr::io xmr::sim xmr::compensator xmr::compensator_batch
-                                      xmr::fitting xmr::common nlohmann_json::nlohmann_json)
+                                      xmr::fitting xmr::common nlohmann_json::nlohmann_json
+                                      CLI11::CLI11)
 xmr_set_warnings(xmr_app)
 if(XMR_MPI AND MPI_C_FOUND)
   target_link_libraries(xmr_app PRIVATE MPI::MPI_C)

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "app/cli.h"
 #include "app/commands.h"
 #include "app/support.h"
 #include "common/errors.h"
@@ -428,6 +429,84 @@ int RunCalibrate(const CalibrateCommand& command, std::ostream& json_out) {
     return kExitNotCompensable;
   }
   return 0;
+}
+
+// The command line: `xmrsim calibrate` and its options (main.cc dispatches).
+Command AddCalibrateCommand(CLI::App& app) {
+  auto cal = std::make_shared<CalibrateCommand>();
+  auto* c = app.add_subcommand("calibrate",
+                               "calibrate the Lagging-domain model on one sweep (CSV: x, y)");
+  c->add_option("sweep", cal->inputs,
+                "calibration sweep (CSV, or HDF5 /calibration); with --schedule one per set, "
+                "FILE or FILE@VALUE")
+      ->required();
+  c->add_option("--schedule", cal->schedule,
+                "a scheduled model over this variable: a column of the sweeps (its median is "
+                "each set's value, unless given as FILE@VALUE), e.g. field_channel or distance")
+      ->check([](const std::string& v) {
+        return v.empty() ? std::string("expected a variable name") : std::string();
+      });
+  c->add_option("--schedule-interpolation", cal->schedule_interpolation,
+                "with --schedule: geometric (the weights' sum geometric, lags and shares "
+                "linear) or linear")
+      ->check(CLI::IsMember({"geometric", "linear"}))
+      ->capture_default_str();
+  c->add_option("-o,--output", cal->output, "PARAMS.json to write (optional with --json)");
+  c->add_option("-N,--domains", cal->domains,
+                "number of domains N, or auto: chosen by the sweep's fit residual, 1 to 16 "
+                "(docs/compensator.md)")
+      ->transform(AutoOrRange(1, 4096))
+      ->default_str("auto");
+  c->add_option("-L,--length", cal->length, "saturation length L in --unit (default: detected)")
+      ->check(Finite(0, 1e12));
+  c->add_option("--input", cal->model_input, "signal fed to the model: output or reference")
+      ->check(CLI::IsMember({"output", "reference"}))
+      ->capture_default_str();
+  c->add_option("--mode", cal->mode, "compensation mode: auto, feed_output or inverse")
+      ->check(CLI::IsMember({"auto", "feed_output", "inverse"}))
+      ->capture_default_str();
+  c->add_option("--filter", cal->filter_window, "Hamming smoothing window [samples], 0 = off")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
+  c->add_flag("--refine", cal->refine, "refine phi and w with Ceres after the paper's calibration");
+  c->add_option("--max-domains", cal->max_domains,
+                "with --holdout: search N = 1..max (default: --domains)")
+      ->check(CLI::Range(0, 64));
+  c->add_option("--holdout", cal->holdout,
+                "held-out log (CSV or HDF5): scores the N and L search (--refine), chooses the "
+                "model (--model position) and verifies it: a model that makes it worse is "
+                "refused (identity, exit 3)");
+  c->add_option("--method", cal->method,
+                "whole_sweep (the whole sweep fitted, w >= 0) or paper (segment slopes)")
+      ->check(CLI::IsMember({"whole_sweep", "paper"}))
+      ->capture_default_str();
+  c->add_option("--model", cal->model,
+                "plain, or position (weights scaled by a Fourier series in the measured angle; "
+                "kept only when it beats plain on --holdout)")
+      ->check(CLI::IsMember({"plain", "position"}))
+      ->capture_default_str();
+  c->add_option("--modulation-order", cal->modulation_order,
+                "with --model position: harmonics of the period in the weights' Fourier series, "
+                "or auto (1 to 8, by the fit residual)")
+      ->transform(AutoOrRange(1, 16))
+      ->default_str("2");
+  c->add_option("--common-mode-period", cal->common_mode_periods,
+                "span of the common-mode error in periods (0 = auto: 1; 2 when it cuts the fit "
+                "residual by over 10%, as an AMR log's pole-pair error does; the sweep's whole "
+                "span when that cuts it by 10% again, as a scale's pitch errors do)")
+      ->check(CLI::Range(0, 16))
+      ->capture_default_str();
+  c->add_option("--min-self-check-gain", cal->min_self_check_gain,
+                "below this gain on its own sweep the model is refused: the identity model is "
+                "written and the exit status is 3 (negative: never refuse)")
+      ->check(Finite(-1e6, 1))
+      ->capture_default_str();
+  c->add_flag("--force", cal->force, "replace an existing output file");
+  c->add_flag("--json", cal->json, "print the parameters written (JSON) instead of the report");
+  AddLogFormatOptions(c, &cal->format);
+  return {c, [cal](const GlobalFlags&, std::ostream& text) {
+            return RunCalibrate(*cal, cal->json ? std::cout : text);
+          }};
 }
 
 }  // namespace xmr::app

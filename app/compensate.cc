@@ -3,11 +3,13 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
 
+#include "app/cli.h"
 #include "app/commands.h"
 #include "app/support.h"
 #include "common/format.h"
@@ -234,6 +236,41 @@ int RunCompensate(const CompensateCommand& c, std::ostream& out) {
         << (replaced.find(" and ") == std::string::npos ? " is" : " are") << " this model's in "
         << c.output << " (" << c.input << " is unchanged)\n";
   return 0;
+}
+
+// The command line: `xmrsim compensate` and its options (main.cc dispatches).
+Command AddCompensateCommand(CLI::App& app) {
+  auto comp = std::make_shared<CompensateCommand>();
+  auto* p =
+      app.add_subcommand("compensate", "compensate a log (CSV with y) with calibrated parameters");
+  p->add_option("log", comp->input, "log CSV")->required();
+  p->add_option("--params", comp->params, "PARAMS.json from calibrate")->required();
+  p->add_option("-o,--output", comp->output,
+                "CSV (or HDF5 for .h5) to write: the input columns plus y_comp and e_hat")
+      ->required();
+  p->add_flag("--force", comp->force,
+              "replace an existing output file, and the log's own y_comp and e_hat columns");
+  p->add_flag("--units-in-header", comp->units_in_header,
+              "write the unit into the new columns' headers, e.g. y_comp [deg]");
+  p->add_flag("--wrap", comp->wrap,
+              "y_comp within [0, period) even for an unwrapped y (default: as the input)");
+  p->add_option("--schedule-value", comp->schedule_value,
+                "a scheduled model at this value of its variable (a fixed install)")
+      ->check(Finite(-1e300, 1e300));
+  p->add_option("--schedule-column", comp->schedule_column,
+                "a scheduled model driven per sample by this column of the log, e.g. "
+                "field_channel");
+  p->add_option("--initial-state", comp->initial_state,
+                "the model's state at the log's start: auto (from the first motion, with the "
+                "log's x; else neutral), neutral, up or down (arrived moving up / down)")
+      ->capture_default_str();
+  p->add_option("-j,--threads", comp->threads,
+                "threads of the batch path for long logs (default 1, as every command; 0 = every "
+                "core; the same result for any)")
+      ->check(CLI::Range(0, 4096))
+      ->capture_default_str();
+  AddLogFormatOptions(p, &comp->format, false);
+  return {p, [comp](const GlobalFlags&, std::ostream& text) { return RunCompensate(*comp, text); }};
 }
 
 }  // namespace xmr::app

@@ -3,9 +3,11 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "app/cli.h"
 #include "app/commands.h"
 #include "common/format.h"
 #include "common/version.h"
@@ -73,6 +75,28 @@ int RunExportC(const ExportCCommand& c, std::ostream& out) {
   WriteAtomically(c.output, c.force, [&](std::ostream& os) { os << header; });
   out << "wrote " << c.output << " (" << c.format << ", N = " << p.num_domains() << ")\n";
   return 0;
+}
+
+// The command line: `xmrsim export-c` and its options (main.cc dispatches).
+Command AddExportCCommand(CLI::App& app) {
+  auto ex = std::make_shared<ExportCCommand>();
+  auto* x =
+      app.add_subcommand("export-c", "write calibrated parameters as a C header for firmware");
+  x->add_option("params", ex->params, "PARAMS.json from calibrate")->required();
+  x->add_option("-o,--output", ex->output, "header to write, e.g. lagging_domain_params.h")
+      ->required();
+  x->add_option("--format", ex->format, "float, q32 (binary angles, period 2^32) or q16")
+      ->check(CLI::IsMember({"float", "q32", "q16"}))
+      ->capture_default_str();
+  x->add_option("--name", ex->name,
+                "C prefix of the arrays, macros in upper case (default: xmr_ld_params for float, "
+                "xmr_ld_params_q32 and xmr_ld_params_q16 for the fixed-point formats)");
+  x->add_option("--resample", ex->resample,
+                "a geometric schedule: linear sets per calibrated interval for the firmware")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  x->add_flag("--force", ex->force, "replace an existing output file");
+  return {x, [ex](const GlobalFlags&, std::ostream& text) { return RunExportC(*ex, text); }};
 }
 
 }  // namespace xmr::app

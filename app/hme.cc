@@ -1,9 +1,11 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "app/cli.h"
 #include "app/commands.h"
 #include "app/support.h"
 
@@ -48,6 +50,27 @@ int RunHme(const HmeCommand& c, std::ostream& out) {
     }
   }
   return 0;
+}
+
+// The command line: `xmrsim hme` and its options (main.cc dispatches).
+Command AddHmeCommand(CLI::App& app) {
+  auto hme = std::make_shared<HmeCommand>();
+  auto* h = app.add_subcommand("hme", "hysteresis impact (HME), mean reversal B and gain of a log");
+  h->add_option("log", hme->input, "log CSV")->required();
+  h->add_option("--column", hme->column,
+                "output column to rate (default: y, and y_comp when present)");
+  h->add_option("--grid-step", hme->grid_step,
+                "compare on a regular grid of this step in --unit (default: at every sample "
+                "position, exact)")
+      ->check(Finite(0, 1e12));
+  h->add_option("--period-length-mm", hme->format.period_length_mm,
+                "length of one period [mm], to report um")
+      ->check(Finite(0, 1e6));
+  h->add_flag("--json", hme->json, "print JSON");
+  AddLogFormatOptions(h, &hme->format);
+  return {h, [hme](const GlobalFlags&, std::ostream& text) {
+            return RunHme(*hme, hme->json ? std::cout : text);
+          }};
 }
 
 }  // namespace xmr::app

@@ -2,11 +2,13 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
 #include <vector>
 
+#include "app/cli.h"
 #include "app/commands.h"
 #include "app/support.h"
 #include "common/format.h"
@@ -309,6 +311,42 @@ int RunScenario(const RunCommand& c, std::ostream& json_out) {
     failed.push_back("status " + r.status + " is not --expect-status " + c.expect_status);
   for (const auto& f : failed) std::cerr << "xmrsim: expectation failed: " << f << "\n";
   return failed.empty() ? 0 : kExitExpectationFailed;
+}
+
+// The command line: `xmrsim run` and its options (main.cc dispatches).
+Command AddRunCommand(CLI::App& app) {
+  auto run = std::make_shared<RunCommand>();
+  auto* r = app.add_subcommand(
+      "run",
+      "simulate, calibrate, compensate and rate a scenario (default: the built-in amr_default)");
+  r->add_option("scenario", run->scenario, "scenario YAML (default: the built-in amr_default)");
+  r->add_option("--set", run->sets,
+                "KEY=VALUE after the scenario file, e.g. scale.distance_mm=1.5 (repeatable)");
+  r->add_option("-o,--output-dir", run->output_dir,
+                "folder for dataset.h5, report.json and plots (default: print only)");
+  r->add_flag("--force", run->force, "replace existing output files");
+  r->add_flag("--json", run->json, "print the report (JSON, as report.json) instead of text");
+  r->add_option("--plot-format", run->plot_format, "png, svg or pdf")
+      ->check(CLI::IsMember({"png", "svg", "pdf"}))
+      ->capture_default_str();
+  r->add_option("-j,--threads", run->threads,
+                "threads across the film's grains (the same dataset for any count)")
+      ->capture_default_str();
+  AddWorkLimits(r, &run->max_samples, &run->max_grain_steps);
+  r->add_option("--repeats", run->repeats,
+                "also run K other seeds (seed+1..seed+K) for the gain's 95% prediction interval "
+                "(0: a bootstrap over the rated passes)")
+      ->capture_default_str();
+  r->add_option("--expect-gain", run->expect_gain,
+                "gate: exit 4 when the gain [%] is below this (the message names the interval)");
+  r->add_option("--expect-hme-after", run->expect_hme_after,
+                "gate: exit 4 when the HME after compensation [deg] is above this");
+  r->add_option("--expect-status", run->expect_status,
+                "gate: exit 4 unless the status is this (ok, not_compensated, field_too_weak)");
+  return {r, [run](const GlobalFlags& flags, std::ostream& text) {
+            run->progress = !flags.quiet;
+            return RunScenario(*run, run->json ? std::cout : text);
+          }};
 }
 
 }  // namespace xmr::app

@@ -1,5 +1,7 @@
 #include <iostream>
+#include <memory>
 
+#include "app/cli.h"
 #include "app/commands.h"
 #include "app/support.h"
 #include "io/files.h"
@@ -28,6 +30,25 @@ int RunSimulate(const SimulateCommand& c, std::ostream& out) {
   out << "simulated " << motion.calibration << " + " << motion.x_el_deg.size() - motion.calibration
       << " samples of " << sc.name << "; wrote " << c.output << "\n";
   return 0;
+}
+
+// The command line: `xmrsim simulate` and its options (main.cc dispatches).
+Command AddSimulateCommand(CLI::App& app) {
+  auto simc = std::make_shared<SimulateCommand>();
+  auto* m = app.add_subcommand("simulate", "simulate a scenario into an HDF5 dataset");
+  m->add_option("scenario", simc->scenario, "scenario YAML")->required();
+  m->add_option("--set", simc->sets,
+                "KEY=VALUE after the scenario file, e.g. scale.distance_mm=1.5 (repeatable)");
+  m->add_option("-o,--output", simc->output, "HDF5 file to write")->required();
+  m->add_flag("--force", simc->force, "replace an existing output file");
+  m->add_option("-j,--threads", simc->threads,
+                "threads across the film's grains (the same dataset for any count)")
+      ->capture_default_str();
+  AddWorkLimits(m, &simc->max_samples, &simc->max_grain_steps);
+  return {m, [simc](const GlobalFlags& flags, std::ostream& text) {
+            simc->progress = !flags.quiet;
+            return RunSimulate(*simc, text);
+          }};
 }
 
 }  // namespace xmr::app

@@ -2,9 +2,11 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "app/cli.h"
 #include "app/commands.h"
 #include "app/support.h"
 #include "compensator/calibration.h"
@@ -81,6 +83,25 @@ int RunSuitability(const SuitabilityCommand& c, std::ostream& out) {
       out << "model-family limit: none (" << l["why"].get<std::string>() << ")\n";
   }
   return r.suitable ? 0 : kExitNotSuitable;
+}
+
+// The command line: `xmrsim suitability` and its options (main.cc dispatches).
+Command AddSuitabilityCommand(CLI::App& app) {
+  auto suit = std::make_shared<SuitabilityCommand>();
+  auto* s = app.add_subcommand("suitability",
+                               "the paper's test: is the up-down error difference constant?");
+  s->add_option("sweep", suit->input, "straight up-and-down movement CSV")->required();
+  s->add_option("--settle", suit->settle_length,
+                "travel after the turn to leave out in --unit (default: detected)")
+      ->check(Finite(0, 1e12));
+  s->add_option("--max-spread", suit->max_relative_spread, "largest std/|mean| still suitable")
+      ->check(Finite(1e-9, 1e6))
+      ->capture_default_str();
+  s->add_flag("--json", suit->json, "print JSON");
+  AddLogFormatOptions(s, &suit->format);
+  return {s, [suit](const GlobalFlags&, std::ostream& text) {
+            return RunSuitability(*suit, suit->json ? std::cout : text);
+          }};
 }
 
 }  // namespace xmr::app

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "app/cli.h"
 #include "app/commands.h"
 #include "app/mpi_world.h"
 #include "app/support.h"
@@ -571,6 +572,41 @@ int RunSweep(const SweepCommand& c, std::ostream& out) {
       << (lot ? " and " + report : "") << "\n";
   out << StatusSummary(axes, points, !lot);
   return 0;
+}
+
+// The command line: `xmrsim sweep` and its options (main.cc dispatches).
+Command AddSweepCommand(CLI::App& app) {
+  auto sw = std::make_shared<SweepCommand>();
+  auto* w = app.add_subcommand("sweep",
+                               "run a scenario over a grid of key values (sweep.csv and a plot)");
+  w->add_option("scenario", sw->scenario, "scenario YAML")->required();
+  w->add_option("--set", sw->sets,
+                "KEY=START:STOP:COUNT, an axis of the grid, e.g. scale.distance_mm=0.2:1.5:14; "
+                "or KEY=VALUE, a fixed key (repeatable)");
+  w->add_option("--sample", sw->samples,
+                "KEY=DIST, a tolerance: normal(mean,sd), lognormal(median,sigma), uniform(lo,hi) "
+                "or choice(a,b,...) (repeatable; zipped, crossed with the --set grid)");
+  w->add_option("--count", sw->count, "samples per grid point (with --sample)")
+      ->check(CLI::Range(1LL, 100000000LL));
+  w->add_option("--seed", sw->seed, "seed of the samples (default: the scenario's seed)")
+      ->check(CLI::NonNegativeNumber);
+  w->add_option("-j,--threads", sw->threads, "worker threads")->capture_default_str();
+  w->add_option("-o,--output-dir", sw->output_dir, "folder for sweep.csv and the plot")->required();
+  w->add_flag("--resume", sw->resume,
+              "go on from the checkpoint of an interrupted sweep in the output folder (the "
+              "same command otherwise); finished points are not run again");
+  w->add_flag("--force", sw->force, "replace existing output files");
+  w->add_option("--plot-format", sw->plot_format, "png, svg or pdf")
+      ->check(CLI::IsMember({"png", "svg", "pdf"}))
+      ->capture_default_str();
+  AddWorkLimits(w, &sw->max_samples, &sw->max_grain_steps);  // per point
+  w->add_option("--max-points", sw->max_points, "refuse a grid of more points")
+      ->check(Finite(1, 1e9))
+      ->capture_default_str();
+  return {w, [sw](const GlobalFlags& flags, std::ostream& text) {
+            sw->progress = !flags.quiet;
+            return RunSweep(*sw, text);
+          }};
 }
 
 }  // namespace xmr::app

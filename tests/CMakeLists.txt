@@ -45,6 +45,10 @@ xmr_add_test(cli_test SOURCES app/cli_test.cc app/commands_test.cc app/hostile_t
 target_compile_definitions(cli_test PRIVATE XMRSIM_BINARY="$<TARGET_FILE:xmrsim>"
                            XMR_SOURCE_DIR="${PROJECT_SOURCE_DIR}" XMR_C_COMPILER="${CMAKE_C_COMPILER}")
 add_dependencies(cli_test xmrsim)
+# main.cc is a short dispatcher; each subcommand's options are registered in its own file.
+add_test(NAME Cli.MainIsADispatcherAndOptionsLiveWithTheirCommand
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/app/cli_layout_check.py
+                 $<TARGET_FILE:xmrsim> ${PROJECT_SOURCE_DIR})
 # Fuzz targets of the readers (tests/fuzz). Every build replays each target's shipped corpus
 # (crash inputs found by fuzzing are added to it); -DXMR_FUZZ=ON with clang also builds the
 # libFuzzer programs fuzz_<reader> (docs/fuzzing.md).
