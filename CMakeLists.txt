@@ -25,6 +25,7 @@ include(GNUInstallDirs)
 include(cmake/XmrWarnings.cmake)
 include(cmake/XmrSanitizers.cmake)
 include(cmake/XmrInstall.cmake)
+xmr_make_include_root()
 
 find_package(Threads REQUIRED)  # the batch paths and sweeps; part of the toolchain
 

@@ -5,7 +5,7 @@
 add_library(xmr_app STATIC support.cc cli.cc calibrate.cc compensate.cc hme.cc suitability.cc
             export_c.cc run.cc simulate.cc sweep.cc mpi_world.cc)
 add_library(xmr::app ALIAS xmr_app)
-target_include_directories(xmr_app PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(xmr_app PUBLIC ${XMR_INCLUDE_ROOT})
 # app/commands.h needs only the standard library; everything else is the subcommands' own.
 target_link_libraries(xmr_app PRIVATE xmr::io xmr::sim xmr::compensator xmr::compensator_batch
                                       xmr::fitting xmr::common nlohmann_json::nlohmann_json
@@ -21,7 +21,7 @@ add_executable(xmrsim main.cc)
 target_link_libraries(xmrsim PRIVATE xmr::app xmr::common CLI11::CLI11 glog::glog)
 # `xmrsim --version`: the git revision (refreshed at every build) and the dependency versions
 # this build was made against.
-set(XMR_GIT_HEADER ${PROJECT_BINARY_DIR}/generated/app/git_revision.h)
+set(XMR_GIT_HEADER ${PROJECT_BINARY_DIR}/generated/xmrsim/app/git_revision.h)
 add_custom_target(xmr_git_revision
   COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${XMR_GIT_HEADER}
           -P ${PROJECT_SOURCE_DIR}/cmake/XmrGitRevision.cmake

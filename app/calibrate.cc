@@ -10,18 +10,18 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "app/cli.h"
-#include "app/commands.h"
-#include "app/support.h"
-#include "common/errors.h"
-#include "common/format.h"
-#include "compensator/calibration.h"
-#include "compensator/held_out.h"
-#include "fitting/model_choice.h"
-#include "fitting/refine.h"
-#include "io/files.h"
-#include "io/params_json.h"
-#include "sim/sweep.h"
+#include "xmrsim/app/cli.h"
+#include "xmrsim/app/commands.h"
+#include "xmrsim/app/support.h"
+#include "xmrsim/common/errors.h"
+#include "xmrsim/common/format.h"
+#include "xmrsim/compensator/calibration.h"
+#include "xmrsim/compensator/held_out.h"
+#include "xmrsim/fitting/model_choice.h"
+#include "xmrsim/fitting/refine.h"
+#include "xmrsim/io/files.h"
+#include "xmrsim/io/params_json.h"
+#include "xmrsim/sim/sweep.h"
 
 namespace xmr::app {
 namespace cmp = xmr::compensator;

@@ -1,4 +1,4 @@
-#include "app/cli.h"
+#include "xmrsim/app/cli.h"
 
 #include <sys/resource.h>
 
@@ -14,9 +14,9 @@
 #include <utility>
 #include <vector>
 
-#include "common/errors.h"
-#include "common/format.h"
-#include "io/files.h"
+#include "xmrsim/common/errors.h"
+#include "xmrsim/common/format.h"
+#include "xmrsim/io/files.h"
 
 namespace xmr::app {
 

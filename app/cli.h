@@ -9,7 +9,7 @@
 #include <ostream>
 #include <string>
 
-#include "app/commands.h"
+#include "xmrsim/app/commands.h"
 
 namespace xmr::app {
 

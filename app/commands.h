@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "compensator/metrics.h"
+#include "xmrsim/compensator/metrics.h"
 
 namespace xmr::app {
 

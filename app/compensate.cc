@@ -9,18 +9,18 @@
 #include <stdexcept>
 #include <thread>
 
-#include "app/cli.h"
-#include "app/commands.h"
-#include "app/support.h"
-#include "common/format.h"
-#include "common/version.h"
-#include "compensator/angle.h"
-#include "compensator/batch/batch.h"
-#include "compensator/lagging_domain.h"
-#include "compensator/schedule.h"
-#include "io/files.h"
-#include "io/hdf5_dataset.h"
-#include "io/params_json.h"
+#include "xmrsim/app/cli.h"
+#include "xmrsim/app/commands.h"
+#include "xmrsim/app/support.h"
+#include "xmrsim/common/format.h"
+#include "xmrsim/common/version.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/compensator/batch/batch.h"
+#include "xmrsim/compensator/lagging_domain.h"
+#include "xmrsim/compensator/schedule.h"
+#include "xmrsim/io/files.h"
+#include "xmrsim/io/hdf5_dataset.h"
+#include "xmrsim/io/params_json.h"
 
 namespace xmr::app {
 namespace cmp = xmr::compensator;

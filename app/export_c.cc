@@ -1,4 +1,4 @@
-#include "compensator/export_c.h"
+#include "xmrsim/compensator/export_c.h"
 
 #include <filesystem>
 #include <iomanip>
@@ -7,12 +7,12 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
-#include "app/cli.h"
-#include "app/commands.h"
-#include "common/format.h"
-#include "common/version.h"
-#include "io/files.h"
-#include "io/params_json.h"
+#include "xmrsim/app/cli.h"
+#include "xmrsim/app/commands.h"
+#include "xmrsim/common/format.h"
+#include "xmrsim/common/version.h"
+#include "xmrsim/io/files.h"
+#include "xmrsim/io/params_json.h"
 
 namespace xmr::app {
 namespace cmp = xmr::compensator;

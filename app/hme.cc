@@ -5,9 +5,9 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
-#include "app/cli.h"
-#include "app/commands.h"
-#include "app/support.h"
+#include "xmrsim/app/cli.h"
+#include "xmrsim/app/commands.h"
+#include "xmrsim/app/support.h"
 
 namespace xmr::app {
 namespace cmp = xmr::compensator;

@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
-#include "app/cli.h"
-#include "app/git_revision.h"
-#include "common/version.h"
+#include "xmrsim/app/cli.h"
+#include "xmrsim/app/git_revision.h"
+#include "xmrsim/common/version.h"
 
 int main(int argc, char** argv) {
   using namespace xmr::app;

@@ -1,4 +1,4 @@
-#include "app/mpi_world.h"
+#include "xmrsim/app/mpi_world.h"
 
 #include <cstdlib>
 #include <stdexcept>

@@ -8,14 +8,14 @@
 #include <stdexcept>
 #include <vector>
 
-#include "app/cli.h"
-#include "app/commands.h"
-#include "app/support.h"
-#include "common/format.h"
-#include "io/hdf5_dataset.h"
-#include "io/params_json.h"
-#include "io/scenario_yaml.h"
-#include "sim/pipeline.h"
+#include "xmrsim/app/cli.h"
+#include "xmrsim/app/commands.h"
+#include "xmrsim/app/support.h"
+#include "xmrsim/common/format.h"
+#include "xmrsim/io/hdf5_dataset.h"
+#include "xmrsim/io/params_json.h"
+#include "xmrsim/io/scenario_yaml.h"
+#include "xmrsim/sim/pipeline.h"
 
 namespace xmr::app {
 namespace cmp = xmr::compensator;

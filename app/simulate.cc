@@ -1,13 +1,13 @@
 #include <iostream>
 #include <memory>
 
-#include "app/cli.h"
-#include "app/commands.h"
-#include "app/support.h"
-#include "io/files.h"
-#include "io/hdf5_dataset.h"
-#include "io/scenario_yaml.h"
-#include "sim/pipeline.h"
+#include "xmrsim/app/cli.h"
+#include "xmrsim/app/commands.h"
+#include "xmrsim/app/support.h"
+#include "xmrsim/io/files.h"
+#include "xmrsim/io/hdf5_dataset.h"
+#include "xmrsim/io/scenario_yaml.h"
+#include "xmrsim/sim/pipeline.h"
 
 namespace xmr::app {
 using namespace xmr::io;

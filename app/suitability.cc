@@ -6,10 +6,10 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
-#include "app/cli.h"
-#include "app/commands.h"
-#include "app/support.h"
-#include "compensator/calibration.h"
+#include "xmrsim/app/cli.h"
+#include "xmrsim/app/commands.h"
+#include "xmrsim/app/support.h"
+#include "xmrsim/compensator/calibration.h"
 
 namespace xmr::app {
 namespace cmp = xmr::compensator;

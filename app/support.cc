@@ -1,4 +1,4 @@
-#include "app/support.h"
+#include "xmrsim/app/support.h"
 
 #include <spawn.h>
 #include <sys/wait.h>
@@ -12,9 +12,9 @@
 #include <iostream>
 #include <thread>
 
-#include "common/errors.h"
-#include "io/hdf5_dataset.h"
-#include "io/scenario_yaml.h"
+#include "xmrsim/common/errors.h"
+#include "xmrsim/io/hdf5_dataset.h"
+#include "xmrsim/io/scenario_yaml.h"
 
 namespace xmr::app {
 namespace cmp = xmr::compensator;

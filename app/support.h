@@ -9,14 +9,14 @@
 #include <string>
 #include <vector>
 
-#include "app/commands.h"
-#include "compensator/held_out.h"
-#include "compensator/lagging_domain.h"
-#include "compensator/metrics.h"
-#include "compensator/schedule.h"
-#include "io/files.h"
-#include "sim/pipeline.h"
-#include "sim/scenario.h"
+#include "xmrsim/app/commands.h"
+#include "xmrsim/compensator/held_out.h"
+#include "xmrsim/compensator/lagging_domain.h"
+#include "xmrsim/compensator/metrics.h"
+#include "xmrsim/compensator/schedule.h"
+#include "xmrsim/io/files.h"
+#include "xmrsim/sim/pipeline.h"
+#include "xmrsim/sim/scenario.h"
 
 namespace xmr::app {
 

@@ -1,4 +1,4 @@
-#include "sim/sweep.h"
+#include "xmrsim/sim/sweep.h"
 
 #include <algorithm>
 #include <cmath>
@@ -12,15 +12,15 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
-#include "app/cli.h"
-#include "app/commands.h"
-#include "app/mpi_world.h"
-#include "app/support.h"
-#include "app/sweep_checkpoint.h"
-#include "common/errors.h"
-#include "common/format.h"
-#include "io/files.h"
-#include "io/scenario_yaml.h"
+#include "xmrsim/app/cli.h"
+#include "xmrsim/app/commands.h"
+#include "xmrsim/app/mpi_world.h"
+#include "xmrsim/app/support.h"
+#include "xmrsim/app/sweep_checkpoint.h"
+#include "xmrsim/common/errors.h"
+#include "xmrsim/common/format.h"
+#include "xmrsim/io/files.h"
+#include "xmrsim/io/scenario_yaml.h"
 
 namespace xmr::app {
 

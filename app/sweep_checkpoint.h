@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "sim/sweep.h"
+#include "xmrsim/sim/sweep.h"
 
 namespace xmr::app {
 

@@ -2,7 +2,8 @@
 function(xmr_add_bench name)
   add_executable(${name} ${name}.cc)
   target_link_libraries(${name} PRIVATE ${ARGN} benchmark::benchmark)
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  # The modules through XMR_INCLUDE_ROOT ("xmrsim/..."); tests/support/ from the source root.
+  target_include_directories(${name} PRIVATE ${XMR_INCLUDE_ROOT} ${PROJECT_SOURCE_DIR})
   xmr_set_warnings(${name})
 endfunction()
 

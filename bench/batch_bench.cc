@@ -12,9 +12,9 @@
 #include <thread>
 #include <vector>
 
-#include "common/parallel.h"
-#include "compensator/batch/batch.h"
-#include "compensator/lagging_domain.h"
+#include "xmrsim/common/parallel.h"
+#include "xmrsim/compensator/batch/batch.h"
+#include "xmrsim/compensator/lagging_domain.h"
 
 namespace {
 

@@ -4,9 +4,9 @@
 
 #include <cmath>
 
-#include "sensor/bridge.h"
-#include "sensor/decoder.h"
-#include "sensor/electronics.h"
+#include "xmrsim/sensor/bridge.h"
+#include "xmrsim/sensor/decoder.h"
+#include "xmrsim/sensor/electronics.h"
 
 namespace {
 

@@ -6,11 +6,11 @@
 
 #include <cmath>
 
-#include "common/constants.h"
-#include "common/random.h"
-#include "compensator/angle.h"
-#include "compensator/calibration.h"
-#include "sim/motion.h"
+#include "xmrsim/common/constants.h"
+#include "xmrsim/common/random.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/compensator/calibration.h"
+#include "xmrsim/sim/motion.h"
 
 namespace {
 

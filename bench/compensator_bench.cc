@@ -9,9 +9,9 @@
 #include <cmath>
 #include <vector>
 
-#include "compensator/lagging_domain.h"
-#include "compensator/metrics.h"
-#include "compensator/schedule.h"
+#include "xmrsim/compensator/lagging_domain.h"
+#include "xmrsim/compensator/metrics.h"
+#include "xmrsim/compensator/schedule.h"
 
 namespace {
 

@@ -5,9 +5,9 @@
 #include <chrono>
 #include <cmath>
 
-#include "common/constants.h"
-#include "dynamics/film_dynamics.h"
-#include "sensor/stoner_wohlfarth.h"
+#include "xmrsim/common/constants.h"
+#include "xmrsim/dynamics/film_dynamics.h"
+#include "xmrsim/sensor/stoner_wohlfarth.h"
 #include "tests/support/amr_sensor.h"
 
 namespace {

@@ -4,9 +4,9 @@
 
 #include <cmath>
 
-#include "compensator/angle.h"
-#include "fitting/refine.h"
-#include "sim/motion.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/fitting/refine.h"
+#include "xmrsim/sim/motion.h"
 
 namespace {
 

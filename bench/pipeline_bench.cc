@@ -13,11 +13,11 @@
 #include <sstream>
 #include <utility>
 
-#include "app/commands.h"
-#include "io/scenario_yaml.h"
-#include "sim/encoder.h"
-#include "sim/pipeline.h"
-#include "sim/scenario.h"
+#include "xmrsim/app/commands.h"
+#include "xmrsim/io/scenario_yaml.h"
+#include "xmrsim/sim/encoder.h"
+#include "xmrsim/sim/pipeline.h"
+#include "xmrsim/sim/scenario.h"
 #include "tests/support/hard_fraction_film.h"
 
 namespace {

@@ -1,4 +1,4 @@
-#include "compensator/angle.h"
+#include "xmrsim/compensator/angle.h"
 
 namespace xmr::compensator {
 

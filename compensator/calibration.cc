@@ -1,4 +1,4 @@
-#include "compensator/calibration.h"
+#include "xmrsim/compensator/calibration.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,9 +6,9 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "compensator/angle.h"
-#include "compensator/metrics.h"
-#include "compensator/whole_sweep_fit.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/compensator/metrics.h"
+#include "xmrsim/compensator/whole_sweep_fit.h"
 
 namespace xmr::compensator {
 namespace {

@@ -1,4 +1,4 @@
-#include "compensator/export_c.h"
+#include "xmrsim/compensator/export_c.h"
 
 #include <algorithm>
 #include <cctype>

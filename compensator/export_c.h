@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "compensator/lagging_domain.h"
-#include "compensator/schedule.h"
+#include "xmrsim/compensator/lagging_domain.h"
+#include "xmrsim/compensator/schedule.h"
 
 namespace xmr::compensator {
 

@@ -1,11 +1,11 @@
-#include "compensator/held_out.h"
+#include "xmrsim/compensator/held_out.h"
 
 #include <algorithm>
 #include <cmath>
 #include <sstream>
 
-#include "compensator/angle.h"
-#include "compensator/whole_sweep_fit.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/compensator/whole_sweep_fit.h"
 
 namespace xmr::compensator {
 

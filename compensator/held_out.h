@@ -21,8 +21,8 @@
 #include <string>
 #include <vector>
 
-#include "compensator/lagging_domain.h"
-#include "compensator/metrics.h"
+#include "xmrsim/compensator/lagging_domain.h"
+#include "xmrsim/compensator/metrics.h"
 
 namespace xmr::compensator {
 

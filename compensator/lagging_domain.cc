@@ -1,4 +1,4 @@
-#include "compensator/lagging_domain.h"
+#include "xmrsim/compensator/lagging_domain.h"
 
 #include <cmath>
 #include <iomanip>
@@ -7,9 +7,9 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "common/errors.h"
-#include "common/random.h"
-#include "compensator/angle.h"
+#include "xmrsim/common/errors.h"
+#include "xmrsim/common/random.h"
+#include "xmrsim/compensator/angle.h"
 
 namespace xmr::compensator {
 

@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "compensator/angle.h"
+#include "xmrsim/compensator/angle.h"
 
 namespace xmr::compensator {
 

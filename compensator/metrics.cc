@@ -1,4 +1,4 @@
-#include "compensator/metrics.h"
+#include "xmrsim/compensator/metrics.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,8 +7,8 @@
 #include <sstream>
 #include <vector>
 
-#include "compensator/angle.h"
-#include "compensator/calibration.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/compensator/calibration.h"
 
 namespace xmr::compensator {
 namespace {

@@ -1,11 +1,11 @@
-#include "compensator/schedule.h"
+#include "xmrsim/compensator/schedule.h"
 
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
 
-#include "common/errors.h"
-#include "compensator/angle.h"
+#include "xmrsim/common/errors.h"
+#include "xmrsim/compensator/angle.h"
 
 namespace xmr::compensator {
 

@@ -24,7 +24,7 @@
 #include <string>
 #include <vector>
 
-#include "compensator/lagging_domain.h"
+#include "xmrsim/compensator/lagging_domain.h"
 
 namespace xmr::compensator {
 

@@ -1,4 +1,4 @@
-#include "compensator/whole_sweep_fit.h"
+#include "xmrsim/compensator/whole_sweep_fit.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,10 +1,10 @@
-#include "dynamics/film_dynamics.h"
+#include "xmrsim/dynamics/film_dynamics.h"
 
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
 
-#include "sensor/llg.h"
+#include "xmrsim/sensor/llg.h"
 
 namespace xmr::dynamics {
 namespace {

@@ -6,9 +6,9 @@
 #include <memory>
 #include <vector>
 
-#include "dynamics/ode_integrator.h"
-#include "sensor/jiles_atherton.h"
-#include "sensor/stoner_wohlfarth.h"
+#include "xmrsim/dynamics/ode_integrator.h"
+#include "xmrsim/sensor/jiles_atherton.h"
+#include "xmrsim/sensor/stoner_wohlfarth.h"
 
 namespace xmr::dynamics {
 

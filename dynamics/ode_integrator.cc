@@ -1,4 +1,4 @@
-#include "dynamics/ode_integrator.h"
+#include "xmrsim/dynamics/ode_integrator.h"
 
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>

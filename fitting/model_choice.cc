@@ -1,4 +1,4 @@
-#include "fitting/model_choice.h"
+#include "xmrsim/fitting/model_choice.h"
 
 #include <cmath>
 

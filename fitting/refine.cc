@@ -1,4 +1,4 @@
-#include "fitting/refine.h"
+#include "xmrsim/fitting/refine.h"
 
 #include <ceres/ceres.h>
 
@@ -7,8 +7,8 @@
 #include <cmath>
 #include <sstream>
 
-#include "compensator/angle.h"
-#include "compensator/metrics.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/compensator/metrics.h"
 
 namespace xmr::fitting {
 namespace {

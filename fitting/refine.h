@@ -14,9 +14,9 @@
 #include <string>
 #include <vector>
 
-#include "compensator/calibration.h"
-#include "compensator/held_out.h"
-#include "compensator/lagging_domain.h"
+#include "xmrsim/compensator/calibration.h"
+#include "xmrsim/compensator/held_out.h"
+#include "xmrsim/compensator/lagging_domain.h"
 
 namespace xmr::fitting {
 

@@ -1,4 +1,4 @@
-#include "io/files.h"
+#include "xmrsim/io/files.h"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -20,7 +20,7 @@
 #include <string_view>
 #include <unordered_map>
 
-#include "common/errors.h"
+#include "xmrsim/common/errors.h"
 
 namespace xmr::io {
 namespace {

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "common/format.h"
+#include "xmrsim/common/format.h"
 
 namespace xmr::io {
 

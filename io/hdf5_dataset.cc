@@ -1,4 +1,4 @@
-#include "io/hdf5_dataset.h"
+#include "xmrsim/io/hdf5_dataset.h"
 
 #include <H5Cpp.h>
 #include <hdf5_hl.h>
@@ -21,11 +21,11 @@
 #include <stdexcept>
 #include <vector>
 
-#include "common/errors.h"
-#include "common/version.h"
-#include "compensator/angle.h"
-#include "io/files.h"
-#include "io/scenario_yaml.h"
+#include "xmrsim/common/errors.h"
+#include "xmrsim/common/version.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/io/files.h"
+#include "xmrsim/io/scenario_yaml.h"
 
 namespace xmr::io {
 using sim::SegmentData;

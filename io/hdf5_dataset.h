@@ -14,7 +14,7 @@
 #include <utility>
 #include <vector>
 
-#include "sim/pipeline.h"
+#include "xmrsim/sim/pipeline.h"
 
 namespace xmr::io {
 

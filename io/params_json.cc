@@ -1,4 +1,4 @@
-#include "io/params_json.h"
+#include "xmrsim/io/params_json.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,10 +7,10 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
-#include "common/errors.h"
-#include "common/format.h"
-#include "common/version.h"
-#include "io/files.h"
+#include "xmrsim/common/errors.h"
+#include "xmrsim/common/format.h"
+#include "xmrsim/common/version.h"
+#include "xmrsim/io/files.h"
 
 namespace xmr::io {
 

@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "compensator/calibration.h"
-#include "compensator/lagging_domain.h"
-#include "compensator/schedule.h"
+#include "xmrsim/compensator/calibration.h"
+#include "xmrsim/compensator/lagging_domain.h"
+#include "xmrsim/compensator/schedule.h"
 
 namespace xmr::io {
 

@@ -1,4 +1,4 @@
-#include "io/scenario_yaml.h"
+#include "xmrsim/io/scenario_yaml.h"
 
 #include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
@@ -11,9 +11,9 @@
 #include <stdexcept>
 #include <vector>
 
-#include "common/errors.h"
-#include "compensator/angle.h"
-#include "io/files.h"
+#include "xmrsim/common/errors.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/io/files.h"
 
 namespace xmr::io {
 namespace {

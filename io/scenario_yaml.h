@@ -6,7 +6,7 @@
 #include <cstddef>
 #include <string>
 
-#include "sim/scenario.h"
+#include "xmrsim/sim/scenario.h"
 
 namespace xmr::io {
 

@@ -9,7 +9,7 @@ set_target_properties(xmrsim_python PROPERTIES OUTPUT_NAME _core
 target_link_libraries(xmrsim_python PRIVATE xmr::app xmr::io xmr::sim xmr::compensator
                                             xmr::compensator_batch xmr::common
                                             nlohmann_json::nlohmann_json)
-target_include_directories(xmrsim_python PRIVATE ${PROJECT_SOURCE_DIR})
+target_include_directories(xmrsim_python PRIVATE ${XMR_INCLUDE_ROOT})
 set(XMR_PYTHON_FILES __init__.py __init__.pyi py.typed)
 foreach(f ${XMR_PYTHON_FILES})
   configure_file(xmrsim/${f} ${PROJECT_BINARY_DIR}/python/xmrsim/${f} COPYONLY)

@@ -17,19 +17,19 @@
 #include <thread>
 #include <vector>
 
-#include "app/commands.h"
-#include "app/support.h"
-#include "common/errors.h"
-#include "common/format.h"
-#include "common/version.h"
-#include "compensator/batch/batch.h"
-#include "compensator/lagging_domain.h"
-#include "compensator/metrics.h"
-#include "io/params_json.h"
-#include "io/scenario_yaml.h"
-#include "sim/encoder.h"
-#include "sim/pipeline.h"
-#include "sim/scenario.h"
+#include "xmrsim/app/commands.h"
+#include "xmrsim/app/support.h"
+#include "xmrsim/common/errors.h"
+#include "xmrsim/common/format.h"
+#include "xmrsim/common/version.h"
+#include "xmrsim/compensator/batch/batch.h"
+#include "xmrsim/compensator/lagging_domain.h"
+#include "xmrsim/compensator/metrics.h"
+#include "xmrsim/io/params_json.h"
+#include "xmrsim/io/scenario_yaml.h"
+#include "xmrsim/sim/encoder.h"
+#include "xmrsim/sim/pipeline.h"
+#include "xmrsim/sim/scenario.h"
 
 namespace py = pybind11;
 namespace cmp = xmr::compensator;

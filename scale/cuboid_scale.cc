@@ -1,4 +1,4 @@
-#include "scale/cuboid_scale.h"
+#include "xmrsim/scale/cuboid_scale.h"
 
 #include <cmath>
 #include <numbers>

@@ -10,7 +10,7 @@
 
 #include <vector>
 
-#include "scale/multipole_scale.h"
+#include "xmrsim/scale/multipole_scale.h"
 
 namespace xmr::scale {
 

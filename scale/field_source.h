@@ -5,7 +5,7 @@
 #include <Eigen/Core>
 #include <string>
 
-#include "common/constants.h"
+#include "xmrsim/common/constants.h"
 
 namespace xmr::scale {
 

@@ -1,4 +1,4 @@
-#include "scale/multipole_scale.h"
+#include "xmrsim/scale/multipole_scale.h"
 
 #include <cmath>
 #include <numbers>
@@ -6,7 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "common/random.h"
+#include "xmrsim/common/random.h"
 
 namespace xmr::scale {
 namespace {

@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "scale/field_source.h"
+#include "xmrsim/scale/field_source.h"
 
 namespace xmr::scale {
 

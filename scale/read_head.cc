@@ -1,4 +1,4 @@
-#include "scale/read_head.h"
+#include "xmrsim/scale/read_head.h"
 
 #include <cmath>
 #include <numbers>

@@ -11,7 +11,7 @@
 
 #include <string>
 
-#include "scale/field_source.h"
+#include "xmrsim/scale/field_source.h"
 
 namespace xmr::scale {
 

@@ -1,10 +1,10 @@
-#include "sensor/bridge.h"
+#include "xmrsim/sensor/bridge.h"
 
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
 
-#include "common/constants.h"
+#include "xmrsim/common/constants.h"
 
 namespace xmr::sensor {
 

@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "sensor/film_state.h"
+#include "xmrsim/sensor/film_state.h"
 
 namespace xmr::sensor {
 

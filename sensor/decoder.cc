@@ -1,10 +1,10 @@
-#include "sensor/decoder.h"
+#include "xmrsim/sensor/decoder.h"
 
 #include <Eigen/Dense>
 #include <cmath>
 #include <stdexcept>
 
-#include "common/constants.h"
+#include "xmrsim/common/constants.h"
 
 namespace xmr::sensor {
 

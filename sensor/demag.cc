@@ -1,9 +1,9 @@
-#include "sensor/demag.h"
+#include "xmrsim/sensor/demag.h"
 
 #include <cmath>
 #include <stdexcept>
 
-#include "common/constants.h"
+#include "xmrsim/common/constants.h"
 
 namespace xmr::sensor {
 namespace {

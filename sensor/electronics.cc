@@ -1,10 +1,10 @@
-#include "sensor/electronics.h"
+#include "xmrsim/sensor/electronics.h"
 
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
 
-#include "common/constants.h"
+#include "xmrsim/common/constants.h"
 
 namespace xmr::sensor {
 

@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <string>
 
-#include "common/random.h"
+#include "xmrsim/common/random.h"
 
 namespace xmr::sensor {
 

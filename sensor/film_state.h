@@ -5,7 +5,7 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "sensor/stoner_wohlfarth.h"
+#include "xmrsim/sensor/stoner_wohlfarth.h"
 
 namespace xmr::sensor {
 

@@ -1,4 +1,4 @@
-#include "sensor/jiles_atherton.h"
+#include "xmrsim/sensor/jiles_atherton.h"
 
 #include <array>
 #include <cmath>

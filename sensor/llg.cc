@@ -1,8 +1,8 @@
-#include "sensor/llg.h"
+#include "xmrsim/sensor/llg.h"
 
 #include <cmath>
 
-#include "common/constants.h"
+#include "xmrsim/common/constants.h"
 
 namespace xmr::sensor {
 namespace {

@@ -10,7 +10,7 @@
 #include <Eigen/Geometry>
 #include <vector>
 
-#include "sensor/stoner_wohlfarth.h"
+#include "xmrsim/sensor/stoner_wohlfarth.h"
 
 namespace xmr::sensor {
 

@@ -1,4 +1,4 @@
-#include "sensor/stoner_wohlfarth.h"
+#include "xmrsim/sensor/stoner_wohlfarth.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,10 +6,10 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "common/constants.h"
-#include "common/parallel.h"
-#include "common/random.h"
-#include "sensor/demag.h"
+#include "xmrsim/common/constants.h"
+#include "xmrsim/common/parallel.h"
+#include "xmrsim/common/random.h"
+#include "xmrsim/sensor/demag.h"
 
 namespace xmr::sensor {
 namespace {

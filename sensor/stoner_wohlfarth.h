@@ -17,8 +17,8 @@
 #include <string>
 #include <vector>
 
-#include "common/simd.h"
-#include "sensor/sw_relax.h"
+#include "xmrsim/common/simd.h"
+#include "xmrsim/sensor/sw_relax.h"
 
 namespace xmr::sensor {
 

@@ -1,4 +1,4 @@
-#include "sensor/sw_relax.h"
+#include "xmrsim/sensor/sw_relax.h"
 
 #include <algorithm>
 #include <cmath>

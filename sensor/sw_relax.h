@@ -16,7 +16,7 @@
 #include <cstddef>
 #include <vector>
 
-#include "common/simd.h"
+#include "xmrsim/common/simd.h"
 
 namespace xmr::sensor {
 

@@ -1,4 +1,4 @@
-#include "sim/encoder.h"
+#include "xmrsim/sim/encoder.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,16 +6,16 @@
 #include <stdexcept>
 #include <vector>
 
-#include "common/constants.h"
-#include "compensator/angle.h"
-#include "dynamics/film_dynamics.h"
-#include "scale/cuboid_scale.h"
-#include "scale/multipole_scale.h"
-#include "scale/read_head.h"
-#include "sensor/bridge.h"
-#include "sensor/electronics.h"
-#include "sensor/film_state.h"
-#include "sensor/stoner_wohlfarth.h"
+#include "xmrsim/common/constants.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/dynamics/film_dynamics.h"
+#include "xmrsim/scale/cuboid_scale.h"
+#include "xmrsim/scale/multipole_scale.h"
+#include "xmrsim/scale/read_head.h"
+#include "xmrsim/sensor/bridge.h"
+#include "xmrsim/sensor/electronics.h"
+#include "xmrsim/sensor/film_state.h"
+#include "xmrsim/sensor/stoner_wohlfarth.h"
 
 namespace xmr::sim {
 namespace {

@@ -16,10 +16,10 @@
 #include <optional>
 #include <string>
 
-#include "common/simd.h"
-#include "sensor/decoder.h"
-#include "sensor/sw_relax.h"
-#include "sim/scenario.h"
+#include "xmrsim/common/simd.h"
+#include "xmrsim/sensor/decoder.h"
+#include "xmrsim/sensor/sw_relax.h"
+#include "xmrsim/sim/scenario.h"
 
 namespace xmr::sim {
 

@@ -1,4 +1,4 @@
-#include "sim/motion.h"
+#include "xmrsim/sim/motion.h"
 
 #include <algorithm>
 #include <cmath>

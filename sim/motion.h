@@ -4,7 +4,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "common/random.h"
+#include "xmrsim/common/random.h"
 
 namespace xmr::sim {
 

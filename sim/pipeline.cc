@@ -1,4 +1,4 @@
-#include "sim/pipeline.h"
+#include "xmrsim/sim/pipeline.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,15 +6,15 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "common/constants.h"
-#include "common/format.h"
-#include "compensator/angle.h"
-#include "compensator/held_out.h"
-#include "fitting/model_choice.h"
-#include "fitting/refine.h"
-#include "sensor/decoder.h"
-#include "sim/motion.h"
-#include "sim/sweep.h"
+#include "xmrsim/common/constants.h"
+#include "xmrsim/common/format.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/compensator/held_out.h"
+#include "xmrsim/fitting/model_choice.h"
+#include "xmrsim/fitting/refine.h"
+#include "xmrsim/sensor/decoder.h"
+#include "xmrsim/sim/motion.h"
+#include "xmrsim/sim/sweep.h"
 
 namespace xmr::sim {
 namespace {

@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
-#include "compensator/calibration.h"
-#include "compensator/metrics.h"
-#include "sim/encoder.h"
-#include "sim/scenario.h"
+#include "xmrsim/compensator/calibration.h"
+#include "xmrsim/compensator/metrics.h"
+#include "xmrsim/sim/encoder.h"
+#include "xmrsim/sim/scenario.h"
 
 namespace xmr::sim {
 

@@ -1,4 +1,4 @@
-#include "sim/scenario.h"
+#include "xmrsim/sim/scenario.h"
 
 #include <algorithm>
 #include <cmath>
@@ -12,8 +12,8 @@
 #include <stdexcept>
 #include <vector>
 
-#include "common/constants.h"
-#include "common/format.h"
+#include "xmrsim/common/constants.h"
+#include "xmrsim/common/format.h"
 
 namespace xmr::sim {
 namespace {

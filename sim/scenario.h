@@ -7,15 +7,15 @@
 #include <utility>
 #include <vector>
 
-#include "compensator/calibration.h"
-#include "compensator/lagging_domain.h"
-#include "compensator/schedule.h"
-#include "scale/multipole_scale.h"
-#include "scale/read_head.h"
-#include "sensor/bridge.h"
-#include "sensor/electronics.h"
-#include "sensor/jiles_atherton.h"
-#include "sensor/stoner_wohlfarth.h"
+#include "xmrsim/compensator/calibration.h"
+#include "xmrsim/compensator/lagging_domain.h"
+#include "xmrsim/compensator/schedule.h"
+#include "xmrsim/scale/multipole_scale.h"
+#include "xmrsim/scale/read_head.h"
+#include "xmrsim/sensor/bridge.h"
+#include "xmrsim/sensor/electronics.h"
+#include "xmrsim/sensor/jiles_atherton.h"
+#include "xmrsim/sensor/stoner_wohlfarth.h"
 
 namespace xmr::sim {
 

@@ -1,4 +1,4 @@
-#include "sim/sweep.h"
+#include "xmrsim/sim/sweep.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,10 +7,10 @@
 #include <random>
 #include <stdexcept>
 
-#include "common/format.h"
-#include "common/parallel.h"
-#include "common/random.h"
-#include "sim/pipeline.h"
+#include "xmrsim/common/format.h"
+#include "xmrsim/common/parallel.h"
+#include "xmrsim/common/random.h"
+#include "xmrsim/sim/pipeline.h"
 
 namespace xmr::sim {
 

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "sim/scenario.h"
+#include "xmrsim/sim/scenario.h"
 
 namespace xmr::sim {
 

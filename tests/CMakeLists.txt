@@ -10,14 +10,18 @@ function(xmr_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main GTest::gmock)
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  # The modules' headers through XMR_INCLUDE_ROOT ("xmrsim/..."); the source root for the
+  # tests' own ("tests/support/...").
+  target_include_directories(${name} PRIVATE ${XMR_INCLUDE_ROOT} ${PROJECT_SOURCE_DIR})
+  # Where a test compiles C against the core header, as a firmware project would.
+  target_compile_definitions(${name} PRIVATE XMR_INCLUDE_ROOT="${XMR_INCLUDE_ROOT}")
   xmr_set_warnings(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${XMR_TEST_TIMEOUT})
 endfunction()
 
 # Shared fixtures and the synthetic example log (tests and benchmarks).
 add_library(xmr_test_support STATIC support/example_log.cc)
-target_include_directories(xmr_test_support PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(xmr_test_support PUBLIC ${XMR_INCLUDE_ROOT} ${PROJECT_SOURCE_DIR})
 target_link_libraries(xmr_test_support PUBLIC xmr::compensator xmr::motion xmr::common)
 xmr_set_warnings(xmr_test_support)
 
@@ -185,7 +189,7 @@ target_compile_definitions(fitting_test PRIVATE XMR_SOURCE_DIR="${PROJECT_SOURCE
 # arm-none-eabi toolchain is installed, a Cortex-M4F build run under qemu-system-arm (mps2-an386).
 add_executable(make_vectors firmware/make_vectors.cc)
 target_link_libraries(make_vectors PRIVATE xmr::io xmr::compensator xmr::motion)
-target_include_directories(make_vectors PRIVATE ${PROJECT_SOURCE_DIR})
+target_include_directories(make_vectors PRIVATE ${XMR_INCLUDE_ROOT})
 set(XMR_FW_DIR ${PROJECT_SOURCE_DIR}/tests/firmware)
 set(XMR_FW_GEN ${CMAKE_CURRENT_BINARY_DIR}/firmware_gen)
 set(XMR_FW_HEADERS ${XMR_FW_GEN}/lagging_domain_params.h ${XMR_FW_GEN}/lagging_domain_params_q32.h
@@ -216,14 +220,14 @@ add_custom_command(OUTPUT ${XMR_FW_HEADERS}
   COMMENT "firmware: export-c headers and recorded vectors")
 add_executable(firmware_host firmware/firmware_main.c ${XMR_FW_HEADERS})
 set_target_properties(firmware_host PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
-target_include_directories(firmware_host PRIVATE ${PROJECT_SOURCE_DIR} ${XMR_FW_GEN})
+target_include_directories(firmware_host PRIVATE ${XMR_INCLUDE_ROOT} ${XMR_FW_GEN})
 target_compile_options(firmware_host PRIVATE -Wall -Wextra -pedantic -ffp-contract=off)
 add_test(NAME Firmware.HostBuildReproducesTheHostLibrary COMMAND firmware_host)
 # The core's binary-angle helpers, as C99 under -Werror.
 add_executable(firmware_angle_helpers firmware/angle_helpers.c)
 set_target_properties(firmware_angle_helpers PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON
                                                         C_EXTENSIONS OFF)
-target_include_directories(firmware_angle_helpers PRIVATE ${PROJECT_SOURCE_DIR})
+target_include_directories(firmware_angle_helpers PRIVATE ${XMR_INCLUDE_ROOT})
 target_compile_options(firmware_angle_helpers PRIVATE -Wall -Wextra -Werror -pedantic)
 add_test(NAME Firmware.BinaryAngleHelpers COMMAND firmware_angle_helpers)
 
@@ -234,7 +238,7 @@ if(XMR_ARM_GCC)
   add_custom_command(OUTPUT ${XMR_FW_ELF}
     COMMAND ${XMR_ARM_GCC} -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -O2 -std=c99
             -ffreestanding -ffp-contract=off -nostdlib -Wall -Wextra -DXMR_FW_SEMIHOSTING
-            -I${PROJECT_SOURCE_DIR} -I${XMR_FW_GEN} -T ${XMR_FW_DIR}/mps2_an386.ld
+            -I${XMR_INCLUDE_ROOT} -I${XMR_FW_GEN} -T ${XMR_FW_DIR}/mps2_an386.ld
             ${XMR_FW_DIR}/startup_m4.c ${XMR_FW_DIR}/firmware_main.c -lgcc -o ${XMR_FW_ELF}
     DEPENDS ${XMR_FW_HEADERS} ${XMR_FW_DIR}/firmware_main.c ${XMR_FW_DIR}/startup_m4.c
             ${XMR_FW_DIR}/mps2_an386.ld ${PROJECT_SOURCE_DIR}/compensator/lagging_domain_core.h

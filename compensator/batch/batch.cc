@@ -1,4 +1,4 @@
-#include "compensator/batch/batch.h"
+#include "xmrsim/compensator/batch/batch.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,10 +9,10 @@
 #include <type_traits>
 #include <vector>
 
-#include "common/errors.h"
-#include "common/parallel.h"
-#include "common/simd.h"
-#include "compensator/angle.h"
+#include "xmrsim/common/errors.h"
+#include "xmrsim/common/parallel.h"
+#include "xmrsim/common/simd.h"
+#include "xmrsim/compensator/angle.h"
 
 // On x86-64 the lane kernels are also built for AVX2 and AVX-512 and picked at run time (see
 // common/simd.h: same operations in the same order on every level).

@@ -13,8 +13,8 @@
 #include <cstddef>
 #include <span>
 
-#include "common/simd.h"
-#include "compensator/lagging_domain.h"
+#include "xmrsim/common/simd.h"
+#include "xmrsim/compensator/lagging_domain.h"
 
 namespace xmr::compensator {
 

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "common/format.h"
+#include "xmrsim/common/format.h"
 #include "tests/support/example_log.h"
 
 namespace xmr::app::cli_testing {

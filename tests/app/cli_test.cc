@@ -14,10 +14,10 @@
 #include <set>
 #include <sstream>
 
-#include "common/format.h"
-#include "compensator/angle.h"
-#include "io/files.h"
-#include "io/hdf5_dataset.h"
+#include "xmrsim/common/format.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/io/files.h"
+#include "xmrsim/io/hdf5_dataset.h"
 #include "tests/app/cli_fixture.h"
 #include "tests/support/example_log.h"
 #include "tests/support/hard_fraction_film.h"
@@ -1264,7 +1264,7 @@ TEST_F(Cli, ExportCDefaultPrefixesDoNotCollideAcrossFormats) {
   EXPECT_NE(Slurp(dir_ / "m_q32.h").find("xmr_ld_params_q32_phi"), std::string::npos);
   EXPECT_NE(Slurp(dir_ / "m_q16.h").find("XMR_LD_PARAMS_Q16_N"), std::string::npos);
   std::ofstream(dir_ / "unit.c")
-      << "#include \"compensator/lagging_domain_core.h\"\n"
+      << "#include \"xmrsim/compensator/lagging_domain_core.h\"\n"
          "#include \"m_float.h\"\n#include \"m_q32.h\"\n#include \"m_q16.h\"\n"
          "int main(void) {\n  xmr_ld_f32 a;\n  xmr_ld_q32 b;\n"
          "  xmr_ld_q16 c;\n"
@@ -1275,7 +1275,7 @@ TEST_F(Cli, ExportCDefaultPrefixesDoNotCollideAcrossFormats) {
          "xmr_ld_q16_init(&c, XMR_LD_PARAMS_Q16_N, "
          "xmr_ld_params_q16_phi, xmr_ld_params_q16_w_q15);\n}\n";
   const std::string cmd = "gcc -std=c99 -Wall -Wextra -Werror -pedantic -fsyntax-only -iquote " +
-                          dir_.string() + " -I " + std::string(XMR_SOURCE_DIR) + " " + P("unit.c") +
+                          dir_.string() + " -I " + std::string(XMR_INCLUDE_ROOT) + " " + P("unit.c") +
                           " 2>&1";
   EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
 }

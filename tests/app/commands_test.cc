@@ -1,5 +1,5 @@
 // The subcommands called as library functions (what the command line runs after parsing).
-#include "app/commands.h"
+#include "xmrsim/app/commands.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -12,16 +12,16 @@
 #include <random>
 #include <sstream>
 
-#include "app/sweep_checkpoint.h"
-#include "common/errors.h"
-#include "common/format.h"
-#include "compensator/calibration.h"
-#include "compensator/held_out.h"
-#include "compensator/metrics.h"
-#include "fitting/model_choice.h"
-#include "io/params_json.h"
-#include "sim/motion.h"
-#include "sim/scenario.h"
+#include "xmrsim/app/sweep_checkpoint.h"
+#include "xmrsim/common/errors.h"
+#include "xmrsim/common/format.h"
+#include "xmrsim/compensator/calibration.h"
+#include "xmrsim/compensator/held_out.h"
+#include "xmrsim/compensator/metrics.h"
+#include "xmrsim/fitting/model_choice.h"
+#include "xmrsim/io/params_json.h"
+#include "xmrsim/sim/motion.h"
+#include "xmrsim/sim/scenario.h"
 #include "tests/support/example_log.h"
 #include "tests/support/fixtures.h"
 

@@ -152,7 +152,7 @@ TEST_F(Hostile, ExportCRefusesWhatWrapsAndEveryHeaderCompiles) {
   // Text that tried to end the comment and inject code.
   const auto evil = Params(
       "evil.json", [](nlohmann::json& j) { j["source"] = "log.csv */\n#error injected\n/*"; });
-  std::ofstream(dir_ / "use.c") << "#include \"compensator/lagging_domain_core.h\"\n"
+  std::ofstream(dir_ / "use.c") << "#include \"xmrsim/compensator/lagging_domain_core.h\"\n"
                                    "#include \"f.h\"\n#include \"q32.h\"\n#include \"q16.h\"\n"
                                    "int main(void) {\n"
                                    "  xmr_ld_f32 a; xmr_ld_q32 b; xmr_ld_q16 c;\n"
@@ -168,7 +168,7 @@ TEST_F(Hostile, ExportCRefusesWhatWrapsAndEveryHeaderCompiles) {
     EXPECT_EQ(Slurp(dir_ / (name + ".h")).find("\n#error"), std::string::npos);
   }
   const std::string cc = std::string(XMR_C_COMPILER) +
-                         " -std=c99 -Wall -Wextra -pedantic -Werror -I" + XMR_SOURCE_DIR + " -I" +
+                         " -std=c99 -Wall -Wextra -pedantic -Werror -I" + XMR_INCLUDE_ROOT + " -I" +
                          dir_.string() + " " + P("use.c") + " -o " + P("use") + " 2>" + P("cc.txt");
   ASSERT_EQ(std::system(cc.c_str()), 0) << Slurp(dir_ / "cc.txt");
   EXPECT_EQ(std::system(P("use").c_str()), 0);

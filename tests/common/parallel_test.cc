@@ -1,6 +1,6 @@
 // The one thread loop: a thread the system will not start is an error that says so (the run
 // ends with status 1), never std::terminate.
-#include "common/parallel.h"
+#include "xmrsim/common/parallel.h"
 
 #include <gtest/gtest.h>
 #include <sys/resource.h>

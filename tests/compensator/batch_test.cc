@@ -1,5 +1,5 @@
 // Batch paths against the plain per-sample path (CompensateLog): the same bits.
-#include "compensator/batch/batch.h"
+#include "xmrsim/compensator/batch/batch.h"
 
 #include <gtest/gtest.h>
 
@@ -7,8 +7,8 @@
 #include <iostream>
 #include <random>
 
-#include "compensator/angle.h"
-#include "sim/motion.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/sim/motion.h"
 #include "tests/support/fixtures.h"
 
 namespace xmr::compensator {

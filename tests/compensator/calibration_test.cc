@@ -1,6 +1,6 @@
 // Calibration from one sweep (paper section 2.1): round trips on known models, common-mode
 // errors, noise, and every failure a user can cause.
-#include "compensator/calibration.h"
+#include "xmrsim/compensator/calibration.h"
 
 #include <gtest/gtest.h>
 
@@ -8,12 +8,12 @@
 #include <cstdio>
 #include <numbers>
 
-#include "common/constants.h"
-#include "common/random.h"
-#include "compensator/angle.h"
-#include "compensator/held_out.h"
-#include "compensator/metrics.h"
-#include "sim/motion.h"
+#include "xmrsim/common/constants.h"
+#include "xmrsim/common/random.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/compensator/held_out.h"
+#include "xmrsim/compensator/metrics.h"
+#include "xmrsim/sim/motion.h"
 #include "tests/support/example_log.h"
 #include "tests/support/fixtures.h"
 

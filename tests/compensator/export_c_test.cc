@@ -1,5 +1,5 @@
 // The firmware header generator as a library function (export-c calls it).
-#include "compensator/export_c.h"
+#include "xmrsim/compensator/export_c.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -13,7 +13,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "compensator/schedule.h"
+#include "xmrsim/compensator/schedule.h"
 #include "tests/fuzz/header_check.h"
 #include "tests/support/fixtures.h"
 
@@ -169,7 +169,7 @@ TEST(ExportC, BoundaryHeadersCompileWithGccAndClang) {
   std::ofstream(dir / "edge_f32.h") << ExportCHeader(f, fl);
   std::ofstream(dir / "edge_sched.h") << ExportCScheduleHeader(s, sq);
   std::ofstream(dir / "main.c")
-      << "#include \"compensator/lagging_domain_core.h\"\n#include \"edge_q32.h\"\n"
+      << "#include \"xmrsim/compensator/lagging_domain_core.h\"\n#include \"edge_q32.h\"\n"
          "#include \"edge_f32.h\"\n#include \"edge_sched.h\"\n"
          "int main(void) {\n  xmr_ld_q32 q;\n  xmr_ld_f32 m;\n  xmr_ld_sched_f32 s;\n"
          "  int ok = xmr_ld_q32_init(&q, EDGE_Q32_N, edge_q32_phi, edge_q32_w_q31);\n"
@@ -186,7 +186,7 @@ TEST(ExportC, BoundaryHeadersCompileWithGccAndClang) {
     }
     const std::string cmd =
         std::string(cc) + " -std=c99 -Wall -Wextra -Werror -pedantic -fsyntax-only -I " +
-        XMR_SOURCE_DIR + " -I " + dir.string() + " " + (dir / "main.c").string() + " 2>&1";
+        XMR_INCLUDE_ROOT + " -I " + dir.string() + " " + (dir / "main.c").string() + " 2>&1";
     EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
     ++compiled;
   }

@@ -4,10 +4,10 @@
 #include <cmath>
 #include <random>
 
-#include "compensator/angle.h"
-#include "compensator/lagging_domain.h"
-#include "compensator/metrics.h"
-#include "sim/motion.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/compensator/lagging_domain.h"
+#include "xmrsim/compensator/metrics.h"
+#include "xmrsim/sim/motion.h"
 #include "tests/support/fixtures.h"
 
 namespace xmr::compensator {

@@ -1,5 +1,5 @@
 // HME, mean reversal and the suitability test on hand-built logs with known answers.
-#include "compensator/metrics.h"
+#include "xmrsim/compensator/metrics.h"
 
 #include <gtest/gtest.h>
 
@@ -8,8 +8,8 @@
 #include <cstdint>
 #include <numbers>
 
-#include "compensator/angle.h"
-#include "sim/motion.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/sim/motion.h"
 #include "tests/support/fixtures.h"
 
 namespace xmr::compensator {

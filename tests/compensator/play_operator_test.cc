@@ -5,8 +5,8 @@
 #include <cmath>
 #include <random>
 
-#include "compensator/angle.h"
-#include "compensator/lagging_domain.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/compensator/lagging_domain.h"
 #include "tests/support/fixtures.h"
 
 namespace xmr::compensator {

@@ -3,16 +3,16 @@
 // output jumps by exactly what the model predicts, and by no more than its Lipschitz bound),
 // and the freestanding core's scheduled kernels against the host (float bit for bit, q32 within
 // 1e-4 of the period).
-#include "compensator/schedule.h"
+#include "xmrsim/compensator/schedule.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 
-#include "compensator/angle.h"
-#include "compensator/lagging_domain_core.h"
-#include "sim/motion.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/compensator/lagging_domain_core.h"
+#include "xmrsim/sim/motion.h"
 #include "tests/support/fixtures.h"
 
 namespace xmr::compensator {

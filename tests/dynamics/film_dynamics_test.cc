@@ -1,12 +1,12 @@
 // Film dynamics through CVODE against closed forms: LLG macrospin, Kittel, quasi-static limit,
 // and the Jiles-Atherton benchmark loop.
-#include "dynamics/film_dynamics.h"
+#include "xmrsim/dynamics/film_dynamics.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "common/constants.h"
+#include "xmrsim/common/constants.h"
 
 namespace xmr::dynamics {
 namespace {

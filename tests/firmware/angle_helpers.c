@@ -4,7 +4,7 @@
  * -pedantic; exits 1 on the first mismatch. */
 #include <stdio.h>
 
-#include "compensator/lagging_domain_core.h"
+#include "xmrsim/compensator/lagging_domain_core.h"
 
 static int failures = 0;
 #define CHECK(cond)                                          \

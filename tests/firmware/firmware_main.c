@@ -3,7 +3,7 @@
  * Cortex-M4F (arm-none-eabi, run under qemu-system-arm on mps2-an386 with semihosting). */
 #include <stdint.h>
 
-#include "compensator/lagging_domain_core.h"
+#include "xmrsim/compensator/lagging_domain_core.h"
 #include "firmware_vectors.h"
 #include "firmware_vectors_pos.h"
 #include "firmware_vectors_sched.h"

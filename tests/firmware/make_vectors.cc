@@ -7,11 +7,11 @@
 #include <string>
 #include <vector>
 
-#include "compensator/angle.h"
-#include "compensator/lagging_domain.h"
-#include "compensator/schedule.h"
-#include "io/params_json.h"
-#include "sim/motion.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/compensator/lagging_domain.h"
+#include "xmrsim/compensator/schedule.h"
+#include "xmrsim/io/params_json.h"
+#include "xmrsim/sim/motion.h"
 
 // A C float literal that reads back the same float.
 std::string F(float v) {

@@ -1,6 +1,6 @@
 // The model-selection policy has one entry point (fitting/model_choice.h): `run` adds nothing to
 // it but presentation, and its steps keep their documented order and vetoes.
-#include "fitting/model_choice.h"
+#include "xmrsim/fitting/model_choice.h"
 
 #include <gtest/gtest.h>
 
@@ -8,11 +8,11 @@
 #include <span>
 #include <string>
 
-#include "compensator/angle.h"
-#include "compensator/held_out.h"
-#include "io/scenario_yaml.h"
-#include "sim/pipeline.h"
-#include "sim/scenario.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/compensator/held_out.h"
+#include "xmrsim/io/scenario_yaml.h"
+#include "xmrsim/sim/pipeline.h"
+#include "xmrsim/sim/scenario.h"
 #include "tests/support/example_log.h"
 
 namespace xmr::fitting {

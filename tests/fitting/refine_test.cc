@@ -1,19 +1,19 @@
 // Ceres refinement of the Lagging-domain parameters.
-#include "fitting/refine.h"
+#include "xmrsim/fitting/refine.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 
-#include "compensator/angle.h"
-#include "compensator/metrics.h"
-#include "io/hdf5_dataset.h"
-#include "io/params_json.h"
-#include "io/scenario_yaml.h"
-#include "sim/motion.h"
-#include "sim/pipeline.h"
-#include "sim/scenario.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/compensator/metrics.h"
+#include "xmrsim/io/hdf5_dataset.h"
+#include "xmrsim/io/params_json.h"
+#include "xmrsim/io/scenario_yaml.h"
+#include "xmrsim/sim/motion.h"
+#include "xmrsim/sim/pipeline.h"
+#include "xmrsim/sim/scenario.h"
 #include "tests/support/example_log.h"
 #include "tests/support/fixtures.h"
 

@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "io/files.h"
+#include "xmrsim/io/files.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::istringstream in(std::string(reinterpret_cast<const char*>(data), size));

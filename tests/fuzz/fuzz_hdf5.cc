@@ -13,8 +13,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "common/errors.h"
-#include "io/hdf5_dataset.h"
+#include "xmrsim/common/errors.h"
+#include "xmrsim/io/hdf5_dataset.h"
 
 namespace {
 

@@ -13,10 +13,10 @@
 #include <string>
 #include <vector>
 
-#include "compensator/export_c.h"
-#include "compensator/lagging_domain.h"
-#include "compensator/schedule.h"
-#include "io/params_json.h"
+#include "xmrsim/compensator/export_c.h"
+#include "xmrsim/compensator/lagging_domain.h"
+#include "xmrsim/compensator/schedule.h"
+#include "xmrsim/io/params_json.h"
 #include "tests/fuzz/header_check.h"
 
 namespace cmp = xmr::compensator;

@@ -7,9 +7,9 @@
 #include <stdexcept>
 #include <string>
 
-#include "common/errors.h"
-#include "io/scenario_yaml.h"
-#include "sim/pipeline.h"
+#include "xmrsim/common/errors.h"
+#include "xmrsim/io/scenario_yaml.h"
+#include "xmrsim/sim/pipeline.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);

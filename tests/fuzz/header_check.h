@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-#include "compensator/export_c.h"
+#include "xmrsim/compensator/export_c.h"
 
 namespace xmr::testing {
 

@@ -1,4 +1,4 @@
-#include "io/files.h"
+#include "xmrsim/io/files.h"
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>
@@ -7,7 +7,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "common/errors.h"
+#include "xmrsim/common/errors.h"
 
 namespace xmr::io {
 namespace {

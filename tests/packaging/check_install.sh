@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# Installs the build tree into a temporary prefix, then builds and runs two consumers against it:
-# a CMake project using find_package(xmrsim 0.2 COMPONENTS compensator), and a C99 program that
-# includes only the installed core header. Also checks the install layout: every header under
+# Installs the build tree into a temporary prefix, then builds and runs consumers against it: a
+# C++-only CMake project (project(c CXX)) with find_package(xmrsim 0.2 COMPONENTS compensator)
+# and with find_package(xmrsim 0.2) (the whole installation; with the simulator, an HDF5 log
+# written and read back), the refusals of an unknown and a missing component, and a C99
+# program that includes only the installed core header (<xmrsim/compensator/...>). Also checks the install layout: every header under
 # <prefix>/include/xmrsim/, the binary, the plot scripts and the scenarios.
 # Usage: check_install.sh BUILD_DIR SOURCE_DIR [expect-simulator: 1|0]
 set -euo pipefail
@@ -43,12 +45,41 @@ if [ "$sim" = 1 ]; then
 fi
 gen=()
 command -v ninja >/dev/null && gen=(-G Ninja)
-step cmake -S "$src/tests/packaging/consumer" -B "$work/consumer" "${gen[@]}" \
-     -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_BUILD_TYPE=Release
-step cmake --build "$work/consumer"
-"$work/consumer/app"
+# consumer NAME [cmake args]: configures and builds tests/packaging/consumer as NAME.
+consumer() {
+  local name=$1; shift
+  step cmake -S "$src/tests/packaging/consumer" -B "$work/$name" "${gen[@]}" \
+       -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_BUILD_TYPE=Release "$@"
+  step cmake --build "$work/$name"
+}
+# A C++-only project (project(c CXX)) with COMPONENTS, and without (the whole installation:
+# with the simulator, I/O and HDF5 too).
+consumer with_components -DXMR_COMPONENTS=compensator
+"$work/with_components/app"
+consumer whole
+"$work/whole/app"
+if [ "$sim" = 1 ]; then
+  [ -x "$work/whole/io_app" ] || { echo "FAIL: the whole package has no io component"; exit 1; }
+  "$work/whole/io_app" "$work/consumer_log.h5"
+  refused=(bogus)
+else
+  refused=(bogus io)
+fi
+# An unknown component, and (compensator-only) one this installation lacks: the search fails
+# with a message naming it and the valid ones.
+for bad in "${refused[@]}"; do
+  if cmake -S "$src/tests/packaging/consumer" -B "$work/bad_$bad" "${gen[@]}" \
+       -DCMAKE_PREFIX_PATH="$prefix" -DXMR_COMPONENTS="$bad" >"$work/bad.log" 2>&1; then
+    echo "FAIL: find_package(xmrsim COMPONENTS $bad) succeeded"; exit 1
+  fi
+  said=$(tr -s ' \n' ' ' < "$work/bad.log")  # CMake wraps the message
+  grep -qE "component '$bad' is [^;]*; the components of this installation are: [a-z_, ]*compensator" \
+       <<<"$said" || { echo "FAIL: COMPONENTS $bad: no message naming it and the valid list"
+                       cat "$work/bad.log"; exit 1; }
+  grep -oE "xmrsim: component '$bad'[^;]*; [a-z ]*: [a-z_, ]*" <<<"$said"
+done
 step cmake -S "$src/tests/packaging/core_consumer" -B "$work/core" "${gen[@]}" \
-     -DXMRSIM_INCLUDE_DIR="$prefix/include/xmrsim"
+     -DXMRSIM_INCLUDE_DIR="$prefix/include"
 step cmake --build "$work/core"
 "$work/core/core"
 echo "install and consumers: ok"

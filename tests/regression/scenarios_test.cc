@@ -8,14 +8,14 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
-#include "compensator/angle.h"
-#include "compensator/held_out.h"
-#include "io/hdf5_dataset.h"
-#include "io/params_json.h"
-#include "io/scenario_yaml.h"
-#include "sim/pipeline.h"
-#include "sim/scenario.h"
-#include "sim/sweep.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/compensator/held_out.h"
+#include "xmrsim/io/hdf5_dataset.h"
+#include "xmrsim/io/params_json.h"
+#include "xmrsim/io/scenario_yaml.h"
+#include "xmrsim/sim/pipeline.h"
+#include "xmrsim/sim/scenario.h"
+#include "xmrsim/sim/sweep.h"
 #include "tests/support/hard_fraction_film.h"
 #include "tests/support/paper_tables.h"
 

@@ -4,9 +4,9 @@
 #include <cmath>
 #include <numbers>
 
-#include "scale/cuboid_scale.h"
-#include "scale/multipole_scale.h"
-#include "scale/read_head.h"
+#include "xmrsim/scale/cuboid_scale.h"
+#include "xmrsim/scale/multipole_scale.h"
+#include "xmrsim/scale/read_head.h"
 
 namespace xmr::scale {
 namespace {

@@ -1,15 +1,15 @@
 // Bridges, electronics and decoding against their closed forms, and the electrical period
 // through the scale field.
-#include "sensor/bridge.h"
+#include "xmrsim/sensor/bridge.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "common/constants.h"
-#include "scale/multipole_scale.h"
-#include "sensor/decoder.h"
-#include "sensor/electronics.h"
+#include "xmrsim/common/constants.h"
+#include "xmrsim/scale/multipole_scale.h"
+#include "xmrsim/sensor/decoder.h"
+#include "xmrsim/sensor/electronics.h"
 
 namespace xmr::sensor {
 namespace {

@@ -1,5 +1,5 @@
 // LLG right-hand side and its analytic Jacobian (the integration itself: tests/sim).
-#include "sensor/llg.h"
+#include "xmrsim/sensor/llg.h"
 
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
 // Stoner-Wohlfarth grains against the astroid and the rotational-hysteresis closed forms.
-#include "sensor/stoner_wohlfarth.h"
+#include "xmrsim/sensor/stoner_wohlfarth.h"
 
 #include <gtest/gtest.h>
 
@@ -8,10 +8,10 @@
 #include <set>
 #include <tuple>
 
-#include "common/constants.h"
-#include "scale/cuboid_scale.h"
-#include "sensor/demag.h"
-#include "sensor/sw_relax.h"
+#include "xmrsim/common/constants.h"
+#include "xmrsim/scale/cuboid_scale.h"
+#include "xmrsim/sensor/demag.h"
+#include "xmrsim/sensor/sw_relax.h"
 
 namespace xmr::sensor {
 namespace {

@@ -1,6 +1,6 @@
 // The streaming encoder: a state stepped sample by sample over a trajectory gives Simulate's
 // bits, and datasets do not depend on the thread count or the SIMD kernel level.
-#include "sim/encoder.h"
+#include "xmrsim/sim/encoder.h"
 
 #include <gtest/gtest.h>
 
@@ -10,12 +10,12 @@
 #include <string>
 #include <tuple>
 
-#include "common/constants.h"
-#include "compensator/angle.h"
-#include "io/scenario_yaml.h"
-#include "sensor/decoder.h"
-#include "sensor/stoner_wohlfarth.h"
-#include "sim/pipeline.h"
+#include "xmrsim/common/constants.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/io/scenario_yaml.h"
+#include "xmrsim/sensor/decoder.h"
+#include "xmrsim/sensor/stoner_wohlfarth.h"
+#include "xmrsim/sim/pipeline.h"
 #include "tests/support/hard_fraction_film.h"
 
 namespace xmr::sim {

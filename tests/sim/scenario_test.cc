@@ -1,6 +1,6 @@
 // Scenario files: every bad input names the file, line and key; simulations are deterministic
 // and their HDF5 datasets readable by Debian's h5py.
-#include "sim/scenario.h"
+#include "xmrsim/sim/scenario.h"
 
 #include <gtest/gtest.h>
 
@@ -10,13 +10,13 @@
 #include <sstream>
 #include <thread>
 
-#include "common/errors.h"
-#include "compensator/angle.h"
-#include "io/hdf5_dataset.h"
-#include "io/params_json.h"
-#include "io/scenario_yaml.h"
-#include "sim/motion.h"
-#include "sim/pipeline.h"
+#include "xmrsim/common/errors.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/io/hdf5_dataset.h"
+#include "xmrsim/io/params_json.h"
+#include "xmrsim/io/scenario_yaml.h"
+#include "xmrsim/sim/motion.h"
+#include "xmrsim/sim/pipeline.h"
 #include "tests/support/amr_sensor.h"
 #include "tests/support/hard_fraction_film.h"
 

@@ -1,6 +1,6 @@
 // Sampled sweep keys (a production lot's tolerances, issue 18 item 1): the distributions, their
 // reproducibility, and how sampled keys combine with the grid.
-#include "sim/sweep.h"
+#include "xmrsim/sim/sweep.h"
 
 #include <gtest/gtest.h>
 

@@ -3,11 +3,11 @@
 // scale, read head, film and bridges of the built-in amr_default scenario (one definition:
 // sim::DefaultScenario, which scenarios/amr_default.yaml reproduces).
 
-#include "scale/multipole_scale.h"
-#include "scale/read_head.h"
-#include "sensor/bridge.h"
-#include "sensor/stoner_wohlfarth.h"
-#include "sim/scenario.h"
+#include "xmrsim/scale/multipole_scale.h"
+#include "xmrsim/scale/read_head.h"
+#include "xmrsim/sensor/bridge.h"
+#include "xmrsim/sensor/stoner_wohlfarth.h"
+#include "xmrsim/sim/scenario.h"
 
 namespace xmr::testing {
 

@@ -4,8 +4,8 @@
 #include <numbers>
 #include <random>
 
-#include "compensator/angle.h"
-#include "sim/motion.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/sim/motion.h"
 
 namespace xmr::testing {
 using sim::CalibrationSweep;

@@ -9,8 +9,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "common/random.h"
-#include "compensator/lagging_domain.h"
+#include "xmrsim/common/random.h"
+#include "xmrsim/compensator/lagging_domain.h"
 
 namespace xmr::testing {
 

@@ -3,8 +3,8 @@
 
 #include <vector>
 
-#include "compensator/lagging_domain.h"
-#include "sim/motion.h"
+#include "xmrsim/compensator/lagging_domain.h"
+#include "xmrsim/sim/motion.h"
 
 namespace xmr::testing {
 

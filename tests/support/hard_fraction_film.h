@@ -37,7 +37,7 @@ inline std::string HardFractionFilm(
 
 }  // namespace xmr::testing
 
-#include "sim/scenario.h"
+#include "xmrsim/sim/scenario.h"
 
 namespace xmr::testing {
 

@@ -1,13 +1,13 @@
 // Calibrates the installed compensator on a synthetic sweep and compensates it: exit 0 when the
 // recovered model removes the hysteresis.
+#include <xmrsim/common/version.h>
+#include <xmrsim/compensator/calibration.h>
+#include <xmrsim/compensator/lagging_domain.h>
+#include <xmrsim/compensator/metrics.h>
+
 #include <cmath>
 #include <cstdio>
 #include <vector>
-
-#include "common/version.h"
-#include "compensator/calibration.h"
-#include "compensator/lagging_domain.h"
-#include "compensator/metrics.h"
 
 int main() {
   namespace cmp = xmr::compensator;

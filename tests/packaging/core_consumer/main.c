@@ -1,7 +1,7 @@
 /* The installed freestanding core on its own: a play operator of one domain follows a reversal. */
 #include <stdio.h>
 
-#include "compensator/lagging_domain_core.h"
+#include <xmrsim/compensator/lagging_domain_core.h>
 
 int main(void) {
   const float phi[1] = {2.0f}, w[1] = {0.5f};
