@@ -3,7 +3,7 @@
 # call them directly through app/commands.h, which is free of CLI11; main.cc is a dispatcher over
 # app/cli.h's table of subcommands.
 add_library(xmr_app STATIC support.cc cli.cc calibrate.cc compensate.cc hme.cc suitability.cc
-            export_c.cc run.cc simulate.cc sweep.cc mpi_world.cc)
+            export_c.cc run.cc simulate.cc sweep.cc keys.cc mpi_world.cc)
 add_library(xmr::app ALIAS xmr_app)
 target_include_directories(xmr_app PUBLIC ${XMR_INCLUDE_ROOT})
 # app/commands.h needs only the standard library; everything else is the subcommands' own.

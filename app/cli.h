@@ -35,11 +35,13 @@ Command AddExportCCommand(CLI::App& app);
 Command AddRunCommand(CLI::App& app);
 Command AddSimulateCommand(CLI::App& app);
 Command AddSweepCommand(CLI::App& app);
+Command AddKeysCommand(CLI::App& app);
 
 // Every subcommand, in the order `xmrsim --help` lists them.
 inline constexpr Command (*const kCommands[])(CLI::App&) = {
-    AddCalibrateCommand, AddCompensateCommand, AddHmeCommand,      AddSuitabilityCommand,
-    AddExportCCommand,   AddRunCommand,        AddSimulateCommand, AddSweepCommand};
+    AddCalibrateCommand,   AddCompensateCommand, AddHmeCommand,
+    AddSuitabilityCommand, AddExportCCommand,    AddRunCommand,
+    AddSimulateCommand,    AddSweepCommand,      AddKeysCommand};
 
 // Option checks and groups shared by several subcommands.
 // A finite number within [lo, hi]; CLI11 puts the option's name before the message.

@@ -136,6 +136,14 @@ struct SimulateCommand {
   double max_samples = 1e7, max_grain_steps = 1e11;
 };
 
+// `xmrsim keys`: the scenario schema (unit, accepted values, the built-in default), or a
+// scenario's resolved values.
+struct KeysCommand {
+  std::string scenario;           // "" = the defaults
+  std::vector<std::string> sets;  // KEY=VALUE, applied after the file
+  bool json = false;
+};
+
 struct SweepCommand {
   std::string scenario, output_dir;
   std::string plot_format = "png";   // png | svg | pdf
@@ -185,5 +193,6 @@ int RunExportC(const ExportCCommand& c, std::ostream& out);
 int RunScenario(const RunCommand& c, std::ostream& out);
 int RunSimulate(const SimulateCommand& c, std::ostream& out);
 int RunSweep(const SweepCommand& c, std::ostream& out);
+int RunKeys(const KeysCommand& c, std::ostream& out);
 
 }  // namespace xmr::app

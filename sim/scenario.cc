@@ -25,7 +25,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // One scenario key: how to read it from YAML, write it back, and set it from a sweep.
 struct Key {
   std::string path;
-  std::string help;  // unit / allowed values, for messages
+  std::string accepts;  // the values it accepts, as the reference lists them
   std::function<void(Scenario&, const std::string& text, const std::string& where)> parse;
   std::function<std::string(const Scenario&)> print;
 };
@@ -43,7 +43,13 @@ Key Num(std::string path, std::function<double&(Scenario&)> ref, double factor, 
         double hi, bool lo_open = false, std::string unit = "") {
   Key k;
   k.path = path;
-  k.help = unit;
+  {
+    std::ostringstream a;
+    a << (lo_open ? "> " : ">= ") << lo;
+    if (hi < kInf) a << " and <= " << hi;
+    k.accepts = a.str();
+  }
+  (void)unit;
   k.parse = [=](Scenario& s, const std::string& text, const std::string& where) {
     const double v = ParseNumber(text, where, path);
     if (v < lo || (lo_open && v == lo) || v > hi) {
@@ -62,6 +68,7 @@ Key Num(std::string path, std::function<double&(Scenario&)> ref, double factor, 
 Key Int(std::string path, std::function<int&(Scenario&)> ref, int lo, int hi) {
   Key k;
   k.path = path;
+  k.accepts = "a whole number from " + std::to_string(lo) + " to " + std::to_string(hi);
   k.parse = [=](Scenario& s, const std::string& text, const std::string& where) {
     const double v = ParseNumber(text, where, path);
     if (v != std::floor(v) || v < lo || v > hi)
@@ -77,6 +84,7 @@ Key Int(std::string path, std::function<int&(Scenario&)> ref, int lo, int hi) {
 // A whole number from lo, or "auto" (stored as 0): a model order the data may choose.
 Key IntOrAuto(std::string path, std::function<int&(Scenario&)> ref, int lo, int hi) {
   Key k = Int(path, ref, lo, hi);
+  k.accepts = "auto, or " + k.accepts;
   const auto parse = k.parse;
   k.parse = [=](Scenario& s, const std::string& text, const std::string& where) {
     if (text == "auto") {
@@ -101,6 +109,7 @@ Key IntOrAuto(std::string path, std::function<int&(Scenario&)> ref, int lo, int 
 Key Bool(std::string path, std::function<bool&(Scenario&)> ref) {
   Key k;
   k.path = path;
+  k.accepts = "true, false";
   k.parse = [=](Scenario& s, const std::string& text, const std::string& where) {
     if (text == "true")
       ref(s) = true;
@@ -121,6 +130,7 @@ Key Enum(std::string path, std::function<E&(Scenario&)> ref,
          std::vector<std::pair<std::string, E>> names) {
   Key k;
   k.path = path;
+  for (const auto& [n, v] : names) k.accepts += (k.accepts.empty() ? "" : ", ") + n;
   k.parse = [=](Scenario& s, const std::string& text, const std::string& where) {
     for (const auto& [n, v] : names)
       if (n == text) {
@@ -143,6 +153,7 @@ Key Enum(std::string path, std::function<E&(Scenario&)> ref,
 Key Text(std::string path, std::function<std::string&(Scenario&)> ref) {
   Key k;
   k.path = path;
+  k.accepts = "text";
   k.parse = [=](Scenario& s, const std::string& text, const std::string&) { ref(s) = text; };
   k.print = [=](const Scenario& s) {  // single-quoted YAML, so that "" and ': ' survive
     std::string q = "'";
@@ -158,7 +169,7 @@ const std::vector<Key>& Keys() {
   static const std::vector<Key> keys = [] {
     std::vector<Key> k;
     k.push_back(Text("name", [](S& s) -> std::string& { return s.name; }));
-    k.push_back(Key{"seed", "",
+    k.push_back(Key{"seed", "a whole number from 0 to 9e15",
                     [](S& s, const std::string& t, const std::string& w) {
                       const double v = ParseNumber(t, w, "seed");
                       if (v < 0 || v != std::floor(v) || v > 9.0e15)
@@ -691,6 +702,31 @@ bool IsScenarioGroup(const std::string& path) {
   for (const auto& k : Keys())
     if (k.path.compare(0, prefix.size(), prefix) == 0) return true;
   return false;
+}
+
+std::vector<ScenarioKeyInfo> ScenarioSchema() {
+  // Units are part of the key names: the suffix after the last quantity's underscore.
+  static const std::vector<std::pair<std::string, std::string>> kUnits = {
+      {"_kA_per_m", "kA/m"}, {"_A_per_m", "A/m"},     {"_J_per_m3", "J/m^3"},
+      {"_mm_per_s", "mm/s"}, {"_deg_per_s", "deg/s"}, {"_mm", "mm"},
+      {"_um", "um"},         {"_nm", "nm"},           {"_mT", "mT"},
+      {"_T", "T"},           {"_deg", "deg"},         {"_Hz", "Hz"},
+      {"_kHz", "kHz"},       {"_ohm", "ohm"},         {"_ns", "ns"},
+      {"_us", "us"},         {"_ms", "ms"},           {"_s", "s"},
+      {"_V", "V"},           {"_mV", "mV"},           {"_uV", "uV"},
+      {"_K", "K"},           {"_bits", "bits"}};
+  const Scenario d = DefaultScenario();
+  std::vector<ScenarioKeyInfo> out;
+  for (const auto& k : Keys()) {
+    ScenarioKeyInfo info{k.path, "", k.accepts, k.print(d)};
+    size_t best = 0;
+    for (const auto& [suffix, unit] : kUnits)
+      if (k.path.size() > suffix.size() && suffix.size() > best &&
+          k.path.compare(k.path.size() - suffix.size(), suffix.size(), suffix) == 0)
+        info.unit = unit, best = suffix.size();
+    out.push_back(info);
+  }
+  return out;
 }
 
 std::vector<std::pair<std::string, std::string>> ScenarioKeyValues(const Scenario& s) {

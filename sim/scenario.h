@@ -1,6 +1,7 @@
 #pragma once
 // A scenario: one YAML file mapped onto one Scenario struct composed of each module's options.
-// Every key, unit and default is documented in scenarios/README.md. Keys carry their units.
+// Every key, unit and default is documented in docs/reference/scenario_keys.md (`xmrsim keys`).
+// Keys carry their units.
 
 #include <cstdint>
 #include <string>
@@ -163,6 +164,13 @@ void SetScenarioKey(Scenario* s, const std::string& path, const std::string& tex
 bool IsScenarioKey(const std::string& path);
 // True when `path` ("film", "film.jiles_atherton") is the prefix of some key.
 bool IsScenarioGroup(const std::string& path);
+// One key of the schema as the reference lists it: its unit (from the key's name: "_mm" is mm;
+// "" for a plain number, a choice or text), what it accepts, and the built-in default's value.
+struct ScenarioKeyInfo {
+  std::string key, unit, accepts, default_value;
+};
+// Every key, in the documented order (`xmrsim keys`, docs/reference/scenario_keys.md).
+std::vector<ScenarioKeyInfo> ScenarioSchema();
 // Every key with its value as scenario text, in the documented order.
 std::vector<std::pair<std::string, std::string>> ScenarioKeyValues(const Scenario& s);
 // Cross-key checks (module options, ADC headroom, motion); throws naming `source`.
