@@ -1,6 +1,6 @@
 # AMR encoder over a 2 mm pole scale at a sensing distance of 1.3 mm: the built-in default
 # (`xmrsim run` without a scenario runs exactly this). Keys not given take the defaults listed
-# in scenarios/README.md; the main ones are spelled out here.
+# in docs/reference/scenario_keys.md; the main ones are spelled out here.
 #
 # The elements are permalloy strips 20 um wide, 30 nm thick and 100 um long with semicircular
 # ends. Their hysteresis comes from their own geometry, not from a free "hard fraction": the

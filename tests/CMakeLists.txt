@@ -117,6 +117,39 @@ add_test(NAME Tools.SweepPlotMarksAndCountsEveryPoint
 set_tests_properties(Tools.SweepPlotMarksAndCountsEveryPoint PROPERTIES SKIP_RETURN_CODE 77
                      TIMEOUT ${XMR_TEST_TIMEOUT})
 
+# The documentation site (docs/, Sphinx with MyST from Debian) builds with warnings as errors (a
+# link to a missing page or section fails it); every relative link of the README and docs/
+# resolves and no page speaks of the project's history; the reference's generated parts (the
+# CLI's --help, the scenario keys from the schema, the HDF5 layout, the installed headers) and
+# the measured numbers the pages quote are current; the README's and the tutorials' code runs.
+add_test(NAME Docs.SiteBuildsWithoutWarnings
+         COMMAND /usr/bin/python3 -m sphinx -W --keep-going -q -E -b html
+                 ${PROJECT_SOURCE_DIR}/docs ${PROJECT_BINARY_DIR}/docs/html)
+add_test(NAME Docs.LinksResolveAndNoHistory
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_links.py
+                 ${PROJECT_SOURCE_DIR})
+add_test(NAME Docs.ReferenceIsCurrent
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/docs_reference.py
+                 $<TARGET_FILE:xmrsim> ${PROJECT_SOURCE_DIR} --check)
+add_test(NAME Docs.NumbersAreCurrent
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/doc_numbers.py
+                 $<TARGET_FILE:xmrsim> ${PROJECT_SOURCE_DIR} --check)
+set_tests_properties(Docs.SiteBuildsWithoutWarnings Docs.LinksResolveAndNoHistory
+                     Docs.ReferenceIsCurrent PROPERTIES TIMEOUT ${XMR_TEST_TIMEOUT})
+set_tests_properties(Docs.NumbersAreCurrent PROPERTIES TIMEOUT ${XMR_TEST_TIMEOUT} PROCESSORS 2)
+set(_xmr_doc_pages docs/tutorials/first_run.md docs/tutorials/own_log.md)
+if(TARGET xmrsim_python)  # the README imports the module
+  list(APPEND _xmr_doc_pages README.md)
+endif()
+foreach(page ${_xmr_doc_pages})
+  string(REGEX REPLACE "^.*/|\\.md$" "" _name ${page})
+  add_test(NAME Docs.CodeBlocksRun.${_name}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/run_code_blocks.py
+                   ${PROJECT_SOURCE_DIR}/${page} $<TARGET_FILE:xmrsim>)
+  set_tests_properties(Docs.CodeBlocksRun.${_name} PROPERTIES TIMEOUT ${XMR_TEST_TIMEOUT}
+                       ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python")
+endforeach()
+
 # docs/regression_gate.md: the gate's recipes (ctest in a consumer project, pytest) as written.
 add_test(NAME Docs.RegressionGateRecipe
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/run_code_blocks.py

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The README's scenario table from the shipped scenarios' golden results
+"""The scenario table of docs/reference/scenarios.md from the shipped scenarios' golden results
 (tests/regression/golden.json, made by tools/regen_golden.py and asserted by the Golden tests):
 rewrites the "HME before -> after" and "gain" cells of every row, so that the table's numbers are
 the ones the tests check. With --check it changes nothing and exits 1 when a cell differs (or a
@@ -28,7 +28,7 @@ def cells(g):
 
 
 def main(src, check):
-    readme = os.path.join(src, "README.md")
+    readme = os.path.join(src, "docs", "reference", "scenarios.md")
     with open(os.path.join(src, "tests", "regression", "golden.json")) as f:
         golden = json.load(f)["scenarios"]
     shipped = sorted(os.path.splitext(os.path.basename(p))[0]
@@ -44,13 +44,13 @@ def main(src, check):
             hme, gain = cells(golden[name])
             new = f"| `{name}` | {m.group(2)} | {hme} | {gain} |"
             if new != line:
-                problems.append(f"README.md: the row of {name} reads '{m.group(3).strip()}' and "
+                problems.append(f"docs/reference/scenarios.md: the row of {name} reads '{m.group(3).strip()}' and "
                                 f"'{m.group(4).strip()}'; golden.json gives '{hme}' and '{gain}'")
             line = new
         out.append(line)
     for name in shipped:
         if name not in seen:
-            problems.append(f"README.md: no row for the shipped scenario {name}")
+            problems.append(f"docs/reference/scenarios.md: no row for the shipped scenario {name}")
     if check:
         for p in problems:
             print(p, file=sys.stderr)

@@ -426,18 +426,20 @@ namespace {
 
 using cli_testing::Cli;
 
-// The README's table of exit statuses: every status it lists, and an example of each row run
-// here with the status the table gives it.
+// The tables of exit statuses (the README's and docs/reference/exit_statuses.md): every status
+// each lists, and an example of each row run here with the status the table gives it.
 class ExitStatus : public Cli {};
 
 TEST_F(ExitStatus, EveryRowOfTheReadmesTable) {
-  std::ifstream readme(std::string(XMR_SOURCE_DIR) + "/README.md");
-  std::set<int> documented;
-  for (std::string line; std::getline(readme, line);)
-    if (line.size() > 4 && line.rfind("| ", 0) == 0 && std::isdigit(line[2]) && line[3] == ' ' &&
-        line.find("| `xmrsim") != std::string::npos)
-      documented.insert(line[2] - '0');
-  EXPECT_EQ(documented, (std::set<int>{0, 1, 2, 3, 4}));
+  for (const char* page : {"/README.md", "/docs/reference/exit_statuses.md"}) {
+    std::ifstream readme(std::string(XMR_SOURCE_DIR) + page);
+    std::set<int> documented;
+    for (std::string line; std::getline(readme, line);)
+      if (line.size() > 4 && line.rfind("| ", 0) == 0 && std::isdigit(line[2]) && line[3] == ' ' &&
+          line.find("| `xmrsim") != std::string::npos)
+        documented.insert(line[2] - '0');
+    EXPECT_EQ(documented, (std::set<int>{0, 1, 2, 3, 4})) << page;
+  }
   // Fixtures: a parameters file, a log without y, a monotonic log, an existing output.
   ASSERT_EQ(Run("calibrate " + P("cal.csv") + " -o " + P("p.json")).code, 0);
   std::ofstream(dir_ / "no_y.csv") << "time_s,x\n0,1\n1,2\n";
@@ -476,7 +478,7 @@ TEST_F(ExitStatus, EveryRowOfTheReadmesTable) {
     }
     exercised.insert(status);
   }
-  EXPECT_EQ(exercised, documented);
+  EXPECT_EQ(exercised, (std::set<int>{0, 1, 2, 3, 4}));
   EXPECT_EQ(Slurp(dir_ / "existing.json"), "{}");  // not overwritten
 }
 

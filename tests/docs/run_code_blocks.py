@@ -5,6 +5,10 @@ first on PATH. Blocks of output (```text, ```json, ```pycon: the API reference's
 which tests/python run) are not programs. A block that cannot run here is marked by the line
 `<!-- not run: REASON -->` just before it; a mark without a reason fails.
 
+The folder holds what a reader in the clone's folder has: `build/xmrsim` (the built binary),
+`build/python` (the built module, when there is one) and `scenarios/`, so that commands run as
+written.
+
 usage: run_code_blocks.py DOC.md XMRSIM_BINARY   (PYTHONPATH at the built package)
 """
 import os
@@ -38,14 +42,23 @@ def blocks(text):
 
 
 def main(doc, xmrsim):
+    xmrsim = os.path.abspath(xmrsim)
     text = open(doc).read()
     env = dict(os.environ, PATH=os.path.dirname(os.path.abspath(xmrsim)) + os.pathsep +
                os.environ["PATH"])
     os.environ["PATH"] = env["PATH"]  # python blocks' subprocesses find xmrsim too
     ran, skipped = 0, []
     namespace = {"__name__": "__main__"}
+    root = os.path.dirname(os.path.abspath(doc))
+    while root != "/" and not os.path.isdir(os.path.join(root, "scenarios")):
+        root = os.path.dirname(root)
     with tempfile.TemporaryDirectory() as work:
         os.chdir(work)
+        os.mkdir("build")
+        os.symlink(os.path.abspath(xmrsim), os.path.join("build", "xmrsim"))
+        if os.path.isdir(os.path.join(os.path.dirname(xmrsim), "python")):  # the module
+            os.symlink(os.path.join(os.path.dirname(xmrsim), "python"), os.path.join("build", "python"))
+        os.symlink(os.path.join(root, "scenarios"), "scenarios")
         for lang, line, code, skip in blocks(text):
             if lang not in RUN | OUTPUT:
                 sys.exit(f"{doc}:{line}: a ```{lang or '(no language)'} block; expected one of "

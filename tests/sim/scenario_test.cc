@@ -10,6 +10,8 @@
 #include <sstream>
 #include <thread>
 
+#include "tests/support/amr_sensor.h"
+#include "tests/support/hard_fraction_film.h"
 #include "xmrsim/common/errors.h"
 #include "xmrsim/compensator/angle.h"
 #include "xmrsim/io/hdf5_dataset.h"
@@ -17,8 +19,6 @@
 #include "xmrsim/io/scenario_yaml.h"
 #include "xmrsim/sim/motion.h"
 #include "xmrsim/sim/pipeline.h"
-#include "tests/support/amr_sensor.h"
-#include "tests/support/hard_fraction_film.h"
 
 namespace xmr::sim {
 using namespace xmr::io;
@@ -307,11 +307,11 @@ TEST(Scenario, ShippedAmrDefaultIsTheTypicalAmrSensor) {
 namespace xmr::sim {
 namespace {
 
-// scenarios/README.md's table gives each key's default: the built-in default's value, to the
-// three significant digits it prints (a key absent from the table fails too). A row may list
-// several keys (`a.b`, `.c` for a sibling) with their defaults in the same order.
-TEST(Scenario, TheReadmesDefaultsAreTheBuiltInDefault) {
-  std::ifstream in(std::string(XMR_SOURCE_DIR) + "/scenarios/README.md");
+// docs/reference/scenario_keys.md's table gives each key's default: the built-in default's
+// value, to the three significant digits it prints (tools/docs_reference.py writes the column).
+// A row may list several keys (`a.b`, `.c` for a sibling) with their defaults in the same order.
+TEST(Scenario, TheReferenceDefaultsAreTheBuiltInDefault) {
+  std::ifstream in(std::string(XMR_SOURCE_DIR) + "/docs/reference/scenario_keys.md");
   ASSERT_TRUE(in.good());
   std::map<std::string, std::string> documented;
   for (std::string line; std::getline(in, line);) {
@@ -319,7 +319,7 @@ TEST(Scenario, TheReadmesDefaultsAreTheBuiltInDefault) {
     std::vector<std::string> cells;
     std::stringstream ss(line.substr(1));
     for (std::string c; std::getline(ss, c, '|');) cells.push_back(c);
-    if (cells.size() < 4) continue;
+    if (cells.size() < 5) continue;  // key | unit | accepts | default | meaning
     std::vector<std::string> keys, defaults;
     std::string parent;
     for (size_t at = cells[0].find('`'); at != std::string::npos;
@@ -330,7 +330,7 @@ TEST(Scenario, TheReadmesDefaultsAreTheBuiltInDefault) {
       parent = k.substr(0, k.rfind('.'));
       keys.push_back(k);
     }
-    std::stringstream ds(cells[2]);
+    std::stringstream ds(cells[3]);
     for (std::string d; std::getline(ds, d, ',');) {
       d.erase(0, d.find_first_not_of(' '));
       defaults.push_back(d.substr(0, d.find(' ')));
@@ -350,7 +350,7 @@ TEST(Scenario, TheReadmesDefaultsAreTheBuiltInDefault) {
     if (end != doc.c_str() && *end == '\0') {
       const double v = std::stod(value);
       EXPECT_NEAR(d, v, 0.005 * std::abs(v) + 1e-12)
-          << key << ": README " << doc << ", built in " << value;
+          << key << ": the reference " << doc << ", built in " << value;
     } else {
       std::string v = value;
       if (v.size() >= 2 && v.front() == '\'') v = v.substr(1, v.size() - 2);

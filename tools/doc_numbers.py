@@ -1,0 +1,104 @@
+#!/usr/bin/env python3
+"""The measured numbers the documentation quotes, regenerated from the commands that measure
+them. Each sits in a part of a page between `<!-- generated: NAME -->` and
+`<!-- end generated -->`:
+
+  README.md                first-run          `xmrsim run`'s summary lines (the built-in default)
+  docs/tutorials/first_run.md  first-run-full `xmrsim run`'s whole report
+  docs/compensator.md      distance-sweep     amr_distance_sweep over 0.2:1.5:14 mm: statuses,
+                                              the gain's range and mean
+
+Without --check the parts are rewritten. With --check nothing is written and the command exits 1
+when a part's text differs from a fresh measurement beyond the tolerance: the same words, and
+every number within 2% (or 0.002 absolute) of the measured one.
+
+usage: doc_numbers.py XMRSIM SOURCE_DIR [--check]
+"""
+import os
+import re
+import subprocess
+import sys
+import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import xmr_csv  # noqa: E402
+
+NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
+
+
+def run(*args):
+    return subprocess.run(list(args), capture_output=True, text=True, check=True).stdout
+
+
+def first_run(xmrsim, whole):
+    out = run(xmrsim, "run").rstrip("\n").split("\n")
+    if not whole:
+        out = [l for l in out if re.match(r"(xmrsim run|before|after|gain) ?[:=]?", l)]
+    return "```text\n$ ./build/xmrsim run\n" + "\n".join(out) + "\n```"
+
+
+def distance_sweep(xmrsim, src):
+    with tempfile.TemporaryDirectory() as work:
+        run(xmrsim, "-q", "sweep", os.path.join(src, "scenarios", "amr_distance_sweep.yaml"),
+            "--set", "scale.distance_mm=0.2:1.5:14", "-j", "2", "-o", os.path.join(work, "s"))
+        rows = xmr_csv.rows(os.path.join(work, "s", "sweep.csv"))
+    d = [float(r["scale.distance_mm"]) for r in rows]
+    g = [100 * float(r["gain"]) for r in rows]
+    ok = sum(r["status"] == "ok" for r in rows)
+    lo, hi = min(range(len(g)), key=g.__getitem__), max(range(len(g)), key=g.__getitem__)
+    return (f"`xmrsim sweep scenarios/amr_distance_sweep.yaml --set scale.distance_mm=0.2:1.5:14`: "
+            f"{ok} of {len(rows)} points `ok`; the gain runs from {g[lo]:.1f}% (at {d[lo]:g} mm) "
+            f"to {g[hi]:.1f}% (at {d[hi]:g} mm), with a mean of {sum(g) / len(g):.1f}% over the "
+            f"points (at the first, {d[0]:g} mm, {g[0]:.1f}%; at the last, {d[-1]:g} mm, "
+            f"{g[-1]:.1f}%).")
+
+
+def same(documented, measured):
+    """The same words, and each number within 2% (or 0.002) of the measured one."""
+    if NUMBER.sub("#", documented) != NUMBER.sub("#", measured):
+        return False
+    for a, b in zip(NUMBER.findall(documented), NUMBER.findall(measured)):
+        x, y = float(a), float(b)
+        if abs(x - y) > max(0.02 * abs(y), 0.002):
+            return False
+    return True
+
+
+def main(xmrsim, src, check):
+    xmrsim = os.path.abspath(xmrsim)
+    parts = {
+        "README.md": {"first-run": lambda: first_run(xmrsim, False)},
+        "docs/tutorials/first_run.md": {"first-run-full": lambda: first_run(xmrsim, True)},
+        "docs/compensator.md": {"distance-sweep": lambda: distance_sweep(xmrsim, src)},
+    }
+    stale = []
+    for page, items in parts.items():
+        path = os.path.join(src, page)
+        text = open(path).read()
+        for name, measure in items.items():
+            begin, end = f"<!-- generated: {name} -->", "<!-- end generated -->"
+            i = text.find(begin)
+            j = text.find(end, i)
+            if i < 0 or j < 0:
+                sys.exit(f"{page}: no '{begin}' ... '{end}' part")
+            documented = text[i + len(begin):j].strip("\n")
+            measured = measure()
+            if not same(documented, measured):
+                stale.append(f"{page}: part {name} differs from the measurement:\n"
+                             f"  documented: {documented}\n  measured:   {measured}")
+            text = text[:i + len(begin)] + "\n" + measured + "\n" + text[j:]
+        if not check:
+            open(path, "w").write(text)
+    for s in stale:
+        print(s, file=sys.stderr)
+    if check:
+        return 1 if stale else 0
+    print(f"rewrote the parts of {len(parts)} pages ({len(stale)} had changed)")
+    return 0
+
+
+if __name__ == "__main__":
+    args = [a for a in sys.argv[1:] if a != "--check"]
+    if len(args) != 2:
+        sys.exit(__doc__)
+    sys.exit(main(args[0], args[1], "--check" in sys.argv))
