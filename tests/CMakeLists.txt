@@ -150,6 +150,15 @@ foreach(page ${_xmr_doc_pages})
                        ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python")
 endforeach()
 
+# The documentation's figures stay readable: at most 8 legend entries a panel, no text under
+# 7 pt (tools/plot_run.py, plot_distance.py, plot_schedule.py on data of the docs' size).
+add_test(NAME Tools.FiguresHaveReadableLegends
+         COMMAND bash -c "/usr/bin/python3 -c 'import matplotlib, h5py' 2>/dev/null || exit 77; exec /usr/bin/python3 \"$0\" \"$1\" \"$2\""
+                 ${CMAKE_CURRENT_SOURCE_DIR}/tools/figure_legends_check.py $<TARGET_FILE:xmrsim>
+                 ${PROJECT_SOURCE_DIR}/tools)
+set_tests_properties(Tools.FiguresHaveReadableLegends PROPERTIES SKIP_RETURN_CODE 77
+                     TIMEOUT ${XMR_TEST_TIMEOUT})
+
 # docs/regression_gate.md: the gate's recipes (ctest in a consumer project, pytest) as written.
 add_test(NAME Docs.RegressionGateRecipe
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/run_code_blocks.py

@@ -7,6 +7,9 @@ them. Each sits in a part of a page between `<!-- generated: NAME -->` and
   docs/tutorials/first_run.md  first-run-full `xmrsim run`'s whole report
   docs/compensator.md      distance-sweep     amr_distance_sweep over 0.2:1.5:14 mm: statuses,
                                               the gain's range and mean
+                           schedule-table     amr_schedule over 1.0:2.6:17 mm: the gains of the
+                                              in-situ, nominal and scheduled models
+                                              (tools/plot_schedule.py's table)
 
 Without --check the parts are rewritten. With --check nothing is written and the command exits 1
 when a part's text differs from a fresh measurement beyond the tolerance: the same words, and
@@ -53,6 +56,28 @@ def distance_sweep(xmrsim, src):
             f"{g[-1]:.1f}%).")
 
 
+def schedule_table(xmrsim, src):
+    with tempfile.TemporaryDirectory() as work:
+        out = os.path.join(work, "s")
+        run(xmrsim, "-q", "sweep", os.path.join(src, "scenarios", "amr_schedule.yaml"),
+            "--set", "scale.distance_mm=1.0:2.6:17", "-j", "2", "-o", out)
+        table = run("/usr/bin/python3", os.path.join(src, "tools", "plot_schedule.py"),
+                    os.path.join(out, "sweep.csv"), os.path.join(out, "sweep_scenario.yaml"), work)
+    rows = []
+    for line in table.strip().split("\n")[2:]:
+        c = [x.strip() for x in line.strip("|").split("|")]
+        rows.append((float(c[0].split()[0]), c[0], *(float(v.rstrip("%")) for v in c[1:])))
+    between = [r for r in rows if "(" not in r[1]]  # neither a set's distance nor outside
+    worst = max(abs(r[5] - r[3]) for r in between)
+    others = [r for r in rows if "(outside)" not in r[1] and r[4] != r[3]]
+    lead = sum(r[5] - r[4] for r in others) / len(others)
+    return (table.strip() + "\n\n" +
+            f"Between the sets ({between[0][0]:g} to {between[-1][0]:g} mm), the schedule is "
+            f"within {worst:.1f} points of a calibration made at each distance; inside the "
+            f"calibrated range it is above the nominal model at every distance but the nominal "
+            f"one, by {lead:.1f} points on average.")
+
+
 def same(documented, measured):
     """The same words, and each number within 2% (or 0.002) of the measured one."""
     if NUMBER.sub("#", documented) != NUMBER.sub("#", measured):
@@ -69,7 +94,8 @@ def main(xmrsim, src, check):
     parts = {
         "README.md": {"first-run": lambda: first_run(xmrsim, False)},
         "docs/tutorials/first_run.md": {"first-run-full": lambda: first_run(xmrsim, True)},
-        "docs/compensator.md": {"distance-sweep": lambda: distance_sweep(xmrsim, src)},
+        "docs/compensator.md": {"distance-sweep": lambda: distance_sweep(xmrsim, src),
+                                "schedule-table": lambda: schedule_table(xmrsim, src)},
     }
     stale = []
     for page, items in parts.items():

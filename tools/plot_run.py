@@ -5,7 +5,8 @@ error_vs_position.<fmt>: the error y - x against position, up and down, before a
     compensation on shared axes (the paper's Fig. 8), and the up-down difference e_up - e_down
     on a common grid, which is what HME measures (its maximum, HME, is marked).
 calibration.<fmt>: the calibration sweep with the turn (t1) and saturation (t2), and the
-    post-turn error with the segment lines of the paper's method and the calibrated model.
+    post-turn error with the calibrated model (and, for the paper's method, its segment lines
+    and plateau).
 
 Position is in mm when the period's length is known (a scale), else in electrical degrees.
 
@@ -76,7 +77,7 @@ def main(h5_path, report_path, out_dir, fmt="png"):
     if scheduled:
         cols.append(("y_comp_scheduled", "after, distance schedule", "schedule",
                      sched["hme_after_scheduled_deg"]))
-    fig, ax = plt.subplots(len(cols) + 1, 1, sharex=True, figsize=(8, 2.8 * (len(cols) + 1)))
+    fig, ax = plt.subplots(len(cols) + 1, 1, sharex=True, figsize=(10, 2.8 * (len(cols) + 1)))
     errors = {c: wrap(val[c] - val["x"]) for c, *_ in cols}
     lim = max(np.abs(e).max() for e in errors.values()) * 1.05
     for a, (col, title, _, h) in zip(ax, cols):
@@ -86,7 +87,8 @@ def main(h5_path, report_path, out_dir, fmt="png"):
         a.set_title(f"{title}: HME = {h:.4g} el. deg")
         a.set_ylabel("error y - x [el. deg]")
         a.set_ylim(-lim, lim)  # shared scale: the panels compare by eye
-        a.legend(markerscale=8, loc="upper right")
+        if col == "y":  # one key for the panels, outside the data
+            a.legend(markerscale=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=9)
     step = max(np.median(np.abs(np.diff(xu))), 1e-9) * 4
     diff = ax[len(cols)]
     for (col, _, label, h), colour in zip(cols, ("C0", "C3", "C2")):
@@ -96,7 +98,7 @@ def main(h5_path, report_path, out_dir, fmt="png"):
         diff.axhline(-h, color=colour, ls=":", lw=0.8)
     diff.set_ylabel("e_up - e_down [el. deg]")
     diff.set_title("up-down difference (dotted: +-HME)")
-    diff.legend(loc="upper right")
+    diff.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=9)
     diff.set_xlabel(pos_label)
     fig.suptitle(annotation(report), fontsize=10)
     fig.tight_layout()
@@ -110,11 +112,11 @@ def main(h5_path, report_path, out_dir, fmt="png"):
     fig, (a, b) = plt.subplots(2, 1, figsize=(8, 7.5))
     a.plot(np.arange(len(ce)), ce, lw=0.8)
     top = a.get_ylim()[1]
-    for idx, name, frac in ((t1, "t1: turn", 0.98), (t2, "t2: saturated", 0.88)):
+    # t1's label left of its line, t2's right of its own: they never overlap, however close.
+    for idx, name, dx, ha in ((t1, "t1: turn", -4, "right"), (t2, "t2: saturated", 4, "left")):
         a.axvline(idx, color="k", ls="--", lw=0.8)
-        a.annotate(name, (idx, top * frac if top > 0 else top), xytext=(4, 0),
-                   textcoords="offset points", va="top", fontsize=9,
-                   bbox=dict(boxstyle="round,pad=0.2", fc="white", ec="0.7"))
+        a.annotate(name, (idx, top), xytext=(dx, -2), textcoords="offset points", va="top",
+                   ha=ha, fontsize=9, bbox=dict(boxstyle="round,pad=0.2", fc="white", ec="0.7"))
     a.set_xlabel("sample")
     a.set_ylabel("error y - x [el. deg]")
     a.set_title("calibration sweep: one way, turn (t1), back; saturated from t2")
@@ -126,7 +128,8 @@ def main(h5_path, report_path, out_dir, fmt="png"):
     keep = travel <= 2 * length
     b.plot(travel[keep], diff[keep], ".", ms=2, color="0.5", label="measured")
     # The paper's segment lines: slope k_j over segment j of L / N, continuous, then the plateau.
-    slopes = c.get("slopes", [])
+    # Drawn for the paper's method only: the whole-sweep fit's model is the curve below.
+    slopes = c.get("slopes", []) if c.get("method", "paper") == "paper" else []
     if slopes:
         seg = length / len(slopes)
         level = diff[0]

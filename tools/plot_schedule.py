@@ -16,6 +16,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 
 def schedule_keys(yaml_path):
@@ -50,6 +51,7 @@ def main(csv_path, yaml_path, out_dir, fmt="png"):
     nominal = float(k.get("compensator.schedule.nominal_mm", "0")) or 0.5 * (lo + hi)
     fig, a = plt.subplots(figsize=(7.5, 5.4))
     floor = -100.0  # a fixed model far from its distance overcompensates without bound
+    clipped = False
     a.axvspan(lo, hi, color="0.93", zorder=0, label="calibrated range")
     for series, style, label in (
             ("gain", "o-", "calibrated at each distance (in situ)"),
@@ -58,8 +60,11 @@ def main(csv_path, yaml_path, out_dir, fmt="png"):
         g = [100 * float(r[series]) for r in rows]
         line, = a.plot(x, [max(floor, v) for v in g], style, label=label)
         below = [xi for xi, v in zip(x, g) if v < floor]
-        if below:  # clipped: marked on the floor
-            a.plot(below, [floor] * len(below), "v", color=line.get_color(), markersize=9)
+        if below:  # clipped: marked on the floor, and said so in the legend
+            a.plot(below, [floor] * len(below), "v", color=line.get_color(), markersize=9,
+                   label=f"below {floor:g}% (drawn at {floor:g}%; the table has the value)"
+                   if not clipped else None)
+            clipped = True
     for i in range(sets):
         d = lo + (hi - lo) * i / (sets - 1)
         a.axvline(d, color="0.5", lw=0.8, ls=":", zorder=1)
@@ -72,6 +77,10 @@ def main(csv_path, yaml_path, out_dir, fmt="png"):
     b.plot(x, [float(r["hme_before"]) for r in rows], "k.", alpha=0.5, label="HME before")
     b.set_ylabel("HME before [electrical deg]")
     b.set_yscale("log")
+    # Ticks at 1, 2 and 5 of every decade, so that a span of less than a decade is labelled.
+    b.yaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    b.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    b.yaxis.set_minor_formatter(NullFormatter())
     handles = a.get_legend_handles_labels()[0] + b.get_legend_handles_labels()[0]
     labels = a.get_legend_handles_labels()[1] + b.get_legend_handles_labels()[1]
     fig.legend(handles, labels, fontsize=8, loc="lower center", ncol=3, frameon=False)
