@@ -49,7 +49,7 @@ def main(csv_path, yaml_path, out_dir, fmt="png"):
     lo = float(k.get("compensator.schedule.from_mm", "nan"))
     hi = float(k.get("compensator.schedule.to_mm", "nan"))
     nominal = float(k.get("compensator.schedule.nominal_mm", "0")) or 0.5 * (lo + hi)
-    fig, a = plt.subplots(figsize=(7.5, 5.4))
+    fig, a = plt.subplots(figsize=(7.5, 6.0))
     floor = -100.0  # a fixed model far from its distance overcompensates without bound
     clipped = False
     a.axvspan(lo, hi, color="0.93", zorder=0, label="calibrated range")
@@ -83,9 +83,9 @@ def main(csv_path, yaml_path, out_dir, fmt="png"):
     b.yaxis.set_minor_formatter(NullFormatter())
     handles = a.get_legend_handles_labels()[0] + b.get_legend_handles_labels()[0]
     labels = a.get_legend_handles_labels()[1] + b.get_legend_handles_labels()[1]
-    fig.legend(handles, labels, fontsize=8, loc="lower center", ncol=3, frameon=False)
+    fig.legend(handles, labels, fontsize=8, loc="lower center", ncol=2, frameon=False)
     a.set_title(f"type calibration at {sets} distances (dotted), {lo:g}-{hi:g} mm", fontsize=10)
-    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    fig.tight_layout(rect=(0, 0.17, 1, 1))  # room for the legend's three rows
     fig.savefig(f"{out_dir}/schedule_gain.{fmt}", dpi=120)
     set_at = [lo + (hi - lo) * i / (sets - 1) for i in range(sets)] if sets > 1 else []
     print(f"| distance [mm] | HME before [deg] | calibrated there | nominal ({nominal:g} mm) "
