@@ -1,5 +1,5 @@
 # A production lot of amr_default sensors (AMR, 2 mm poles), for `xmrsim sweep --sample`.
-# `xmrsim run scenarios/amr_lot.yaml` runs the nominal unit. The lot, as in README.md:
+# `xmrsim run scenarios/amr_lot.yaml` runs the nominal unit. The lot, as in docs/sweeps.md:
 #
 #   xmrsim sweep scenarios/amr_lot.yaml -j 2 -o lot --count 200 --seed 2018 \
 #     --sample 'scale.distance_mm=normal(1.3,0.15)' \

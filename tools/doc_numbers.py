@@ -10,12 +10,16 @@ them. Each sits in a part of a page between `<!-- generated: NAME -->` and
                            schedule-table     amr_schedule over 1.0:2.6:17 mm: the gains of the
                                               in-situ, nominal and scheduled models
                                               (tools/plot_schedule.py's table)
+  docs/sweeps.md           lot                the 200-sensor lot of amr_lot: its command and
+                                              tools/lot_table.py's tables
+
+With --lot DIR it only runs the lot's sweep into DIR (tools/docs_figures.sh draws its figure).
 
 Without --check the parts are rewritten. With --check nothing is written and the command exits 1
 when a part's text differs from a fresh measurement beyond the tolerance: the same words, and
 every number within 2% (or 0.002 absolute) of the measured one.
 
-usage: doc_numbers.py XMRSIM SOURCE_DIR [--check]
+usage: doc_numbers.py XMRSIM SOURCE_DIR [--check | --lot DIR]
 """
 import os
 import re
@@ -78,6 +82,41 @@ def schedule_table(xmrsim, src):
             f"one, by {lead:.1f} points on average.")
 
 
+# The lot: amr_lot's tolerances, 200 sensors (scenarios/amr_lot.yaml gives each one's reason).
+LOT_SAMPLES = ["scale.distance_mm=normal(1.3,0.15)", "film.width_um=normal(20,0.3)",
+               "film.thickness_nm=normal(30,1)", "film.hk_median_mT=lognormal(0.5,0.1)",
+               "film.hk_sigma=uniform(0.2,0.4)", "film.easy_axis_mean_deg=normal(0,1)",
+               "scale.pitch_sigma_um=uniform(0,2)", "electronics.offset_a_mV=normal(0,3)",
+               "electronics.offset_b_mV=normal(0,3)", "electronics.gain_mismatch=normal(0,0.01)",
+               "electronics.phase_error_deg=normal(0,0.5)"]
+LOT_ARGS = ["-j", "2", "--count", "200", "--seed", "2018"]
+
+
+def run_lot(xmrsim, src, out):
+    args = [xmrsim, "-q", "sweep", os.path.join(src, "scenarios", "amr_lot.yaml"), "-o", out,
+            "--force", *LOT_ARGS]
+    for sample in LOT_SAMPLES:
+        args += ["--sample", sample]
+    run(*args)
+
+
+def lot(xmrsim, src):
+    command = ["./build/xmrsim sweep scenarios/amr_lot.yaml -o lot " + " ".join(LOT_ARGS) + " \\"]
+    for i in range(0, len(LOT_SAMPLES), 2):
+        pair = " ".join(f"--sample '{x}'" for x in LOT_SAMPLES[i:i + 2])
+        command.append("  " + pair + (" \\" if i + 2 < len(LOT_SAMPLES) else ""))
+    with tempfile.TemporaryDirectory() as work:
+        run_lot(xmrsim, src, os.path.join(work, "lot"))
+        rows = xmr_csv.rows(os.path.join(work, "lot", "sweep.csv"))
+        tables = run("/usr/bin/python3", os.path.join(src, "tools", "lot_table.py"),
+                     os.path.join(work, "lot"))
+    ok = sum(r["status"] == "ok" for r in rows)
+    return ("```sh\n" + "\n".join(command) +
+            "\n/usr/bin/python3 tools/lot_table.py lot      # the tables below\n```\n\n" +
+            f"{ok} of the {len(rows)} sensors are `ok`. Beside the paper's measured samples "
+            "(Tables A1 and A2, `tools/data`):\n\n" + tables.strip())
+
+
 def same(documented, measured):
     """The same words, and each number within 2% (or 0.002) of the measured one."""
     if NUMBER.sub("#", documented) != NUMBER.sub("#", measured):
@@ -96,6 +135,7 @@ def main(xmrsim, src, check):
         "docs/tutorials/first_run.md": {"first-run-full": lambda: first_run(xmrsim, True)},
         "docs/compensator.md": {"distance-sweep": lambda: distance_sweep(xmrsim, src),
                                 "schedule-table": lambda: schedule_table(xmrsim, src)},
+        "docs/sweeps.md": {"lot": lambda: lot(xmrsim, src)},
     }
     stale = []
     for page, items in parts.items():
@@ -124,6 +164,10 @@ def main(xmrsim, src, check):
 
 
 if __name__ == "__main__":
+    if "--lot" in sys.argv:
+        i = sys.argv.index("--lot")
+        run_lot(os.path.abspath(sys.argv[1]), sys.argv[2], sys.argv[i + 1])
+        sys.exit(0)
     args = [a for a in sys.argv[1:] if a != "--check"]
     if len(args) != 2:
         sys.exit(__doc__)

@@ -20,13 +20,7 @@ cp "$work/distance/hme_vs_distance.png" "$OUT/"
 "$X" -q sweep "$SRC/scenarios/amr_schedule.yaml" --set scale.distance_mm=1.0:2.6:17 -j 2 \
   -o "$work/schedule"
 cp "$work/schedule/schedule_gain.png" "$OUT/amr_schedule_gain.png"
-# The lot's command, as scenarios/amr_lot.yaml and docs/sweeps.md give it.
-"$X" -q sweep "$SRC/scenarios/amr_lot.yaml" -j 2 -o "$work/lot" --count 200 --seed 2018 \
-  --sample 'scale.distance_mm=normal(1.3,0.15)' --sample 'film.width_um=normal(20,0.3)' \
-  --sample 'film.thickness_nm=normal(30,1)' --sample 'film.hk_median_mT=lognormal(0.5,0.1)' \
-  --sample 'film.hk_sigma=uniform(0.2,0.4)' --sample 'film.easy_axis_mean_deg=normal(0,1)' \
-  --sample 'scale.pitch_sigma_um=uniform(0,2)' \
-  --sample 'electronics.offset_a_mV=normal(0,3)' --sample 'electronics.offset_b_mV=normal(0,3)' \
-  --sample 'electronics.gain_mismatch=normal(0,0.01)' --sample 'electronics.phase_error_deg=normal(0,0.5)'
+# The lot of docs/sweeps.md (its command is tools/doc_numbers.py's, in one place).
+/usr/bin/python3 "$SRC/tools/doc_numbers.py" "$X" "$SRC" --lot "$work/lot"
 cp "$work/lot/lot_gain_vs_hme.png" "$OUT/amr_lot_gain_vs_hme.png"
 ls -l "$OUT"
