@@ -137,7 +137,8 @@ add_test(NAME Docs.NumbersAreCurrent
 set_tests_properties(Docs.SiteBuildsWithoutWarnings Docs.LinksResolveAndNoHistory
                      Docs.ReferenceIsCurrent PROPERTIES TIMEOUT ${XMR_TEST_TIMEOUT})
 set_tests_properties(Docs.NumbersAreCurrent PROPERTIES TIMEOUT ${XMR_TEST_TIMEOUT} PROCESSORS 2)
-set(_xmr_doc_pages docs/tutorials/first_run.md docs/tutorials/own_log.md)
+set(_xmr_doc_pages docs/tutorials/first_run.md docs/tutorials/own_log.md docs/sweeps.md
+    docs/firmware.md)
 if(TARGET xmrsim_python)  # the README imports the module
   list(APPEND _xmr_doc_pages README.md)
 endif()

@@ -6,8 +6,8 @@ which tests/python run) are not programs. A block that cannot run here is marked
 `<!-- not run: REASON -->` just before it; a mark without a reason fails.
 
 The folder holds what a reader in the clone's folder has: `build/xmrsim` (the built binary),
-`build/python` (the built module, when there is one) and `scenarios/`, so that commands run as
-written.
+`build/python` (the built module, when there is one), `build/include` (the headers as installed)
+and `scenarios/`, so that commands run as written.
 
 usage: run_code_blocks.py DOC.md XMRSIM_BINARY   (PYTHONPATH at the built package)
 """
@@ -56,8 +56,9 @@ def main(doc, xmrsim):
         os.chdir(work)
         os.mkdir("build")
         os.symlink(os.path.abspath(xmrsim), os.path.join("build", "xmrsim"))
-        if os.path.isdir(os.path.join(os.path.dirname(xmrsim), "python")):  # the module
-            os.symlink(os.path.join(os.path.dirname(xmrsim), "python"), os.path.join("build", "python"))
+        for sub in ("python", "include"):  # the module; the headers as installed
+            if os.path.isdir(os.path.join(os.path.dirname(xmrsim), sub)):
+                os.symlink(os.path.join(os.path.dirname(xmrsim), sub), os.path.join("build", sub))
         os.symlink(os.path.join(root, "scenarios"), "scenarios")
         for lang, line, code, skip in blocks(text):
             if lang not in RUN | OUTPUT:
