@@ -51,6 +51,24 @@ def main(src):
         for m in history.finditer(open(page, encoding="utf-8").read()):
             bad.append(f"{os.path.relpath(page, src)}: '{m.group(0)}': the docs are for users, "
                        "not the project's history")
+    # Every test a page cites by name (`Suite.Name`) exists: a GoogleTest TEST(Suite, Name) or
+    # a ctest add_test(NAME Suite.Name...) of tests/.
+    sources = ""
+    for path in glob.glob(os.path.join(src, "tests", "**", "*"), recursive=True):
+        if path.endswith((".cc", ".txt")):
+            sources += open(path, encoding="utf-8", errors="replace").read()
+    known = set(re.findall(r"TEST(?:_F|_P)?\((\w+), (\w+)\)", sources))
+    known = {f"{a}.{b}" for a, b in known} | set(re.findall(r"NAME ([\w.]+)", sources))
+    cited = 0
+    for page in pages:
+        for m in re.finditer(r"`([A-Z]\w+\.[A-Z]\w+)(?:\.\w+)?`", open(page, encoding="utf-8").read()):
+            name = m.group(1)
+            if name.split(".")[0] in ("XMR", "BM"):
+                continue
+            cited += 1
+            if name not in known and not any(k.startswith(name + ".") for k in known):
+                bad.append(f"{os.path.relpath(page, src)}: cites the test {name}, which does not exist")
+    print(f"{cited} citations of tests checked")
     for b in bad:
         print("FAIL:", b)
     print(f"{len(pages)} pages, {checked} relative links, {len(bad)} broken")

@@ -301,7 +301,7 @@ TEST(Physics, TmrDiscFilmConvergesWhenItsNodesAreDoubled) {
 // StonerWohlfarth.EdgeQuadratureDependsOnTheStripsShapeNotItsSize). Nothing else in the encoder
 // reads the element's size either. So amr_edge_strip with its strips twice as wide, thick and
 // long gives the same readings: the same HME, gain and working-range monitors. Only the ratios
-// t/w and l/w and H_K set a strip's hysteresis (docs/film.md, "What the strips' shape allows").
+// t/w and l/w and H_K set a strip's hysteresis (docs/film.md, "Why the in-range hysteresis of a saturated strip stays small").
 // Measured at the amplitude's cliff (2.6 mm): 1.77181 deg either way.
 TEST(Physics, EdgeStripHasNoLengthOfItsOwn) {
   Scenario s = LoadScenario(std::string(XMR_SOURCE_DIR) + "/scenarios/amr_edge_strip.yaml");
