@@ -5,10 +5,10 @@
 #include <chrono>
 #include <cmath>
 
+#include "tests/support/amr_sensor.h"
 #include "xmrsim/common/constants.h"
 #include "xmrsim/dynamics/film_dynamics.h"
 #include "xmrsim/sensor/stoner_wohlfarth.h"
-#include "tests/support/amr_sensor.h"
 
 namespace {
 

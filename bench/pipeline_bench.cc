@@ -13,12 +13,12 @@
 #include <sstream>
 #include <utility>
 
+#include "tests/support/hard_fraction_film.h"
 #include "xmrsim/app/commands.h"
 #include "xmrsim/io/scenario_yaml.h"
 #include "xmrsim/sim/encoder.h"
 #include "xmrsim/sim/pipeline.h"
 #include "xmrsim/sim/scenario.h"
-#include "tests/support/hard_fraction_film.h"
 
 namespace {
 

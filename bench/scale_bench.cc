@@ -3,9 +3,9 @@
 // (tests/support/ amr_sensor.h: p = 2 mm at 1.3 mm).
 #include <benchmark/benchmark.h>
 
+#include "tests/support/amr_sensor.h"
 #include "xmrsim/scale/cuboid_scale.h"
 #include "xmrsim/scale/multipole_scale.h"
-#include "tests/support/amr_sensor.h"
 
 namespace {
 

@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "xmrsim/common/format.h"
 #include "tests/support/example_log.h"
+#include "xmrsim/common/format.h"
 
 namespace xmr::app::cli_testing {
 

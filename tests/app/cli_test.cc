@@ -14,14 +14,14 @@
 #include <set>
 #include <sstream>
 
-#include "xmrsim/common/format.h"
-#include "xmrsim/compensator/angle.h"
-#include "xmrsim/io/files.h"
-#include "xmrsim/io/hdf5_dataset.h"
 #include "tests/app/cli_fixture.h"
 #include "tests/support/example_log.h"
 #include "tests/support/hard_fraction_film.h"
 #include "tests/support/paper_tables.h"
+#include "xmrsim/common/format.h"
+#include "xmrsim/compensator/angle.h"
+#include "xmrsim/io/files.h"
+#include "xmrsim/io/hdf5_dataset.h"
 
 namespace xmr::app {
 using namespace xmr::io;
@@ -1275,8 +1275,8 @@ TEST_F(Cli, ExportCDefaultPrefixesDoNotCollideAcrossFormats) {
          "xmr_ld_q16_init(&c, XMR_LD_PARAMS_Q16_N, "
          "xmr_ld_params_q16_phi, xmr_ld_params_q16_w_q15);\n}\n";
   const std::string cmd = "gcc -std=c99 -Wall -Wextra -Werror -pedantic -fsyntax-only -iquote " +
-                          dir_.string() + " -I " + std::string(XMR_INCLUDE_ROOT) + " " + P("unit.c") +
-                          " 2>&1";
+                          dir_.string() + " -I " + std::string(XMR_INCLUDE_ROOT) + " " +
+                          P("unit.c") + " 2>&1";
   EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
 }
 

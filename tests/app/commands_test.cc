@@ -12,6 +12,8 @@
 #include <random>
 #include <sstream>
 
+#include "tests/support/example_log.h"
+#include "tests/support/fixtures.h"
 #include "xmrsim/app/sweep_checkpoint.h"
 #include "xmrsim/common/errors.h"
 #include "xmrsim/common/format.h"
@@ -22,8 +24,6 @@
 #include "xmrsim/io/params_json.h"
 #include "xmrsim/sim/motion.h"
 #include "xmrsim/sim/scenario.h"
-#include "tests/support/example_log.h"
-#include "tests/support/fixtures.h"
 
 namespace xmr::app {
 namespace {

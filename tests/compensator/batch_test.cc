@@ -7,9 +7,9 @@
 #include <iostream>
 #include <random>
 
+#include "tests/support/fixtures.h"
 #include "xmrsim/compensator/angle.h"
 #include "xmrsim/sim/motion.h"
-#include "tests/support/fixtures.h"
 
 namespace xmr::compensator {
 namespace {

@@ -8,14 +8,14 @@
 #include <cstdio>
 #include <numbers>
 
+#include "tests/support/example_log.h"
+#include "tests/support/fixtures.h"
 #include "xmrsim/common/constants.h"
 #include "xmrsim/common/random.h"
 #include "xmrsim/compensator/angle.h"
 #include "xmrsim/compensator/held_out.h"
 #include "xmrsim/compensator/metrics.h"
 #include "xmrsim/sim/motion.h"
-#include "tests/support/example_log.h"
-#include "tests/support/fixtures.h"
 
 namespace xmr::compensator {
 namespace {

@@ -13,9 +13,9 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "xmrsim/compensator/schedule.h"
 #include "tests/fuzz/header_check.h"
 #include "tests/support/fixtures.h"
+#include "xmrsim/compensator/schedule.h"
 
 namespace xmr::compensator {
 namespace {

@@ -4,11 +4,11 @@
 #include <cmath>
 #include <random>
 
+#include "tests/support/fixtures.h"
 #include "xmrsim/compensator/angle.h"
 #include "xmrsim/compensator/lagging_domain.h"
 #include "xmrsim/compensator/metrics.h"
 #include "xmrsim/sim/motion.h"
-#include "tests/support/fixtures.h"
 
 namespace xmr::compensator {
 namespace {

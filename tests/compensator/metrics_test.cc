@@ -8,9 +8,9 @@
 #include <cstdint>
 #include <numbers>
 
+#include "tests/support/fixtures.h"
 #include "xmrsim/compensator/angle.h"
 #include "xmrsim/sim/motion.h"
-#include "tests/support/fixtures.h"
 
 namespace xmr::compensator {
 namespace {

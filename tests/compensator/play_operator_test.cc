@@ -5,9 +5,9 @@
 #include <cmath>
 #include <random>
 
+#include "tests/support/fixtures.h"
 #include "xmrsim/compensator/angle.h"
 #include "xmrsim/compensator/lagging_domain.h"
-#include "tests/support/fixtures.h"
 
 namespace xmr::compensator {
 namespace {

@@ -10,10 +10,10 @@
 #include <cmath>
 #include <random>
 
+#include "tests/support/fixtures.h"
 #include "xmrsim/compensator/angle.h"
 #include "xmrsim/compensator/lagging_domain_core.h"
 #include "xmrsim/sim/motion.h"
-#include "tests/support/fixtures.h"
 
 namespace xmr::compensator {
 namespace {

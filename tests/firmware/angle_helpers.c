@@ -7,12 +7,12 @@
 #include "xmrsim/compensator/lagging_domain_core.h"
 
 static int failures = 0;
-#define CHECK(cond)                                          \
-  do {                                                       \
-    if (!(cond)) {                                           \
+#define CHECK(cond)                                             \
+  do {                                                          \
+    if (!(cond)) {                                              \
       printf("%s:%d: failed: %s\n", __FILE__, __LINE__, #cond); \
-      ++failures;                                            \
-    }                                                        \
+      ++failures;                                               \
+    }                                                           \
   } while (0)
 
 int main(void) {
@@ -25,13 +25,13 @@ int main(void) {
   CHECK(xmr_ld_deg_to_q32(360.0) == 0u);
   CHECK(xmr_ld_deg_to_q32(-90.0) == 3221225472u);
   CHECK(xmr_ld_deg_to_q32(720.0 + 45.0) == 536870912u);
-  CHECK(xmr_ld_deg_to_q32(360.0 - 0.25 * step32) == 0u);  /* rounds to the full period: 0 */
-  CHECK(xmr_ld_deg_to_q32(0.6 * step32) == 1u);            /* to the nearest step */
+  CHECK(xmr_ld_deg_to_q32(360.0 - 0.25 * step32) == 0u); /* rounds to the full period: 0 */
+  CHECK(xmr_ld_deg_to_q32(0.6 * step32) == 1u);          /* to the nearest step */
   CHECK(xmr_ld_deg_to_q32(0.4 * step32) == 0u);
   CHECK(xmr_ld_deg_to_q16(90.0) == 16384u);
-  CHECK(xmr_ld_deg_to_q16(359.999) == 0u);  /* within half a q16 step of 360 */
+  CHECK(xmr_ld_deg_to_q16(359.999) == 0u); /* within half a q16 step of 360 */
   CHECK(xmr_ld_angle_to_q32(3.14159265358979323846, 2 * 3.14159265358979323846) == 2147483648u);
-  CHECK(xmr_ld_angle_to_q16(0.5, 2.0) == 16384u);  /* mm: a 2 mm pole pair */
+  CHECK(xmr_ld_angle_to_q16(0.5, 2.0) == 16384u); /* mm: a 2 mm pole pair */
   for (a = 0.0; a < 360.0; a += 7.3) {
     const double back = xmr_ld_q32_to_deg(xmr_ld_deg_to_q32(a));
     const double back16 = xmr_ld_q16_to_deg(xmr_ld_deg_to_q16(a));

@@ -3,7 +3,6 @@
  * Cortex-M4F (arm-none-eabi, run under qemu-system-arm on mps2-an386 with semihosting). */
 #include <stdint.h>
 
-#include "xmrsim/compensator/lagging_domain_core.h"
 #include "firmware_vectors.h"
 #include "firmware_vectors_pos.h"
 #include "firmware_vectors_sched.h"
@@ -13,6 +12,7 @@
 #include "lagging_domain_params_q32.h"       /* q32, prefixed */
 #include "lagging_domain_params_sched.h"     /* a scheduled model, float */
 #include "lagging_domain_params_sched_q32.h" /* a scheduled model, q32 */
+#include "xmrsim/compensator/lagging_domain_core.h"
 
 #ifdef XMR_FW_SEMIHOSTING
 static int semihost(int op, const void* arg) {

@@ -15,4 +15,5 @@ void xmr_reset(void) {
   }
 }
 
-__attribute__((section(".vectors"), used)) const void* const xmr_vectors[2] = {&__stack_top, (const void*)xmr_reset};
+__attribute__((section(".vectors"), used))
+const void* const xmr_vectors[2] = {&__stack_top, (const void*)xmr_reset};

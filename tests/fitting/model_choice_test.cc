@@ -8,12 +8,12 @@
 #include <span>
 #include <string>
 
+#include "tests/support/example_log.h"
 #include "xmrsim/compensator/angle.h"
 #include "xmrsim/compensator/held_out.h"
 #include "xmrsim/io/scenario_yaml.h"
 #include "xmrsim/sim/pipeline.h"
 #include "xmrsim/sim/scenario.h"
-#include "tests/support/example_log.h"
 
 namespace xmr::fitting {
 namespace {

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <random>
 
+#include "tests/support/example_log.h"
+#include "tests/support/fixtures.h"
 #include "xmrsim/compensator/angle.h"
 #include "xmrsim/compensator/metrics.h"
 #include "xmrsim/io/hdf5_dataset.h"
@@ -14,8 +16,6 @@
 #include "xmrsim/sim/motion.h"
 #include "xmrsim/sim/pipeline.h"
 #include "xmrsim/sim/scenario.h"
-#include "tests/support/example_log.h"
-#include "tests/support/fixtures.h"
 
 namespace xmr::fitting {
 namespace {

@@ -13,11 +13,11 @@
 #include <string>
 #include <vector>
 
+#include "tests/fuzz/header_check.h"
 #include "xmrsim/compensator/export_c.h"
 #include "xmrsim/compensator/lagging_domain.h"
 #include "xmrsim/compensator/schedule.h"
 #include "xmrsim/io/params_json.h"
-#include "tests/fuzz/header_check.h"
 
 namespace cmp = xmr::compensator;
 

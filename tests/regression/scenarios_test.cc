@@ -8,6 +8,8 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
+#include "tests/support/hard_fraction_film.h"
+#include "tests/support/paper_tables.h"
 #include "xmrsim/compensator/angle.h"
 #include "xmrsim/compensator/held_out.h"
 #include "xmrsim/io/hdf5_dataset.h"
@@ -16,8 +18,6 @@
 #include "xmrsim/sim/pipeline.h"
 #include "xmrsim/sim/scenario.h"
 #include "xmrsim/sim/sweep.h"
-#include "tests/support/hard_fraction_film.h"
-#include "tests/support/paper_tables.h"
 
 namespace xmr::sim {
 using namespace xmr::io;
@@ -301,8 +301,9 @@ TEST(Physics, TmrDiscFilmConvergesWhenItsNodesAreDoubled) {
 // StonerWohlfarth.EdgeQuadratureDependsOnTheStripsShapeNotItsSize). Nothing else in the encoder
 // reads the element's size either. So amr_edge_strip with its strips twice as wide, thick and
 // long gives the same readings: the same HME, gain and working-range monitors. Only the ratios
-// t/w and l/w and H_K set a strip's hysteresis (docs/film.md, "Why the in-range hysteresis of a saturated strip stays small").
-// Measured at the amplitude's cliff (2.6 mm): 1.77181 deg either way.
+// t/w and l/w and H_K set a strip's hysteresis (docs/film.md, "Why the in-range hysteresis of a
+// saturated strip stays small"). Measured at the amplitude's cliff (2.6 mm): 1.77181 deg either
+// way.
 TEST(Physics, EdgeStripHasNoLengthOfItsOwn) {
   Scenario s = LoadScenario(std::string(XMR_SOURCE_DIR) + "/scenarios/amr_edge_strip.yaml");
   SetScenarioValue(&s, "scale.distance_mm", 2.6);

@@ -10,13 +10,13 @@
 #include <string>
 #include <tuple>
 
+#include "tests/support/hard_fraction_film.h"
 #include "xmrsim/common/constants.h"
 #include "xmrsim/compensator/angle.h"
 #include "xmrsim/io/scenario_yaml.h"
 #include "xmrsim/sensor/decoder.h"
 #include "xmrsim/sensor/stoner_wohlfarth.h"
 #include "xmrsim/sim/pipeline.h"
-#include "tests/support/hard_fraction_film.h"
 
 namespace xmr::sim {
 namespace {

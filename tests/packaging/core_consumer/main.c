@@ -1,6 +1,5 @@
 /* The installed freestanding core on its own: a play operator of one domain follows a reversal. */
 #include <stdio.h>
-
 #include <xmrsim/compensator/lagging_domain_core.h>
 
 int main(void) {
