@@ -21,6 +21,7 @@ every number within 2% (or 0.002 absolute) of the measured one.
 
 usage: doc_numbers.py XMRSIM SOURCE_DIR [--check | --lot DIR]
 """
+import functools
 import os
 import re
 import subprocess
@@ -28,6 +29,7 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import doc_parts  # noqa: E402  (tools/: the generated parts of a page)
 import xmr_csv  # noqa: E402
 
 NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
@@ -37,8 +39,13 @@ def run(*args):
     return subprocess.run(list(args), capture_output=True, text=True, check=True).stdout
 
 
+@functools.lru_cache(maxsize=None)
+def run_report(xmrsim):  # `xmrsim run`'s report, once for both pages that quote it
+    return run(xmrsim, "run")
+
+
 def first_run(xmrsim, whole):
-    out = run(xmrsim, "run").rstrip("\n").split("\n")
+    out = run_report(xmrsim).rstrip("\n").split("\n")
     if not whole:
         out = [l for l in out if re.match(r"(xmrsim run|before|after|gain) ?[:=]?", l)]
     return "```text\n$ ./build/xmrsim run\n" + "\n".join(out) + "\n```"
@@ -142,17 +149,12 @@ def main(xmrsim, src, check):
         path = os.path.join(src, page)
         text = open(path).read()
         for name, measure in items.items():
-            begin, end = f"<!-- generated: {name} -->", "<!-- end generated -->"
-            i = text.find(begin)
-            j = text.find(end, i)
-            if i < 0 or j < 0:
-                sys.exit(f"{page}: no '{begin}' ... '{end}' part")
-            documented = text[i + len(begin):j].strip("\n")
+            documented = doc_parts.body(text, name, page)
             measured = measure()
             if not same(documented, measured):
                 stale.append(f"{page}: part {name} differs from the measurement:\n"
                              f"  documented: {documented}\n  measured:   {measured}")
-            text = text[:i + len(begin)] + "\n" + measured + "\n" + text[j:]
+            text = doc_parts.replace(text, name, measured, page)
         if not check:
             open(path, "w").write(text)
     for s in stale:

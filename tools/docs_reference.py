@@ -23,21 +23,14 @@ import subprocess
 import sys
 import tempfile
 
+import doc_parts  # tools/: the generated parts of a page
+
 LIBRARY_FOLDERS = ["common", "compensator", "compensator/batch", "scale", "sensor", "dynamics",
                    "fitting", "sim", "io"]
 
 
 def run(*args):
     return subprocess.run(list(args), capture_output=True, text=True, check=True).stdout
-
-
-def replace_part(text, name, body, path):
-    begin, end = f"<!-- generated: {name} -->", "<!-- end generated -->"
-    i = text.find(begin)
-    j = text.find(end, i)
-    if i < 0 or j < 0:
-        raise SystemExit(f"{path}: no '{begin}' ... '{end}' part")
-    return text[:i + len(begin)] + "\n" + body.rstrip("\n") + "\n" + text[j:]
 
 
 def cli_part(xmrsim):
@@ -152,7 +145,7 @@ def main(xmrsim, src, check):
         text = open(path).read()
         new = text
         for name, body in items:
-            new = replace_part(new, name, body, path)
+            new = doc_parts.replace(new, name, body, path)
         if page == "cli.md":
             for n in names:
                 if f"## xmrsim {n}" not in new:
