@@ -83,6 +83,11 @@ void AddLogFormatOptions(CLI::App* app, LogFormat* f, bool with_x) {
       ->capture_default_str();
 }
 
+void AddScenarioSets(CLI::App* app, std::vector<std::string>* sets) {
+  app->add_option("--set", *sets,
+                  "KEY=VALUE after the scenario file, e.g. scale.distance_mm=1.5 (repeatable)");
+}
+
 void AddWorkLimits(CLI::App* app, double* max_samples, double* max_grain_steps) {
   app->add_option("--max-samples", *max_samples,
                   "refuse a motion of more samples (about 1.2 GB per 10^7 samples in memory)")

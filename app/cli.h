@@ -8,6 +8,7 @@
 #include <functional>
 #include <ostream>
 #include <string>
+#include <vector>
 
 #include "xmrsim/app/commands.h"
 
@@ -50,6 +51,8 @@ CLI::Validator Finite(double lo, double hi);
 CLI::Validator AutoOrRange(int lo, int hi);
 // --unit, --period, --x-column (with_x), --y-column, --delimiter, --max-samples of a log.
 void AddLogFormatOptions(CLI::App* app, LogFormat* f, bool with_x = true);
+// --set KEY=VALUE, applied after the scenario file (run, simulate, keys).
+void AddScenarioSets(CLI::App* app, std::vector<std::string>* sets);
 // The bounded-work options of the commands that simulate (README, "Limits").
 void AddWorkLimits(CLI::App* app, double* max_samples, double* max_grain_steps);
 

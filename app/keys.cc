@@ -52,8 +52,7 @@ Command AddKeysCommand(CLI::App& app) {
       "keys", "list the scenario keys: unit, accepted values and the built-in default");
   k->add_option("scenario", keys->scenario,
                 "scenario YAML: list its resolved values instead of the defaults");
-  k->add_option("--set", keys->sets,
-                "KEY=VALUE after the scenario file, e.g. scale.distance_mm=1.5 (repeatable)");
+  AddScenarioSets(k, &keys->sets);
   k->add_flag("--json", keys->json, "print JSON (key, unit, accepts, default or value)");
   return {k, [keys](const GlobalFlags&, std::ostream& text) {
             return RunKeys(*keys, keys->json ? std::cout : text);

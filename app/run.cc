@@ -320,8 +320,7 @@ Command AddRunCommand(CLI::App& app) {
       "run",
       "simulate, calibrate, compensate and rate a scenario (default: the built-in amr_default)");
   r->add_option("scenario", run->scenario, "scenario YAML (default: the built-in amr_default)");
-  r->add_option("--set", run->sets,
-                "KEY=VALUE after the scenario file, e.g. scale.distance_mm=1.5 (repeatable)");
+  AddScenarioSets(r, &run->sets);
   r->add_option("-o,--output-dir", run->output_dir,
                 "folder for dataset.h5, report.json and plots (default: print only)");
   r->add_flag("--force", run->force, "replace existing output files");

@@ -37,8 +37,7 @@ Command AddSimulateCommand(CLI::App& app) {
   auto simc = std::make_shared<SimulateCommand>();
   auto* m = app.add_subcommand("simulate", "simulate a scenario into an HDF5 dataset");
   m->add_option("scenario", simc->scenario, "scenario YAML")->required();
-  m->add_option("--set", simc->sets,
-                "KEY=VALUE after the scenario file, e.g. scale.distance_mm=1.5 (repeatable)");
+  AddScenarioSets(m, &simc->sets);
   m->add_option("-o,--output", simc->output, "HDF5 file to write")->required();
   m->add_flag("--force", simc->force, "replace an existing output file");
   m->add_option("-j,--threads", simc->threads,
