@@ -40,7 +40,7 @@ double ParseNumber(const std::string& text, const std::string& where, const std:
 
 // A number stored as yaml_value * factor in a double, with limits on the YAML value.
 Key Num(std::string path, std::function<double&(Scenario&)> ref, double factor, double lo,
-        double hi, bool lo_open = false, std::string unit = "") {
+        double hi, bool lo_open = false) {
   Key k;
   k.path = path;
   {
@@ -49,7 +49,6 @@ Key Num(std::string path, std::function<double&(Scenario&)> ref, double factor, 
     if (hi < kInf) a << " and <= " << hi;
     k.accepts = a.str();
   }
-  (void)unit;
   k.parse = [=](Scenario& s, const std::string& text, const std::string& where) {
     const double v = ParseNumber(text, where, path);
     if (v < lo || (lo_open && v == lo) || v > hi) {
