@@ -14,6 +14,7 @@
 
 #include "tests/support/example_log.h"
 #include "tests/support/fixtures.h"
+#include "tests/support/measured.h"
 #include "xmrsim/app/sweep_checkpoint.h"
 #include "xmrsim/common/errors.h"
 #include "xmrsim/common/format.h"
@@ -373,19 +374,23 @@ TEST(Commands, ForeignHysteresisIsCompensatedOrRefusedNeverMadeWorse) {
   };
   const auto gr = gauss(6, 3), gc = gauss(50, 25);
   const auto lr = lorentz(6, 3), lc = lorentz(50, 20);
-  const std::vector<std::pair<std::string, Generator>> classes = {
-      {"Preisach, Gaussian density",
+  struct Class {
+    std::string name, key;  // key: the prefix of the numbers it records (docs/compensator.md)
+    Generator g;
+  };
+  const std::vector<Class> classes = {
+      {"Preisach, Gaussian density", "preisach_gaussian",
        Preisach([=](double r, double c) { return gr(r) * gc(c); }, 4)},
-      {"Preisach, Lorentzian density",
+      {"Preisach, Lorentzian density", "preisach_lorentzian",
        Preisach([=](double r, double c) { return lr(r) * lc(c); }, 4)},
-      {"Bouc-Wen", BoucWen(0.3, 0.08, 0.02)},
-      {"Jiles-Atherton", JilesAtherton()},
-      {"play operators with noise, drift and stops", PlayWithNoiseDriftAndStops(4)}};
+      {"Bouc-Wen", "bouc_wen", BoucWen(0.3, 0.08, 0.02)},
+      {"Jiles-Atherton", "jiles_atherton", JilesAtherton()},
+      {"play operators with noise, drift and stops", "play", PlayWithNoiseDriftAndStops(4)}};
   const std::vector<double> sweep_x = sim::CalibrationSweep(0, 100, 0, 0.05);
   // Held out and independent: random moves of 2-60 units, many of them minor loops.
   const std::vector<double> hold_x = WithStops(sim::ValidationRun(0, 100, 0.05, 2, 60, 21));
   const std::vector<double> test_x = WithStops(sim::ValidationRun(0, 100, 0.05, 2, 60, 22));
-  for (const auto& [name, g] : classes) {
+  for (const auto& [name, key, g] : classes) {
     const LogArrays sweep = Log("sweep", sweep_x, g), hold = Log("hold", hold_x, g),
                     test = Log("test", test_x, g);
     CalibrateCommand c;
@@ -397,16 +402,24 @@ TEST(Commands, ForeignHysteresisIsCompensatedOrRefusedNeverMadeWorse) {
       r = CalibrateLogs(c, sweep, &hold);
     } catch (const xmr::NotCalibratable& e) {  // refused outright: nothing handed out
       std::printf("[ measured ] %s: not calibratable (%s)\n", name.c_str(), e.what());
+      testing::Measured(key + "_compensable", 0);
       continue;
     }
     const io::StoredParams sp = io::ParseParamsJson(r.params_json, "p.json");
     const auto pj = nlohmann::json::parse(r.params_json);
-    if (pj.contains("verification"))
+    testing::Measured(key + "_compensable", r.compensable ? 1 : 0);
+    testing::Measured(key + "_leading", pj["calibration"].value("loop", "") == "leading" ? 1 : 0);
+    if (pj["calibration"]["self_check"].is_object())
+      testing::Measured(key + "_self_check_gain",
+                        pj["calibration"]["self_check"]["gain"].get<double>());
+    if (pj.contains("verification")) {
+      testing::Measured(key + "_held_out_gain", pj["verification"]["gain"].get<double>());
       std::printf("[ measured ] %s: held-out verification gain %.1f %%, self-check %.1f %%\n",
                   name.c_str(), 100 * pj["verification"]["gain"].get<double>(),
                   pj["calibration"]["self_check"].is_object()
                       ? 100 * pj["calibration"]["self_check"]["gain"].get<double>()
                       : NAN);
+    }
     // The independent log compensated from its own start, as `compensate` does by default.
     const cmp::InitialStateChoice start =
         cmp::InferInitialState(sp.params, sp.mode, test.x, test.y);
@@ -426,6 +439,7 @@ TEST(Commands, ForeignHysteresisIsCompensatedOrRefusedNeverMadeWorse) {
         name.c_str(), r.compensable ? "compensated" : ("refused: " + r.verdict).c_str(),
         sp.params.num_domains(), 100 * cmp::Gain(before, after),
         100 * cmp::Gain(whole_before, whole_after), whole_before, whole_after);
+    testing::Measured(key + "_independent_gain", cmp::Gain(before, after));
     EXPECT_LE(after, before) << name;
     EXPECT_LE(whole_after, whole_before) << name;
   }

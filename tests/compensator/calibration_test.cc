@@ -4,12 +4,15 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <string>
 
 #include "tests/support/example_log.h"
 #include "tests/support/fixtures.h"
+#include "tests/support/measured.h"
 #include "xmrsim/common/constants.h"
 #include "xmrsim/common/random.h"
 #include "xmrsim/compensator/angle.h"
@@ -108,6 +111,7 @@ TEST(Calibration, OutputFedModelCompensatesItsOwnSweep) {
   EXPECT_NEAR(before, truth.loop_width(), 1e-6);
   std::printf("[ measured ] output-fed N = 8: HME %.5g -> %.5g deg, gain %.2f%%\n", before, after,
               100 * Gain(before, after));
+  xmr::testing::Measured("gain", Gain(before, after));
   EXPECT_GT(Gain(before, after), 0.95);
 }
 
@@ -135,6 +139,7 @@ TEST(Calibration, CommonModeHarmonicsThreeTimesTheHysteresisDoNotLeak) {
     std::printf(
         "[ measured ] harmonics 3x hysteresis + noise, %s/%s: HME %.4g -> %.4g deg, gain %.2f%%\n",
         ToString(input), ToString(mode), before, after, 100 * Gain(before, after));
+    xmr::testing::Measured(std::string("gain_") + ToString(input), Gain(before, after));
     EXPECT_GE(Gain(before, after), 0.85);
     // Without the common-mode removal the harmonics leak into the weights.
     o.remove_common_mode = false;
@@ -497,12 +502,17 @@ TEST(WholeSweepFit, RecoversAKnownModelUnderHarmonicsOfOneAndTwoPeriods) {
       "%.4f (truth %.4f %.4f %.4f %.4f), self-check %.1f%%\n",
       c.length, c.params.w[0], c.params.w[1], c.params.w[2], c.params.w[3], truth.w[0], truth.w[1],
       truth.w[2], truth.w[3], 100 * c.self_check.gain);
+  double worst_w = 0;
+  for (int i = 0; i < 4; ++i) worst_w = std::max(worst_w, std::abs(c.params.w[i] / truth.w[i] - 1));
+  xmr::testing::Measured("length_deg", c.length);
+  xmr::testing::Measured("worst_relative_weight_error", worst_w);
+  xmr::testing::Measured("fit_rms_deg", c.fit_rms);
   // One period of common mode cannot follow the 720-deg harmonic: a worse fit.
   o.common_mode_periods = 1;
   const auto one = Calibrate(x, y, o);
-  if (one.success) {
-    EXPECT_GT(one.fit_rms, 3 * c.fit_rms);
-  }
+  ASSERT_TRUE(one.success) << one.message;
+  EXPECT_GT(one.fit_rms, 3 * c.fit_rms);
+  xmr::testing::Measured("fit_rms_one_period_deg", one.fit_rms);
   o.method = CalibrationMethod::kPaper;
   const auto paper = Calibrate(x, y, o);
   std::printf(
@@ -614,6 +624,9 @@ TEST(PositionModel, HigherOrdersFollowAFourfoldRipple) {
       "[ measured ] fourfold ripple: a4 = %.3f; validation gain order 2 %.1f%%, order 4 "
       "%.1f%%\n",
       four.modulation_coefficients[6], 100 * g2, 100 * g4);
+  xmr::testing::Measured("a4", four.modulation_coefficients[6]);
+  xmr::testing::Measured("gain_order_2", g2);
+  xmr::testing::Measured("gain_order_4", g4);
   EXPECT_GT(g4, g2 + 0.1);
 }
 

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "tests/support/fixtures.h"
+#include "tests/support/measured.h"
 #include "xmrsim/compensator/angle.h"
 #include "xmrsim/compensator/lagging_domain.h"
 #include "xmrsim/compensator/lagging_domain_core.h"
@@ -68,8 +69,11 @@ TEST(FirmwareCore, FixedPointAgreesWithDoubleWithinATenThousandthOfThePeriod) {
   xmr_ld_q16 q16{};
   ASSERT_EQ(xmr_ld_q32_init(&q32, p.num_domains(), phi32.data(), w31.data()), 0);
   ASSERT_EQ(xmr_ld_q16_init(&q16, p.num_domains(), phi16.data(), w15.data()), 0);
+  double all32 = 0, all16 = 0;
+  size_t samples = 0;
   for (uint64_t seed : {2, 3, 4}) {
     const auto y = Trajectory(seed);
+    samples = y.size();
     Compensator<double> host(p, CompensationMode::kFeedOutput);
     host.ResetNeutral(y[0]);
     xmr_ld_q32_reset(&q32, b32(y[0]));
@@ -87,7 +91,12 @@ TEST(FirmwareCore, FixedPointAgreesWithDoubleWithinATenThousandthOfThePeriod) {
         static_cast<int>(seed), worst32, worst16, y.size());
     EXPECT_LT(worst32, 1e-4);
     EXPECT_LT(worst16, 1e-4);
+    all32 = std::max(all32, worst32);
+    all16 = std::max(all16, worst16);
   }
+  testing::Measured("samples", static_cast<double>(samples));
+  testing::Measured("q32_worst_periods", all32);
+  testing::Measured("q16_worst_periods", all16);
 }
 
 // A start whose previous motion is known (--initial-state up / down): the core's lags start
@@ -98,7 +107,7 @@ TEST(FirmwareCore, StartsMovingUpOrDownAsTheHostDoes) {
   const FixedPoint fx(p);
   const auto &phi32 = fx.phi32, &w31 = fx.w31, &phi16 = fx.phi16, &w15 = fx.w15;
   const auto y = Trajectory(5);
-  for (const auto [dir, start] :
+  for (const auto& [dir, start] :
        {std::pair{1, InitialState::kUp}, std::pair{-1, InitialState::kDown},
         std::pair{0, InitialState::kNeutral}}) {
     xmr_ld_f32 core{};

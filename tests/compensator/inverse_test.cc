@@ -5,6 +5,7 @@
 #include <random>
 
 #include "tests/support/fixtures.h"
+#include "tests/support/measured.h"
 #include "xmrsim/compensator/angle.h"
 #include "xmrsim/compensator/lagging_domain.h"
 #include "xmrsim/compensator/metrics.h"
@@ -83,6 +84,9 @@ TEST(Inverse, CompensationLeavesNoHysteresis) {
       "[ measured ] HME before %.6g deg, inverse after %.3g deg, feed-output after %.6g deg "
       "(%.2f%% of before)\n",
       before.hme, after.hme, feed.hme, 100 * feed.hme / before.hme);
+  testing::Measured("hme_before_deg", before.hme);
+  testing::Measured("hme_inverse_deg", after.hme);
+  testing::Measured("hme_feed_output_deg", feed.hme);
   EXPECT_GT(feed.hme, after.hme);
   EXPECT_LT(feed.hme, 0.2 * before.hme);
 }

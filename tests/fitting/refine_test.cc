@@ -5,9 +5,11 @@
 
 #include <cmath>
 #include <random>
+#include <string>
 
 #include "tests/support/example_log.h"
 #include "tests/support/fixtures.h"
+#include "tests/support/measured.h"
 #include "xmrsim/compensator/angle.h"
 #include "xmrsim/compensator/metrics.h"
 #include "xmrsim/io/hdf5_dataset.h"
@@ -49,6 +51,7 @@ TEST(Refine, RecoversLagsAndWeightsFromAPerturbedStart) {
   const RefineSummary r = Refine(start, traces, o);
   ASSERT_TRUE(r.success) << r.message;
   std::printf("[ measured ] %s", r.BriefReport().c_str());
+  testing::Measured("iterations", r.iterations);
   for (size_t i = 0; i < truth.phi.size(); ++i) {
     EXPECT_NEAR(r.params.phi[i], truth.phi[i], 1e-6 * truth.phi[i]) << i;
     EXPECT_NEAR(r.params.w[i], truth.w[i], 1e-6 * truth.w[i]) << i;
@@ -78,8 +81,10 @@ TEST(Refine, IsNeverWorseThanItsStart) {
 
 // Reports held-out HME gains of the paper's calibration and of the refined model, the selection
 // on one held-out run and the report on another.
-void CompareOnOtherHysteresis(const char* what, const Trace& cal, const Trace& select,
-                              const Trace& report, double* paper_gain, double* refined_gain) {
+// Records both gains as KEY_paper_gain and KEY_refined_gain (docs/fitting.md quotes them).
+void CompareOnOtherHysteresis(const char* what, const std::string& key, const Trace& cal,
+                              const Trace& select, const Trace& report, double* paper_gain,
+                              double* refined_gain) {
   cmp::CalibrationOptions po;
   po.num_domains = 4;
   SelectionOptions so;
@@ -101,6 +106,8 @@ void CompareOnOtherHysteresis(const char* what, const Trace& cal, const Trace& s
   *refined_gain = gain(s.refined.params);
   std::printf("[ measured ] %s: held-out gain paper %.2f%%, refined %.2f%% (N = %d, L = %.4g)\n",
               what, 100 * *paper_gain, 100 * *refined_gain, s.domains, s.length);
+  testing::Measured(key + "_paper_gain", *paper_gain);
+  testing::Measured(key + "_refined_gain", *refined_gain);
 }
 
 TEST(Refine, ImprovesOnAContinuousPrandtlIshlinskiiDensity) {
@@ -116,7 +123,7 @@ TEST(Refine, ImprovesOnAContinuousPrandtlIshlinskiiDensity) {
   const Trace sel = FromModel(truth, sim::ValidationRun(720, 1440, 0.25, 10, 30, 11));
   const Trace rep = FromModel(truth, sim::ValidationRun(720, 1440, 0.25, 10, 30, 12));
   double paper = 0, refined = 0;
-  CompareOnOtherHysteresis("PI density", cal, sel, rep, &paper, &refined);
+  CompareOnOtherHysteresis("PI density", "pi_density", cal, sel, rep, &paper, &refined);
   EXPECT_GT(refined, paper);
 }
 
@@ -142,7 +149,7 @@ TEST(Refine, ImprovesOnADuhemModel) {
   const Trace sel = Duhem(sim::ValidationRun(720, 1440, 0.25, 10, 30, 21), e0, kappa);
   const Trace rep = Duhem(sim::ValidationRun(720, 1440, 0.25, 10, 30, 22), e0, kappa);
   double paper = 0, refined = 0;
-  CompareOnOtherHysteresis("Duhem", cal, sel, rep, &paper, &refined);
+  CompareOnOtherHysteresis("Duhem", "duhem", cal, sel, rep, &paper, &refined);
   EXPECT_GT(refined, paper);
 }
 
@@ -165,9 +172,11 @@ TEST(Refine, ImprovesOnTheSimulatedTmrScenario) {
     const Trace rep{{run.validation.x_deg.begin() + half, run.validation.x_deg.end()},
                     {run.validation.y_deg.begin() + half, run.validation.y_deg.end()}};
     double paper = 0, refined = 0;
-    CompareOnOtherHysteresis(hp_mT > 0 ? "tmr_default" : "tmr_default without walls", cal, sel, rep,
-                             &paper, &refined);
-    if (hp_mT == 0) EXPECT_GT(refined, paper);
+    CompareOnOtherHysteresis(hp_mT > 0 ? "tmr_default" : "tmr_default without walls",
+                             hp_mT > 0 ? "walls" : "no_walls", cal, sel, rep, &paper, &refined);
+    if (hp_mT == 0) {
+      EXPECT_GT(refined, paper);
+    }
     EXPECT_GT(paper, 0.5) << hp_mT;
   }
 }

@@ -11,6 +11,7 @@
 #include <tuple>
 
 #include "tests/support/hard_fraction_film.h"
+#include "tests/support/measured.h"
 #include "xmrsim/common/constants.h"
 #include "xmrsim/compensator/angle.h"
 #include "xmrsim/io/scenario_yaml.h"
@@ -552,6 +553,10 @@ TEST(Pipeline, HeldOutMotionVetoesAModelThatItsOwnSweepWouldPass) {
   std::printf("[ measured ] self-check %.1f %%, held-out HME %.5f -> %.5f deg, status %s\n",
               100 * r.calibration.self_check.gain, r.verification_hme_before,
               r.verification_hme_after, r.status.c_str());
+  xmr::testing::Measured("hme_before_deg", r.before.hme);
+  xmr::testing::Measured("suitability_spread", r.suitability.relative_spread);
+  xmr::testing::Measured("self_check_gain", r.calibration.self_check.gain);
+  xmr::testing::Measured("held_out_gain", 1 - r.verification_hme_after / r.verification_hme_before);
   EXPECT_GE(r.calibration.self_check.gain, 0.15);  // the sweep alone would hand it out
   ASSERT_TRUE(r.verified);
   EXPECT_GT(r.verification_hme_after, r.verification_hme_before);
