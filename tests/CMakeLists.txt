@@ -136,7 +136,10 @@ add_test(NAME Docs.NumbersAreCurrent
                  $<TARGET_FILE:xmrsim> ${PROJECT_SOURCE_DIR} --check)
 set_tests_properties(Docs.SiteBuildsWithoutWarnings Docs.LinksResolveAndNoHistory
                      Docs.ReferenceIsCurrent PROPERTIES TIMEOUT ${XMR_TEST_TIMEOUT})
-set_tests_properties(Docs.NumbersAreCurrent PROPERTIES TIMEOUT ${XMR_TEST_TIMEOUT} PROCESSORS 2)
+# It reruns the lot of 200 sensors, several sweeps and the tests that measure what the pages
+# quote: about 3 minutes on 2 cores, hence three times the usual limit.
+math(EXPR _xmr_numbers_timeout "3 * ${XMR_TEST_TIMEOUT}")
+set_tests_properties(Docs.NumbersAreCurrent PROPERTIES TIMEOUT ${_xmr_numbers_timeout} PROCESSORS 2)
 set(_xmr_doc_pages docs/tutorials/first_run.md docs/tutorials/own_log.md docs/sweeps.md
     docs/firmware.md)
 if(TARGET xmrsim_python)  # the README imports the module
