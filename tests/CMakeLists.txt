@@ -140,7 +140,8 @@ set_tests_properties(Docs.SiteBuildsWithoutWarnings Docs.LinksResolveAndNoHistor
 # quote: about 3 minutes on 2 cores, hence three times the usual limit.
 math(EXPR _xmr_numbers_timeout "3 * ${XMR_TEST_TIMEOUT}")
 set_tests_properties(Docs.NumbersAreCurrent PROPERTIES TIMEOUT ${_xmr_numbers_timeout} PROCESSORS 2)
-set(_xmr_doc_pages docs/tutorials/first_run.md docs/tutorials/own_log.md docs/sweeps.md
+set(_xmr_doc_pages docs/tutorials/first_run.md docs/tutorials/own_log.md
+    docs/tutorials/distance_study.md docs/tutorials/production_lot.md docs/sweeps.md
     docs/firmware.md)
 if(TARGET xmrsim_python)  # the README imports the module
   list(APPEND _xmr_doc_pages README.md)
