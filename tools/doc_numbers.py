@@ -286,7 +286,6 @@ def refinement(xmrsim, src):
     for test in ("Refine.ImprovesOnAContinuousPrandtlIshlinskiiDensity",
                  "Refine.ImprovesOnADuhemModel", "Refine.ImprovesOnTheSimulatedTmrScenario"):
         m.update(measured(xmrsim, "fitting_test", test))
-    it = measured(xmrsim, "fitting_test", "Refine.RecoversLagsAndWeightsFromAPerturbedStart")
     r = run_json(xmrsim, os.path.join(src, "scenarios", "tmr_refined.yaml"))["refinement"]
     j = run_json(xmrsim, os.path.join(src, "scenarios", "tmr_refined.yaml"))
     row = lambda what, key: (f"- {what}: {pct(m[key + '_paper_gain'])} -> "
@@ -303,8 +302,8 @@ def refinement(xmrsim, src):
         f"- the tmr_refined scenario (`xmrsim run scenarios/tmr_refined.yaml`): "
         f"{pct(r['paper_gain'])} -> {pct(j['gain'])} ({r['chose']}, N = {r['domains']})",
         "",
-        f"A perturbed known model is recovered to 1e-6 (phi and w) in {it['iterations']:.0f} "
-        f"iterations (`Refine.RecoversLagsAndWeightsFromAPerturbedStart`)."])
+        "A known model perturbed by 6-20% is recovered to 1e-6 of each lag and weight "
+        "(`Refine.RecoversLagsAndWeightsFromAPerturbedStart`)."])
 
 
 # docs/pipeline.md: the working range, the bridge layouts and the suitability spread.

@@ -51,7 +51,6 @@ TEST(Refine, RecoversLagsAndWeightsFromAPerturbedStart) {
   const RefineSummary r = Refine(start, traces, o);
   ASSERT_TRUE(r.success) << r.message;
   std::printf("[ measured ] %s", r.BriefReport().c_str());
-  testing::Measured("iterations", r.iterations);
   for (size_t i = 0; i < truth.phi.size(); ++i) {
     EXPECT_NEAR(r.params.phi[i], truth.phi[i], 1e-6 * truth.phi[i]) << i;
     EXPECT_NEAR(r.params.w[i], truth.w[i], 1e-6 * truth.w[i]) << i;
