@@ -29,6 +29,7 @@ every number within 2% (or 0.002 absolute) of the measured one.
 usage: doc_numbers.py XMRSIM SOURCE_DIR [--check | --lot DIR]
 """
 import functools
+import itertools
 import json
 import math
 import os
@@ -46,6 +47,23 @@ NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
 
 def run(*args):
     return subprocess.run(list(args), capture_output=True, text=True, check=True).stdout
+
+
+_WORK = tempfile.TemporaryDirectory()  # every sweep's output, for the whole run
+_SWEEPS = itertools.count()
+
+
+@functools.lru_cache(maxsize=None)
+def sweep(xmrsim, src, scenario, *sets):
+    """`xmrsim sweep scenarios/SCENARIO.yaml --set ... -j 2`, once per set of arguments:
+    (its folder, its rows keyed by column name without unit, what it printed)."""
+    out = os.path.join(_WORK.name, f"sweep{next(_SWEEPS)}")
+    args = [xmrsim, "sweep", os.path.join(src, "scenarios", scenario + ".yaml"), "-j", "2",
+            "-o", out]
+    for kv in sets:
+        args += ["--set", kv]
+    printed = run(*args)
+    return out, xmr_csv.rows(os.path.join(out, "sweep.csv")), printed
 
 
 @functools.lru_cache(maxsize=None)
@@ -84,10 +102,7 @@ def first_run(xmrsim, whole):
 
 
 def distance_sweep(xmrsim, src):
-    with tempfile.TemporaryDirectory() as work:
-        run(xmrsim, "-q", "sweep", os.path.join(src, "scenarios", "amr_distance_sweep.yaml"),
-            "--set", "scale.distance_mm=0.2:1.5:14", "-j", "2", "-o", os.path.join(work, "s"))
-        rows = xmr_csv.rows(os.path.join(work, "s", "sweep.csv"))
+    _, rows, _ = sweep(xmrsim, src, "amr_distance_sweep", "scale.distance_mm=0.2:1.5:14")
     d = [float(r["scale.distance_mm"]) for r in rows]
     g = [100 * float(r["gain"]) for r in rows]
     ok = sum(r["status"] == "ok" for r in rows)
@@ -196,19 +211,16 @@ def foreign(xmrsim):
 # docs/compensator.md, scheduled models: one sweep of amr_schedule over 1.0:2.6:17 mm.
 
 @functools.lru_cache(maxsize=None)
-def schedule_sweep(xmrsim, src, interpolation="geometric", axis="1.0:2.6:17"):
-    with tempfile.TemporaryDirectory() as work:
-        out = os.path.join(work, "s")
-        sets = ["--set", f"scale.distance_mm={axis}"]
-        if interpolation != "geometric":  # the scenario's own
-            sets += ["--set", f"compensator.schedule.interpolation={interpolation}"]
-        run(xmrsim, "-q", "sweep", os.path.join(src, "scenarios", "amr_schedule.yaml"), *sets,
-            "-j", "2", "-o", out)
-        table = run("/usr/bin/python3", os.path.join(src, "tools", "plot_schedule.py"),
-                    os.path.join(out, "sweep.csv"), os.path.join(out, "sweep_scenario.yaml"), work)
-        rows = {round(float(r["scale.distance_mm"]), 3): r
-                for r in xmr_csv.rows(os.path.join(out, "sweep.csv"))}
-    return rows, table
+def schedule_sweep(xmrsim, src):
+    """amr_schedule over 1.0:2.6:17 mm: its rows by distance and tools/plot_schedule.py's table."""
+    out, rows, _ = sweep(xmrsim, src, "amr_schedule", "scale.distance_mm=1.0:2.6:17")
+    table = run("/usr/bin/python3", os.path.join(src, "tools", "plot_schedule.py"),
+                os.path.join(out, "sweep.csv"), os.path.join(out, "sweep_scenario.yaml"), out)
+    return by_distance(rows), table
+
+
+def by_distance(rows):
+    return {round(float(r["scale.distance_mm"]), 3): r for r in rows}
 
 
 def schedule_why(xmrsim, src):
@@ -234,7 +246,8 @@ def schedule_field(xmrsim, src):
 
 def schedule_linear(xmrsim, src):
     geo, _ = schedule_sweep(xmrsim, src)
-    lin, _ = schedule_sweep(xmrsim, src, "linear", "1.3:2.3:11")
+    lin = by_distance(sweep(xmrsim, src, "amr_schedule", "scale.distance_mm=1.3:2.3:11",
+                            "compensator.schedule.interpolation=linear")[1])
     between = [d for d in sorted(lin) if d not in (1.5, 1.8, 2.1)]
     diff = {d: float(lin[d]["gain_scheduled"]) - float(geo[d]["gain_scheduled"]) for d in between}
     worst = max(between, key=lambda d: abs(diff[d]))
@@ -286,8 +299,8 @@ def refinement(xmrsim, src):
     for test in ("Refine.ImprovesOnAContinuousPrandtlIshlinskiiDensity",
                  "Refine.ImprovesOnADuhemModel", "Refine.ImprovesOnTheSimulatedTmrScenario"):
         m.update(measured(xmrsim, "fitting_test", test))
-    r = run_json(xmrsim, os.path.join(src, "scenarios", "tmr_refined.yaml"))["refinement"]
     j = run_json(xmrsim, os.path.join(src, "scenarios", "tmr_refined.yaml"))
+    r = j["refinement"]
     row = lambda what, key: (f"- {what}: {pct(m[key + '_paper_gain'])} -> "
                              f"{pct(m[key + '_refined_gain'])}")
     return "\n".join([
@@ -316,24 +329,19 @@ def run_json(xmrsim, scenario, *sets):
     return json.loads(run(*args))
 
 
-@functools.lru_cache(maxsize=None)
-def distance_grid(xmrsim, src):  # amr_distance_sweep to beyond its working range: rows, stdout
-    with tempfile.TemporaryDirectory() as work:
-        out = run(xmrsim, "sweep", os.path.join(src, "scenarios", "amr_distance_sweep.yaml"),
-                  "--set", "scale.distance_mm=0.2:3.0:15", "-j", "2", "-o",
-                  os.path.join(work, "s"))
-        return xmr_csv.rows(os.path.join(work, "s", "sweep.csv")), out
+def distance_grid(xmrsim, src):  # amr_distance_sweep to beyond its working range
+    return sweep(xmrsim, src, "amr_distance_sweep", "scale.distance_mm=0.2:3.0:15")
 
 
 def range_line(xmrsim, src):
-    _, out = distance_grid(xmrsim, src)
+    _, _, out = distance_grid(xmrsim, src)
     line = next(l for l in out.split("\n") if l.startswith("working range along"))
     return ("```text\n$ ./build/xmrsim sweep scenarios/amr_distance_sweep.yaml --set "
             "scale.distance_mm=0.2:3.0:15 -o DIR\n...\n" + line + "\n```")
 
 
 def working_range(xmrsim, src):
-    rows, _ = distance_grid(xmrsim, src)
+    _, rows, _ = distance_grid(xmrsim, src)
     lines = ["| distance | smallest amplitude ratio | HME before | weakest field | status |",
              "|---|---|---|---|---|"]
     for r in rows:
@@ -371,16 +379,13 @@ def layouts(xmrsim, src):
     for name in ("amr_default", "tmr_default"):
         path = os.path.join(src, "scenarios", name + ".yaml")
         cells = []
-        for layout in ("orientation", "position"):
-            j = run_json(xmrsim, path, f"bridge.layout={layout}")
+        for layout in ((), ("bridge.layout=position",)):  # orientation is the default
+            j = run_json(xmrsim, path, *layout)
             cells.append(f"{j['hme_before']:.3f} -> {j['hme_after']:.3f} deg, {pct(j['gain'])}, "
                          f"vector length {j['working_range']['min_amplitude_ratio']:.2f}")
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
-    with tempfile.TemporaryDirectory() as work:
-        run(xmrsim, "-q", "sweep", os.path.join(src, "scenarios", "tmr_default.yaml"),
-            "--set", "scale.distance_mm=0.2:0.8:13", "--set", "bridge.layout=position",
-            "-j", "2", "-o", os.path.join(work, "s"))
-        rows = xmr_csv.rows(os.path.join(work, "s", "sweep.csv"))
+    _, rows, _ = sweep(xmrsim, src, "tmr_default", "scale.distance_mm=0.2:0.8:13",
+                       "bridge.layout=position")
     ok = [r for r in rows if r["status"] != "field_too_weak"]
     h = [float(r["hme_before"]) for r in ok]
     rising = all(b > a for a, b in zip(h, h[1:]))
